@@ -1,0 +1,1 @@
+"""Metrics (e_t, e_p, deviation), attractors, basins and plots."""

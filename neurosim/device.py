@@ -1,0 +1,75 @@
+"""The interface of a device: a world or a robot the I/O groups talk to.
+
+Devices know nothing about neurons. The engine calls, each tick, ``sense()`` lazily through
+:meth:`Device.observe` (once per tick, cached until the engine's next tick), lets actuator groups call ``act(commands)``,
+then ``advance(dt)``. Everything is batched: ``B`` robots move in lockstep, and every array a
+device returns has a leading batch axis.
+
+A subclass declares ``Params`` (the keys of its entry in ``devices:``; a world ``file`` is
+usually one of them) and implements:
+
+* ``reset(seed, batch, poses=None)`` — put the robots at the world's start (or at ``poses``,
+  an array ``(B, 3)`` of x, y, heading in degrees);
+* ``sense()`` — a dict of named arrays, batch first;
+* ``act(commands)`` — a dict of named arrays, batch first;
+* ``advance(dt)`` — move the world on;
+* ``pose()`` — ground truth ``(B, 3)``, for metrics and simulated teachers only;
+* ``route()`` — the reference route as ``(points (P, 2), closed)``, or ``None``;
+* ``close()``.
+"""
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from neurosim.params import Params
+
+
+class Device:
+    type_name: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = Params
+
+    def __init__(self, name: str, params: Params, base_dir: str = "."):
+        self.name = name
+        self.p = params
+        self.base_dir = base_dir
+        self.batch = 1
+        self._obs: dict[str, np.ndarray] | None = None
+
+    def observe(self) -> dict[str, np.ndarray]:
+        """``sense()`` once per tick, cached for every group that reads this device."""
+        if self._obs is None:
+            self._obs = self.sense()
+        return self._obs
+
+    def invalidate(self) -> None:
+        """Called by the engine at the start of each tick (and after a reset)."""
+        self._obs = None
+
+    # -- to implement -------------------------------------------------------------------------
+    def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
+        self.batch = batch
+        self.invalidate()
+
+    def sense(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def act(self, commands: dict[str, Any]) -> None:
+        pass
+
+    def advance(self, dt: float) -> None:
+        pass
+
+    def pose(self) -> np.ndarray:
+        raise NotImplementedError
+
+    def route(self):
+        return None
+
+    def close(self) -> None:
+        pass
+
+    def summary(self) -> dict:
+        """Facts for metrics and plots (world size, landmarks ...)."""
+        return {}

@@ -1,0 +1,365 @@
+"""The engine: builds a checked network and steps it (DESIGN.md §3).
+
+Each tick: devices are marked stale (each senses at most once, when a group first reads it) →
+groups update in a deterministic topological order over zero-delay links → groups with learning
+apply it, after every activity → actuator groups send their commands → devices advance by ``dt``
+→ delayed links push the outputs they will deliver later → recorded outputs are stored.
+
+The engine knows nothing about what the groups compute.
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+import zlib
+from collections import deque
+from pathlib import Path
+
+import networkx as nx
+import numpy as np
+
+from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.network import NetworkSpec
+
+
+class _Delay:
+    """Ring buffer giving a source's output ``k`` ticks late (zeros before the first tick)."""
+
+    __slots__ = ("src", "output", "buf")
+
+    def __init__(self, src, output: str, k: int, batch: int):
+        self.src, self.output = src, output
+        shape = (batch, *src.shapes[output])
+        self.buf = deque((np.zeros(shape) for _ in range(k)), maxlen=k)
+
+    def read(self):
+        return self.buf[0]
+
+    def push(self):
+        self.buf.append(np.array(self.src.out[self.output], copy=True))
+
+
+def group_seed(seed: int, name: str) -> np.random.SeedSequence:
+    """Each group's and link's RNG: from the network seed and its own name (stable under edits)."""
+    return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
+
+
+class Engine:
+    """A built network, ready to step.
+
+    Parameters
+    ----------
+    spec : NetworkSpec
+        The checked network (:func:`neurosim.network.load_network`).
+    batch : int
+        Number of samples (robots) stepped in lockstep; learning needs ``batch == 1``.
+    learning : bool
+        Whether learning groups learn.
+    seed : int, optional
+        Overrides the network's seed.
+    """
+
+    def __init__(self, spec: NetworkSpec, batch: int = 1, learning: bool = True, seed: int | None = None,
+                 devices: dict | None = None):
+        if batch < 1:
+            raise NetworkError(f"batch must be >= 1 (got {batch})", Loc(str(spec.path)))
+        self.spec = spec
+        self.seed = spec.seed if seed is None else int(seed)
+        self.batch = batch
+        self.dt = spec.dt
+        self.t = 0
+        self._learning = False
+        self.devices = devices if devices is not None else {
+            name: cls(name, params, str(spec.base_dir)) for name, (cls, params, _) in spec.devices.items()}
+        self.groups = {}
+        for name, gs in spec.groups.items():
+            rng = np.random.default_rng(group_seed(self.seed, name))
+            dev = self.devices[gs.params.device] if gs.params.device else None
+            self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
+        self.links = []
+        for ls in spec.links:
+            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
+            link = ls.cls(ls.params, ls.params, rng)
+            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            self.links.append(link)
+        self._infer_shapes()
+        self.order = self._order()
+        self.reset(batch)
+        self.learning = learning
+
+    # -- building -------------------------------------------------------------------------------
+    def _infer_shapes(self) -> None:
+        spec = self.spec
+        built = [False] * len(spec.links)
+        pending = list(spec.groups)
+        while pending:
+            progress = False
+            for gname in list(pending):
+                g = self.groups[gname]
+                ins: dict[str, list] = {port: [] for port in g.ports}
+                for i, ls in enumerate(spec.links):
+                    if ls.dst != gname:
+                        continue
+                    src = self.groups[ls.src]
+                    if not built[i] and ls.output in src.shapes:
+                        try:
+                            self.links[i].out_shape = tuple(self.links[i].build(
+                                tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
+                        except ShapeError as exc:
+                            raise NetworkError(f"link {ls.src}.{ls.output} {src.shapes[ls.output]} -> "
+                                               f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc) from None
+                        built[i] = True
+                    ins[ls.port].append(self.links[i].out_shape if built[i] else None)
+                try:
+                    shapes = g.output_shapes(ins)
+                except ShapeError as exc:
+                    raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
+                                       spec.groups[gname].loc, key=gname) from None
+                if shapes is None:
+                    continue
+                missing = [o for o in g.outputs if o not in shapes]
+                if missing:
+                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {missing}",
+                                       spec.groups[gname].loc, key=gname)
+                g.shapes = {k: tuple(int(n) for n in v) for k, v in shapes.items()}
+                pending.remove(gname)
+                progress = True
+            if not progress:
+                raise NetworkError("cannot work out the shapes of groups " + ", ".join(pending) +
+                                   ": each takes its size from an input in a loop; give one of them a size",
+                                   spec.groups[pending[0]].loc, key=pending[0])
+        # every link is built once its source is known; check the final shapes once more
+        for gname, g in self.groups.items():
+            ins = {port: [] for port in g.ports}
+            for i, ls in enumerate(spec.links):
+                if ls.dst == gname:
+                    if not built[i]:
+                        try:
+                            self.links[i].out_shape = tuple(self.links[i].build(
+                                self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
+                        except ShapeError as exc:
+                            raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc) from None
+                        built[i] = True
+                    ins[ls.port].append(self.links[i].out_shape)
+            try:
+                final = g.output_shapes(ins)
+            except ShapeError as exc:
+                raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
+                                   spec.groups[gname].loc, key=gname) from None
+            if final is not None and {k: tuple(v) for k, v in final.items()} != g.shapes:
+                raise NetworkError(f"group {gname!r}: its shapes depend on inputs that arrive through a loop",
+                                   spec.groups[gname].loc, key=gname)
+            for i, ls in enumerate(spec.links):
+                if ls.dst == gname:
+                    g.links[ls.port].append(self.links[i])
+
+    def _order(self) -> list[str]:
+        graph = nx.DiGraph()
+        index = {name: i for i, name in enumerate(self.spec.groups)}
+        graph.add_nodes_from(self.spec.groups)
+        for ls in self.spec.links:
+            if ls.params.delay == 0 and self.groups[ls.dst].ports[ls.port].at == "update":
+                graph.add_edge(ls.src, ls.dst)
+        return list(nx.lexicographical_topological_sort(graph, key=lambda n: index[n]))
+
+    # -- running --------------------------------------------------------------------------------
+    def reset(self, batch: int | None = None, poses: np.ndarray | None = None) -> None:
+        """Reset devices and group activities (not learned state) for ``batch`` samples."""
+        if batch is not None:
+            self.batch = batch
+        if self.batch > 1 and self._learning:
+            raise NetworkError("learning runs only with batch 1 (learned state is shared across the batch); "
+                               "run with learning off", Loc(str(self.spec.path)))
+        self.t = 0
+        for name, dev in self.devices.items():
+            dev.reset(self.seed, self.batch, poses)
+        for g in self.groups.values():
+            g.reset(self.batch)
+        self._compile()
+
+    def _compile(self) -> None:
+        """Prepare the per-tick plan: for each group its readers, period, and learning feeds."""
+        delays: dict[tuple[str, str, int], _Delay] = {}
+        self._delays = []
+
+        def reader(ls, link):
+            src = self.groups[ls.src]
+            if ls.params.delay == 0:
+                out, key = src.out, ls.output
+                return lambda: out[key]
+            k = (ls.src, ls.output, ls.params.delay)
+            if k not in delays:
+                delays[k] = _Delay(src, ls.output, ls.params.delay, self.batch)
+                self._delays.append(delays[k])
+            return delays[k].read
+
+        feeds = {name: {"update": [], "learn": []} for name in self.groups}
+        for ls, link in zip(self.spec.links, self.links):
+            g = self.groups[ls.dst]
+            at = g.ports[ls.port].at
+            feeds[ls.dst][at].append((ls.port, link, reader(ls, link)))
+
+        def group_feeds(items):
+            by_port: dict[str, list] = {}
+            for port, link, read in items:
+                by_port.setdefault(port, []).append((link.forward, read))
+            return [(port, tuple(fs)) for port, fs in by_port.items()]
+
+        self._plan = []
+        self._learners = []
+        for name in self.order:
+            g = self.groups[name]
+            g.out_sources = None
+            self._plan.append((g, g.p.every, g.p.phase, group_feeds(feeds[name]["update"])))
+            if g.learn is not None:
+                self._learners.append((g, g.p.every, g.p.phase, group_feeds(feeds[name]["learn"])))
+        self._actuators = [g for g in self.groups.values() if g.actuator]
+        for g in self.groups.values():
+            g._x = {}
+
+    @property
+    def learning(self) -> bool:
+        return self._learning
+
+    @learning.setter
+    def learning(self, on: bool) -> None:
+        if on and self.batch > 1:
+            raise NetworkError("learning runs only with batch 1 (learned state is shared across the batch); "
+                               "run with learning off", Loc(str(self.spec.path)))
+        self._learning = bool(on)
+        for g in self.groups.values():
+            g._engine_learning = self._learning
+
+    @staticmethod
+    def _gather(feeds) -> dict:
+        x = {}
+        for port, fs in feeds:
+            if len(fs) == 1:
+                fwd, read = fs[0]
+                x[port] = fwd(read())
+            else:
+                total = None
+                for fwd, read in fs:
+                    v = fwd(read())
+                    total = v if total is None else total + v
+                x[port] = total
+        return x
+
+    def step(self) -> None:
+        """Advance the network and its devices by one tick."""
+        t = self.t
+        gather = self._gather
+        for dev in self.devices.values():
+            dev.invalidate()
+        for g, every, phase, feeds in self._plan:
+            if every != 1 and t % every != phase:
+                continue
+            x = gather(feeds)
+            g._x = x
+            g.update(x)
+        if self._learning:
+            for g, every, phase, feeds in self._learners:
+                if (every != 1 and t % every != phase) or not g.p.learning:
+                    continue
+                x = g._x
+                if feeds:
+                    x = dict(x)
+                    x.update(gather(feeds))
+                g.learn(x)
+        for g in self._actuators:
+            g.send()
+        for dev in self.devices.values():
+            dev.advance(self.dt)
+        for d in self._delays:
+            d.push()
+        self.t = t + 1
+
+    def run(self, steps: int, callback=None) -> None:
+        for _ in range(steps):
+            self.step()
+            if callback is not None:
+                callback(self)
+
+    def output(self, ref: str) -> np.ndarray:
+        """The current value of ``group`` or ``group.output``."""
+        gname, _, out = ref.partition(".")
+        g = self.groups[gname]
+        return g.out[out or g.outputs[0]]
+
+    # -- state ----------------------------------------------------------------------------------
+    def structure(self) -> dict[str, tuple]:
+        """Names and shapes of everything in the state, to check a weights file against."""
+        return {k: v.shape for k, v in self.state_dict().items()}
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Link weights (``link:<name>``) and group state (``group:<name>:<key>``)."""
+        state = {}
+        for link in self.links:
+            if link.W is not None:
+                state[f"link:{link.name}"] = np.asarray(link.W)
+        for name, g in self.groups.items():
+            for k, v in g.state_dict().items():
+                state[f"group:{name}:{k}"] = np.asarray(v)
+        return state
+
+    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "<state>") -> None:
+        mine = self.state_dict()
+        missing = sorted(set(mine) - set(state))
+        extra = sorted(k for k in set(state) - set(mine) if not k.startswith("meta:"))
+        if missing or extra:
+            detail = []
+            if missing:
+                detail.append("missing " + ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else ""))
+            if extra:
+                detail.append("not in this network: " + ", ".join(extra[:5]) + (" ..." if len(extra) > 5 else ""))
+            raise NetworkError(f"weights do not fit this network ({'; '.join(detail)})", Loc(source))
+        for k, v in mine.items():
+            if k.startswith("link:") and state[k].shape != v.shape:
+                raise NetworkError(f"weights do not fit this network: {k} has shape {state[k].shape}, "
+                                   f"expected {v.shape}", Loc(source), key=k)
+        for link in self.links:
+            if link.W is not None:
+                link.W = np.array(state[f"link:{link.name}"], dtype=link.W.dtype)
+        for name, g in self.groups.items():
+            prefix = f"group:{name}:"
+            sub = {k[len(prefix):]: state[k] for k in state if k.startswith(prefix)}
+            if sub:
+                try:
+                    g.load_state_dict(sub)
+                except (ValueError, KeyError) as exc:
+                    raise NetworkError(f"weights do not fit group {name!r}: {exc}", Loc(source)) from None
+
+    def save(self, path: str | Path) -> Path:
+        """Write :meth:`state_dict` to ``path`` (npz, no pickle), atomically."""
+        state = self.state_dict()
+        state["meta:network"] = np.array(self.spec.name)
+        return save_npz_atomic(path, state)
+
+    def load(self, path: str | Path) -> None:
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                state = {k: f[k] for k in f.files}
+        except (OSError, ValueError) as exc:
+            raise NetworkError(f"cannot read weights: {exc}", Loc(str(path))) from None
+        self.load_state_dict(state, str(path))
+        self.reset()
+
+    def close(self) -> None:
+        for dev in self.devices.values():
+            dev.close()
+
+
+def save_npz_atomic(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
+    """``np.savez`` to a temporary file beside ``path``, then rename it over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp.npz", dir=path.parent)
+    os.close(fd)
+    try:
+        np.savez(tmp, **arrays)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

@@ -1,0 +1,39 @@
+"""Errors a user can cause, each with the place in a file to look at."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Loc:
+    """A place in a file: name, line and column (1-based; 0 when unknown)."""
+
+    file: str = "<network>"
+    line: int = 0
+    col: int = 0
+
+    def __str__(self) -> str:
+        if self.line:
+            return f"{self.file}:{self.line}:{self.col}"
+        return self.file
+
+
+class NetworkError(Exception):
+    """A mistake in a network, world or weights file, or on the command line.
+
+    The command line prints it as ``file:line:col: error: [key] message`` and exits with status 2.
+    """
+
+    def __init__(self, message: str, loc: Loc | None = None, key: str | None = None):
+        super().__init__(message)
+        self.message = message
+        self.loc = loc or Loc()
+        self.key = key
+
+    def __str__(self) -> str:
+        key = f"'{self.key}': " if self.key else ""
+        return f"{self.loc}: error: {key}{self.message}"
+
+
+class ShapeError(ValueError):
+    """Raised by a group or link when the shapes it is given do not fit; the loader adds the place."""

@@ -1,0 +1,132 @@
+"""The interface of a neural group type.
+
+A group type is a short class registered under a name with :func:`neurosim.registry.group_type`.
+It declares
+
+* ``Params`` — its parameters (a :class:`~neurosim.params.Params` model; the common keys
+  ``every``, ``phase``, ``device`` and ``learning`` come from :class:`GroupParams`);
+* ``ports`` — its input ports (:class:`Port`), each with a role: ``input``, ``desired`` or
+  ``modulation``;
+* ``outputs`` — the names of its outputs, the first being the default (``from: places`` means
+  ``places.<outputs[0]>``).
+
+and implements
+
+* ``port_shape(port)`` — the per-sample shape a link must deliver to ``port``, or ``None`` when
+  the port takes whatever its source gives (then dense link kinds cannot target it);
+* ``output_shapes(inputs)`` — per-sample output shapes given the shapes delivered to each port
+  (``inputs[port]`` is a list, one shape per link); raise :class:`~neurosim.errors.ShapeError`
+  when they do not fit;
+* ``reset(batch)`` — allocate state and initial outputs for ``batch`` samples;
+* ``update(x)`` — compute outputs from ``x``, a dict ``port -> array (B, *shape)`` (the sum of the
+  links into that port; an unconnected optional port is absent), writing ``self.out[name]``;
+* ``learn(x)`` — optional; runs after every group has updated, with the same ``x`` plus the
+  values of ports declared ``at="learn"``. Learnable incoming links are in ``self.links[port]``;
+  each has ``W`` (its weights) and ``pre`` (the presynaptic activity it last read).
+
+Every output array has a leading batch axis. A group that holds learned state overrides
+``state_dict``/``load_state_dict`` (arrays only).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+
+from neurosim.params import Field, Params
+
+
+@dataclass(frozen=True)
+class Port:
+    """An input port of a group type.
+
+    Parameters
+    ----------
+    role : {'input', 'desired', 'modulation'}
+        ``input``: ordinary (possibly learnable) input; ``desired``: an unconditional/teaching
+        signal; ``modulation``: a scalar per sample, such as vigilance or a learning rate.
+    required : bool
+        The loader rejects a network that leaves a required port unconnected.
+    multiple : bool
+        Whether several links may target the port (their contributions are summed).
+    at : {'update', 'learn'}
+        ``learn``: the port is read only in the learning phase, after every group has updated,
+        so its links do not order the update (a signal computed downstream can gate learning).
+    doc : str
+        One line for ``neurosim groups``.
+    """
+
+    role: Literal["input", "desired", "modulation"] = "input"
+    required: bool = True
+    multiple: bool = False
+    at: Literal["update", "learn"] = "update"
+    doc: str = ""
+
+
+class GroupParams(Params):
+    """Keys every group accepts besides its own parameters."""
+
+    every: int = Field(1, ge=1, description="period in ticks: the group runs when tick % every == phase")
+    phase: int = Field(0, ge=0, description="offset of the ticks the group runs on")
+    device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
+    learning: bool = Field(True, description="false freezes this group's learning")
+
+
+class Group:
+    """Base class of all group types (see the module docstring for the contract)."""
+
+    type_name: ClassVar[str] = ""
+    Params: ClassVar[type[GroupParams]] = GroupParams
+    ports: ClassVar[dict[str, Port]] = {}
+    outputs: ClassVar[tuple[str, ...]] = ("out",)
+    #: True for groups that send commands to their device (called after learning, each tick).
+    actuator: ClassVar[bool] = False
+
+    def __init__(self, name: str, params: GroupParams, rng: np.random.Generator, device: Any = None):
+        self.name = name
+        self.p = params
+        self.rng = rng
+        self.device = device
+        self.links: dict[str, list] = {port: [] for port in self.ports}
+        self.out: dict[str, np.ndarray] = {}
+        self.shapes: dict[str, tuple] = {}
+        self.batch = 1
+
+    # -- declared by subclasses -------------------------------------------------------------
+    def port_shape(self, port: str) -> tuple | None:
+        return None
+
+    def output_shapes(self, inputs: dict[str, list[tuple]]) -> dict[str, tuple]:
+        raise NotImplementedError
+
+    def reset(self, batch: int) -> None:
+        """Allocate state for ``batch`` samples; default: zero outputs."""
+        self.batch = batch
+        self.out = {k: np.zeros((batch, *s)) for k, s in self.shapes.items()}
+
+    def update(self, x: dict[str, np.ndarray]) -> None:
+        raise NotImplementedError
+
+    learn = None  # a subclass that learns defines learn(self, x)
+
+    def send(self) -> None:
+        """Actuators: give the latest command to ``self.device`` (called after learning)."""
+
+    # -- state --------------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        """Restore what :meth:`state_dict` gave; the default has nothing to restore."""
+
+    # -- helpers ------------------------------------------------------------------------------
+    @property
+    def learning_on(self) -> bool:
+        return self.p.learning and getattr(self, "_engine_learning", True)
+
+    def zeros(self, shape: tuple) -> np.ndarray:
+        return np.zeros((self.batch, *shape))
+
+    def __repr__(self) -> str:
+        return f"<{self.type_name} {self.name!r}>"

@@ -1,0 +1,1 @@
+"""Link kinds: how one group's output reaches another group's port."""

@@ -1,0 +1,95 @@
+"""The interface of a link kind.
+
+A link carries the output of one group to a port of another. It owns its weights (``W``, or
+``None`` for a kind without weights) and, when ``learn: true``, the target group's learning rule
+changes them. Each tick the engine calls :meth:`Link.forward` with the source output
+``(B, *src_shape)`` (read ``delay`` ticks back when the link is delayed); the link stores it as
+``pre`` and returns what it delivers, ``(B, *out_shape)``.
+
+A subclass declares ``Params`` (its own options, added to the keys every link has) and
+implements ``build(src_shape, port_shape)`` — check shapes (raise
+:class:`~neurosim.errors.ShapeError`), create ``W`` with :meth:`init_weights` and return the
+delivered per-sample shape — and ``forward``.
+"""
+from __future__ import annotations
+
+from typing import ClassVar, Literal
+
+import numpy as np
+
+from neurosim.errors import ShapeError
+from neurosim.params import Field, Params
+
+
+class InitSpec(Params):
+    """How a link's weights start: ``init: zeros`` or ``init: {dist: normal, std: 0.1}``."""
+
+    dist: Literal["zeros", "constant", "uniform", "normal"] = Field("constant", description="distribution")
+    value: float = Field(1.0, description="constant: the value")
+    low: float = Field(0.0, description="uniform: lower bound")
+    high: float = Field(1.0, description="uniform: upper bound")
+    mean: float = Field(0.0, description="normal: mean")
+    std: float = Field(0.1, ge=0.0, description="normal: standard deviation")
+
+
+class LinkParams(Params):
+    """Keys every link has."""
+
+    from_: str = Field(..., alias="from", description="source: 'group' (default output) or 'group.output'")
+    to: str = Field(..., description="target group")
+    port: str | None = Field(None, description="target port (default: the group's first port)")
+    kind: str = Field("one_to_one", description="link kind")
+    learn: bool = Field(False, description="the target's learning rule may change these weights")
+    init: InitSpec | Literal["zeros", "constant", "uniform", "normal"] | None = Field(
+        None, description="initial weights (default: zeros when learnable, else constant 1)")
+    delay: int = Field(0, ge=0, description="read the source's output from this many ticks earlier")
+
+    model_config = dict(Params.model_config, populate_by_name=True)
+
+
+class Link:
+    """Base class of link kinds (see the module docstring)."""
+
+    type_name: ClassVar[str] = ""
+    Params: ClassVar[type[Params]] = Params
+
+    def __init__(self, spec: LinkParams, options: Params, rng: np.random.Generator):
+        self.spec = spec
+        self.p = options
+        self.rng = rng
+        self.W: np.ndarray | None = None
+        self.pre: np.ndarray | None = None
+        self.out_shape: tuple = ()
+        self.name = ""
+
+    @property
+    def learnable(self) -> bool:
+        return self.spec.learn
+
+    def build(self, src_shape: tuple, port_shape: tuple | None) -> tuple:
+        raise NotImplementedError
+
+    def forward(self, x: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def init_weights(self, shape: tuple) -> np.ndarray:
+        """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG."""
+        init = self.spec.init
+        if init is None:
+            init = InitSpec(dist="zeros" if self.spec.learn else "constant")
+        elif isinstance(init, str):
+            init = InitSpec(dist=init)
+        if init.dist == "zeros":
+            return np.zeros(shape)
+        if init.dist == "constant":
+            return np.full(shape, init.value)
+        if init.dist == "uniform":
+            return self.rng.uniform(init.low, init.high, size=shape)
+        return self.rng.normal(init.mean, init.std, size=shape)
+
+    @staticmethod
+    def need_port_shape(port_shape, kind: str) -> tuple:
+        if port_shape is None:
+            raise ShapeError(f"a {kind} link needs a target port with a declared size "
+                             "(this port takes whatever its source gives; use one_to_one)")
+        return tuple(port_shape)

@@ -1,0 +1,92 @@
+"""Declared, validated parameters.
+
+Each group type, link kind and device declares its parameters as a pydantic model: a name, a
+type, a default, a range and a one-line doc (``Field(description=...)``). :func:`validate`
+checks a mapping read from YAML against such a model and turns any problem into a
+:class:`~neurosim.errors.NetworkError` that names the file, line, column and key.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+import pydantic
+from pydantic import BaseModel, ConfigDict, Field  # noqa: F401  (Field re-exported for declarations)
+
+from neurosim.errors import Loc, NetworkError
+from neurosim.yamlio import LocDict, LocList, closest, loc_of
+
+
+class Params(BaseModel):
+    """Base of every parameter model: unknown keys are errors, values are checked on assignment."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+def _describe_expected(err: dict) -> str:
+    msg = err.get("msg", "invalid value")
+    return msg[0].lower() + msg[1:] if msg else msg
+
+
+def validate(model: type[Params], data: Any, what: str, where: Loc | None = None) -> Params:
+    """Validate ``data`` (a mapping read from YAML) against ``model``.
+
+    Parameters
+    ----------
+    model : type of Params
+        The declared parameters.
+    data : mapping
+        Usually a :class:`~neurosim.yamlio.LocDict`, so errors can name a line.
+    what : str
+        What is being checked, for messages (``"group 'places' (place_cells)"``).
+    where : Loc, optional
+        Location to use when ``data`` has none.
+    """
+    base = loc_of(data, default=where) or where
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise NetworkError(f"{what}: expected a mapping of parameters, got {type(data).__name__}", base)
+    fields = {(f.alias or name): f for name, f in model.model_fields.items()}
+    for key in data:
+        if key not in fields:
+            raise NetworkError(
+                f"unknown parameter of {what}{closest(key, fields)}",
+                loc_of(data, key, base), key=str(key))
+    try:
+        return model.model_validate(dict(data))
+    except pydantic.ValidationError as exc:
+        err = exc.errors()[0]
+        path = [p for p in err.get("loc", ()) if p != "__root__"]
+        node, loc = data, base
+        for part in path:
+            if isinstance(node, (LocDict, LocList)):
+                try:
+                    loc = node.where(part) if isinstance(node, LocDict) else node.where(int(part))
+                    node = node[part]
+                except (KeyError, IndexError, TypeError, ValueError):
+                    break
+            else:
+                break
+        key = ".".join(str(p) for p in path) or None
+        got = err.get("input")
+        got_s = "" if isinstance(got, dict) else f" (got {got!r})"
+        raise NetworkError(f"{what}: {_describe_expected(err)}{got_s}", loc, key=key) from None
+
+
+def describe(model: type[Params]) -> list[dict]:
+    """Rows ``{name, type, default, range, doc}`` for ``neurosim groups``."""
+    rows = []
+    for name, f in model.model_fields.items():
+        name = f.alias or name
+        rng = []
+        for m in f.metadata:
+            for attr, sym in (("ge", ">="), ("gt", ">"), ("le", "<="), ("lt", "<")):
+                v = getattr(m, attr, None)
+                if v is not None:
+                    rng.append(f"{sym} {v}")
+        ann = f.annotation
+        tname = getattr(ann, "__name__", None) or str(ann).replace("typing.", "")
+        default = None if f.is_required() else f.get_default(call_default_factory=True)
+        rows.append({"name": name, "type": tname, "default": default,
+                     "required": f.is_required(), "range": ", ".join(rng), "doc": f.description or ""})
+    return rows

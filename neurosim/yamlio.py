@@ -1,0 +1,118 @@
+"""YAML reading that remembers where every key and item came from.
+
+Network and world files are read with a safe loader whose mappings and sequences carry the
+file, line and column of each key, so that every error can point at the place to fix.
+"""
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from neurosim.errors import Loc, NetworkError
+
+
+class LocDict(dict):
+    """A dict that knows the location of itself (``loc``) and of each key (``key_locs``)."""
+
+    loc: Loc
+    key_locs: dict
+
+    def where(self, key: str) -> Loc:
+        return self.key_locs.get(key, self.loc)
+
+
+class LocList(list):
+    """A list that knows its own location and the location of each item (``item_locs``)."""
+
+    loc: Loc
+    item_locs: list
+
+    def where(self, index: int) -> Loc:
+        return self.item_locs[index] if 0 <= index < len(self.item_locs) else self.loc
+
+
+def _loc(file: str, node: yaml.Node) -> Loc:
+    return Loc(file, node.start_mark.line + 1, node.start_mark.column + 1)
+
+
+class _LocLoader(yaml.SafeLoader):
+    """SafeLoader whose mappings become LocDict and sequences LocList."""
+
+    filename = "<string>"
+
+
+def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:
+    loader.flatten_mapping(node)
+    out = LocDict()
+    out.loc = _loc(loader.filename, node)
+    out.key_locs = {}
+    for key_node, value_node in node.value:
+        key = loader.construct_object(key_node, deep=True)
+        if not isinstance(key, (str, int, float, bool)) or key is None:
+            raise NetworkError("a mapping key must be a plain scalar", _loc(loader.filename, key_node))
+        if key in out:
+            raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
+        out[key] = loader.construct_object(value_node, deep=True)
+        out.key_locs[key] = _loc(loader.filename, key_node)
+    return out
+
+
+def _construct_sequence(loader: _LocLoader, node: yaml.SequenceNode) -> LocList:
+    out = LocList(loader.construct_object(child, deep=True) for child in node.value)
+    out.loc = _loc(loader.filename, node)
+    out.item_locs = [_loc(loader.filename, child) for child in node.value]
+    return out
+
+
+_LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
+
+
+def load_text(text: str, filename: str = "<string>") -> Any:
+    """Parse YAML text safely; a syntax error becomes a NetworkError with its line."""
+    loader_cls = type("_Loader", (_LocLoader,), {"filename": filename})
+    try:
+        return yaml.load(text, Loader=loader_cls)  # noqa: S506 - _LocLoader derives from SafeLoader
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        loc = Loc(filename, mark.line + 1, mark.column + 1) if mark else Loc(filename)
+        raise NetworkError(f"YAML syntax error: {exc.problem or exc}", loc) from None
+    except yaml.YAMLError as exc:
+        raise NetworkError(f"YAML error: {exc}", Loc(filename)) from None
+
+
+def load_file(path: str | Path) -> Any:
+    """Read a YAML file with locations; a missing file is a NetworkError."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise NetworkError(f"cannot read file: {exc.strerror}", Loc(str(path))) from None
+    return load_text(text, str(path))
+
+
+def loc_of(obj: Any, key: Any = None, default: Loc | None = None) -> Loc | None:
+    """Location of ``obj`` (or of ``obj[key]``) when it was read from a file."""
+    if key is not None and isinstance(obj, (LocDict, LocList)):
+        return obj.where(key)
+    return getattr(obj, "loc", default)
+
+
+def closest(name: str, choices) -> str:
+    """' ; did you mean ...?' suffix for a misspelt name, or ''."""
+    match = difflib.get_close_matches(str(name), [str(c) for c in choices], n=3, cutoff=0.6)
+    if not match:
+        return ""
+    return "; did you mean " + " or ".join(f"'{m}'" for m in match) + "?"
+
+
+def plain(obj: Any) -> Any:
+    """Strip location wrappers, giving plain dicts and lists (for dumping)."""
+    if isinstance(obj, dict):
+        return {k: plain(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [plain(v) for v in obj]
+    return obj
