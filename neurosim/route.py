@@ -1,0 +1,87 @@
+"""A reference route: the polyline through waypoints, open or closed.
+
+Shared by devices (lap counting), simulated teachers (where the route is, which way it goes) and
+metrics (point-to-segment distances). Everything is vectorised over a batch of points.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+class Route:
+    """The polyline through ``points`` ``(P, 2)``; ``closed`` joins the last point to the first.
+
+    Attributes
+    ----------
+    a, b : ndarray (S, 2)
+        Start and end of each segment.
+    s0 : ndarray (S,)
+        Arc length at the start of each segment.
+    length : float
+        Total length.
+    """
+
+    def __init__(self, points, closed: bool = True):
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
+            raise ValueError("a route needs at least two points [x, y]")
+        self.points = pts
+        self.closed = bool(closed)
+        self.a = pts if closed else pts[:-1]
+        self.b = np.roll(pts, -1, axis=0) if closed else pts[1:]
+        seg = self.b - self.a
+        self.seg_len = np.hypot(seg[:, 0], seg[:, 1])
+        if np.any(self.seg_len == 0):
+            raise ValueError("a route has two equal consecutive points")
+        self.dir = seg / self.seg_len[:, None]
+        self.s0 = np.concatenate([[0.0], np.cumsum(self.seg_len)[:-1]])
+        self.length = float(self.seg_len.sum())
+
+    def project(self, xy) -> tuple[np.ndarray, np.ndarray]:
+        """Distance to the route and arc length of the closest point, for points ``(..., 2)``."""
+        xy = np.asarray(xy, dtype=float)
+        flat = xy.reshape(-1, 2)
+        rel = flat[:, None, :] - self.a[None]                      # (N, S, 2)
+        t = np.clip(np.einsum("nsk,sk->ns", rel, self.dir), 0.0, self.seg_len[None])
+        closest = self.a[None] + t[..., None] * self.dir[None]
+        d = np.hypot(*(flat[:, None, :] - closest).transpose(2, 0, 1))
+        best = np.argmin(d, axis=1)
+        idx = np.arange(len(flat))
+        dist = d[idx, best]
+        s = self.s0[best] + t[idx, best]
+        return dist.reshape(xy.shape[:-1]), s.reshape(xy.shape[:-1])
+
+    def distance(self, xy) -> np.ndarray:
+        """Point-to-segment distance from each point ``(..., 2)`` to the route."""
+        return self.project(xy)[0]
+
+    def wrap(self, s) -> np.ndarray:
+        s = np.asarray(s, dtype=float)
+        return np.mod(s, self.length) if self.closed else np.clip(s, 0.0, self.length)
+
+    def point_at(self, s) -> np.ndarray:
+        """Point ``(..., 2)`` at arc length ``s`` (wrapped on a closed route, clipped on an open one)."""
+        s = self.wrap(s)
+        i = np.clip(np.searchsorted(self.s0, s, side="right") - 1, 0, len(self.s0) - 1)
+        return self.a[i] + (s - self.s0[i])[..., None] * self.dir[i]
+
+    def tangent_at(self, s) -> np.ndarray:
+        """Unit direction ``(..., 2)`` of the route at arc length ``s``."""
+        s = self.wrap(s)
+        i = np.clip(np.searchsorted(self.s0, s, side="right") - 1, 0, len(self.s0) - 1)
+        return self.dir[i]
+
+    def turn_near(self, s, window: float) -> np.ndarray:
+        """Absolute change of direction (degrees) of the route within ``window`` of arc length ``s``.
+
+        Large in bends, zero on straight parts; used by teachers that are stricter near bends.
+        """
+        h0 = np.degrees(np.arctan2(*self.tangent_at(np.asarray(s) - window).T[::-1]))
+        h1 = np.degrees(np.arctan2(*self.tangent_at(np.asarray(s) + window).T[::-1]))
+        return np.abs((h1 - h0 + 180.0) % 360.0 - 180.0)
+
+    def densify(self, step: float) -> np.ndarray:
+        """Points every ``step`` along the route (for e_p)."""
+        n = max(int(np.ceil(self.length / step)), 1)
+        s = np.linspace(0.0, self.length, n, endpoint=self.closed is False)
+        return self.point_at(s)
