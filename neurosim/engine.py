@@ -76,6 +76,7 @@ class Engine:
             rng = np.random.default_rng(group_seed(self.seed, name))
             dev = self.devices[gs.params.device] if gs.params.device else None
             self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
+            self.groups[name].base_dir = str(spec.base_dir)
         self.links = []
         for ls in spec.links:
             rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))

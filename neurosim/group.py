@@ -82,6 +82,8 @@ class Group:
     outputs: ClassVar[tuple[str, ...]] = ("out",)
     #: True for groups that send commands to their device (called after learning, each tick).
     actuator: ClassVar[bool] = False
+    #: Directory of the network file (set by the engine), for parameters that name files.
+    base_dir: str = "."
 
     def __init__(self, name: str, params: GroupParams, rng: np.random.Generator, device: Any = None):
         self.name = name

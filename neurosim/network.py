@@ -12,7 +12,7 @@ import hashlib
 import importlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import networkx as nx
 import yaml
@@ -35,8 +35,17 @@ class PhaseParams(Params):
     laps: float | None = Field(None, ge=0, description="laps of the device's route in this phase")
     max_steps: int | None = Field(None, ge=1, description="stop after this many ticks even if laps are not done")
     learning: bool = Field(True, description="false freezes every group's learning in this phase")
+    evaluate: bool = Field(False, description="measure the trajectory against the route in this phase (e_t, e_p ...)")
     set: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}")
+
+
+class ReportParams(Params):
+    """One entry of ``run.report``: a figure for metrics.json and the progress bar, read from an output."""
+
+    output: str = Field(..., description="'group' or 'group.output' (its first neuron is read)")
+    reduce: Literal["last", "mean", "max", "sum"] = Field("last", description="how ticks are summarised")
+    phases: list[str] | None = Field(None, description="only ticks of these phases (default: all)")
 
 
 class RunParams(Params):
@@ -45,6 +54,9 @@ class RunParams(Params):
     steps: int = Field(1000, ge=0, description="ticks of a run that has no phases")
     device: str | None = Field(None, description="device whose laps and pose are measured (default: the first)")
     phases: list[PhaseParams] = Field(default_factory=list, description="successive phases")
+    report: dict[str, ReportParams] = Field(default_factory=dict, description="figures to report: name -> entry")
+    centres: str | None = Field(None, description="a one-hot output (e.g. places.winner): trajectory.png marks "
+                                                  "the mean position of each of its winners")
 
 
 @dataclass
@@ -384,6 +396,10 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
     if run.device is not None and run.device not in devices:
         raise NetworkError(f"no device named {run.device!r}{closest(run.device, devices)}",
                            loc_of(run_raw, "device", top), key="run.device")
+    for rname, rep in run.report.items():
+        _split_ref(rep.output, f"run.report.{rname}", loc_of(run_raw, "report", top), groups, f"run.report.{rname}")
+    if run.centres:
+        _split_ref(run.centres, "run.centres", loc_of(run_raw, "centres", top), groups, "run.centres")
     for i, ph in enumerate(run.phases):
         for gname, changes in ph.set.items():
             if gname not in groups:

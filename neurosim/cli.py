@@ -1,0 +1,223 @@
+"""The ``neurosim`` command line (DESIGN.md §6).
+
+A mistake in a file or an argument prints ``file:line:col: error: ...`` and exits with status 2;
+Ctrl-C during a run saves what it has, says where, and exits with status 130.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from neurosim import __version__
+from neurosim.errors import Loc, NetworkError
+
+CLI = Loc("command line")
+
+
+def _add_network_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("file", help="network file (YAML)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key of the file, value parsed as YAML (repeatable)")
+    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--gui", action="store_true", help="open the simulator's window (pybullet)")
+
+
+def load(args):
+    """Load the network named on the command line, with --set, --world and --gui applied."""
+    from neurosim.network import load_network
+    from neurosim.yamlio import load_file
+
+    sets = list(args.sets)
+    if getattr(args, "world", None) or getattr(args, "gui", False):
+        data = load_file(args.file)
+        devices = list((data.get("devices") or {}).keys()) if isinstance(data, dict) else []
+        run = data.get("run") if isinstance(data, dict) else None
+        dev = (run or {}).get("device") or (devices[0] if devices else None)
+        if dev is None:
+            raise NetworkError("--world/--gui need a network with a device", CLI)
+        if args.world:
+            world = Path(args.world)
+            if not world.exists():
+                raise NetworkError(f"world file not found: {world}", CLI, key="--world")
+            sets.append(f"devices.{dev}.file={json.dumps(str(world.resolve()))}")
+        if args.gui:
+            sets.append(f"devices.{dev}.gui=true")
+    return load_network(args.file, sets)
+
+
+def cmd_run(args) -> int:
+    from neurosim.run import Run
+
+    spec = load(args)
+    run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
+              realtime=args.realtime, seed=args.seed)
+    try:
+        run.execute()
+    except KeyboardInterrupt:
+        print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
+              file=sys.stderr)
+        return 130
+    m = run.metrics_cache
+    keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
+                        "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
+    summary = ", ".join(f"{k} = {m[k]:.4g}" if isinstance(m[k], float) else f"{k} = {m[k]}" for k in keys)
+    print(f"{spec.name}: {m['ticks']} ticks in {m['wall_s']:.2f} s ({m['ticks_per_s']} ticks/s)"
+          + (f"; {summary}" if summary else ""))
+    print(f"outputs in {run.out}/")
+    return 0
+
+
+def cmd_check(args) -> int:
+    from neurosim.engine import Engine
+
+    spec = load(args)
+    eng = Engine(spec)
+    try:
+        print(f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
+              f"{len(spec.devices)} devices, dt = {spec.dt}, seed = {spec.seed}")
+        if eng.devices:
+            print("devices:")
+            for name, dev in eng.devices.items():
+                print(f"  {name}: {dev.type_name}")
+        print("groups (in execution order):")
+        for name in eng.order:
+            g = eng.groups[name]
+            outs = ", ".join(f"{o} {g.shapes[o]}" for o in g.outputs)
+            every = f" every {g.p.every} (phase {g.p.phase})" if g.p.every != 1 else ""
+            print(f"  {name}: {g.type_name}{every} -> {outs}")
+        print("links:")
+        for ls, link in zip(spec.links, eng.links):
+            extra = []
+            if ls.params.learn:
+                extra.append("learnable")
+            if ls.params.delay:
+                extra.append(f"delay {ls.params.delay}")
+            w = f" W{tuple(link.W.shape)}" if link.W is not None else ""
+            print(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
+                  + (f" ({', '.join(extra)})" if extra else ""))
+        print("order: " + " -> ".join(eng.order))
+    finally:
+        eng.close()
+    return 0
+
+
+def cmd_graph(args) -> int:
+    from neurosim.graph import draw
+
+    spec = load(args)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".svg", ".png", ".dot"):
+        raise NetworkError("the output must end in .svg, .png or .dot", CLI, key="-o")
+    draw(spec, out)
+    print(f"wrote {out}")
+    return 0
+
+
+def cmd_groups(args) -> int:
+    from neurosim.docs import describe_types
+
+    print(describe_types(args.type))
+    return 0
+
+
+def cmd_schema(args) -> int:
+    from neurosim.schema import network_schema
+
+    text = json.dumps(network_schema(), indent=2)
+    if args.output:
+        Path(args.output).write_text(text)
+        print(f"wrote {args.output}")
+    else:
+        print(text)
+    return 0
+
+
+def cmd_basin(args) -> int:
+    from neurosim.analysis.basin import basin_command
+
+    return basin_command(args)
+
+
+def cmd_experiment(args) -> int:
+    from neurosim.experiment import teachers_command
+
+    return teachers_command(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="neurosim", description="Modular neural networks as YAML, stepped by a general engine.")
+    ap.add_argument("--version", action="version", version=f"neurosim {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("run", help="run a network into a run directory")
+    _add_network_args(p)
+    p.add_argument("--steps", type=int, help="ticks to run (with phases: a cap on the total)")
+    p.add_argument("--laps", type=float, help="laps of the first (training) phase")
+    p.add_argument("--seed", type=int, help="override the network's seed")
+    p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    p.add_argument("--load", help="start from a weights.npz")
+    p.add_argument("--realtime", action="store_true", help="pace ticks to wall-clock dt and count overruns")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("check", help="validate a network and print its groups, links and order")
+    _add_network_args(p)
+    p.set_defaults(func=cmd_check)
+
+    p = sub.add_parser("graph", help="draw the network (svg, png or dot)")
+    _add_network_args(p)
+    p.add_argument("-o", "--output", required=True, help="net.svg, net.png or net.dot")
+    p.set_defaults(func=cmd_graph)
+
+    p = sub.add_parser("groups", help="list the registered group types with their parameters")
+    p.add_argument("type", nargs="?", help="one type, in detail")
+    p.set_defaults(func=cmd_groups)
+
+    p = sub.add_parser("schema", help="print a JSON Schema of network files")
+    p.add_argument("-o", "--output", help="write to this file")
+    p.set_defaults(func=cmd_schema)
+
+    p = sub.add_parser("basin", help="attractors and basins of a learned network")
+    p.add_argument("target", help="a run directory, or a network file with --load")
+    p.add_argument("--load", help="weights.npz (with a network file)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)
+    p.add_argument("--grid", type=int, default=None, help="starts per side of the grid")
+    p.add_argument("--headings", type=int, default=None, help="headings per grid point")
+    p.add_argument("--steps", type=int, default=None, help="ticks each start is run")
+    p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
+    p.set_defaults(func=cmd_basin)
+
+    p = sub.add_parser("experiment", help="experiments over seeds (teachers: the paper's Fig. 4)")
+    esub = p.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
+    e = esub.add_parser("teachers", help="train with each teaching strategy, test, and analyse basins")
+    e.add_argument("file", help="network file")
+    e.add_argument("--world", help="replace the world file")
+    e.add_argument("--seeds", type=int, default=10)
+    e.add_argument("--laps", type=float, default=None, help="training laps")
+    e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
+    e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    e.add_argument("--out", required=True, help="output directory")
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=cmd_experiment)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except NetworkError as exc:
+        print(str(exc), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,61 @@
+"""Text for ``neurosim groups``: every registered type with its parameters, ports and outputs."""
+from __future__ import annotations
+
+import inspect
+
+from neurosim import registry
+from neurosim.errors import Loc, NetworkError
+from neurosim.params import describe
+from neurosim.yamlio import closest
+
+
+def _first_paragraph(cls) -> str:
+    doc = inspect.getdoc(cls) or ""
+    return doc.split("\n\n")[0].replace("\n", " ")
+
+
+def describe_type(cls, full: bool = True) -> str:
+    lines = [f"{cls.type_name}: {_first_paragraph(cls)}"]
+    if not full:
+        return lines[0]
+    doc = inspect.getdoc(cls) or ""
+    rest = doc.split("\n\n", 1)[1] if "\n\n" in doc else ""
+    if rest:
+        lines += ["", *("  " + ln for ln in rest.splitlines()), ""]
+    lines.append("  parameters:")
+    for row in describe(cls.Params):
+        default = "required" if row["required"] else f"default {row['default']!r}"
+        rng = f", {row['range']}" if row["range"] else ""
+        lines.append(f"    {row['name']} ({row['type']}, {default}{rng}): {row['doc']}")
+    if getattr(cls, "ports", None):
+        lines.append("  ports:")
+        for name, port in cls.ports.items():
+            flags = [port.role, "required" if port.required else "optional"]
+            if port.multiple:
+                flags.append("several links")
+            if port.at == "learn":
+                flags.append("read when learning")
+            lines.append(f"    {name} ({', '.join(flags)}): {port.doc}")
+    if getattr(cls, "outputs", None):
+        lines.append("  outputs: " + ", ".join(f"{o}{' (default)' if i == 0 else ''}"
+                                              for i, o in enumerate(cls.outputs)))
+    return "\n".join(lines)
+
+
+def describe_types(name: str | None = None) -> str:
+    registry.load_builtins()
+    if name:
+        for table in (registry.GROUP_TYPES, registry.LINK_KINDS, registry.DEVICE_TYPES):
+            if name in table:
+                return describe_type(table[name])
+        known = [*registry.GROUP_TYPES, *registry.LINK_KINDS, *registry.DEVICE_TYPES]
+        raise NetworkError(f"no group type, link kind or device named {name!r}{closest(name, known)}",
+                           Loc("command line"))
+    out = ["group types:"]
+    out += [describe_type(registry.GROUP_TYPES[n]) + "\n" for n in sorted(registry.GROUP_TYPES)
+            if not registry.GROUP_TYPES[n].__module__.startswith("neurosim.testing")]
+    out.append("link kinds:")
+    out += [describe_type(registry.LINK_KINDS[n]) + "\n" for n in sorted(registry.LINK_KINDS)]
+    out.append("devices:")
+    out += [describe_type(registry.DEVICE_TYPES[n]) + "\n" for n in sorted(registry.DEVICE_TYPES)]
+    return "\n".join(out)

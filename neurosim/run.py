@@ -1,0 +1,244 @@
+"""Running a network into a run directory: phases, progress, recording, metrics, weights.
+
+A run directory holds the resolved network file with its hash (``network.yaml``),
+``metrics.json``, ``record.npz`` (the ``record:`` outputs each tick, with tick times),
+``weights.npz`` (:meth:`Engine.state_dict`) and, where a device has a route, ``trajectory.png``.
+Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered is saved.
+"""
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from neurosim.engine import Engine, save_npz_atomic
+from neurosim.network import NetworkSpec, PhaseParams
+
+
+def default_run_dir(spec: NetworkSpec) -> Path:
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    base = Path("runs") / f"{spec.name}-{stamp}"
+    path, i = base, 1
+    while path.exists():
+        i += 1
+        path = Path(f"{base}-{i}")
+    return path
+
+
+@dataclass
+class PhaseLog:
+    """What one phase of a run did: its ticks, the poses and which ticks were in it."""
+
+    name: str
+    learning: bool
+    evaluate: bool
+    start: int
+    ticks: int = 0
+    laps: float = 0.0
+    poses: list = field(default_factory=list)
+
+
+class Run:
+    """One run of a network: the engine, the phases, and everything gathered on the way.
+
+    Parameters
+    ----------
+    spec : NetworkSpec
+    out : path-like, optional
+        Run directory (default ``runs/<name>-<time>``).
+    steps : int, optional
+        With no phases: ticks to run; with phases: a cap on the total.
+    laps : float, optional
+        Laps of the first phase (the training laps).
+    load : path-like, optional
+        A ``weights.npz`` to start from.
+    """
+
+    def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
+                 load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None):
+        self.spec = spec
+        self.out = Path(out) if out else default_run_dir(spec)
+        self.quiet = quiet
+        self.realtime = realtime
+        self.engine = Engine(spec, seed=seed)
+        if load:
+            self.engine.load(load)
+        run = spec.run
+        self.phases = [ph.model_copy() for ph in run.phases] or [PhaseParams(name="run", steps=run.steps)]
+        if laps is not None:
+            self.phases[0].laps = laps
+            self.phases[0].steps = None
+        if steps is not None and not run.phases:
+            self.phases[0].steps = steps
+        self.max_total = steps if (steps is not None and run.phases) else None
+        dev_name = run.device or next(iter(self.engine.devices), None)
+        self.device = self.engine.devices.get(dev_name) if dev_name else None
+        self.route = self.device.route() if self.device is not None else None
+        self.logs: list[PhaseLog] = []
+        self.record = {f"{g}.{o}": [] for g, o, _ in spec.record}
+        self.report_vals = {name: [] for name in run.report}
+        self.centres_ref = run.centres
+        self.centre_hits: list = []
+        self.overruns = 0
+        self.wall = 0.0
+        self.status = "not started"
+
+    # -- the loop -------------------------------------------------------------------------------
+    def _has_pose(self) -> bool:
+        if self.device is None:
+            return False
+        try:
+            self.device.pose()
+            return True
+        except NotImplementedError:
+            return False
+
+    def _laps(self) -> float:
+        if self.device is None or not hasattr(self.device, "laps"):
+            return 0.0
+        return float(np.asarray(self.device.laps())[0])
+
+    def _report_now(self) -> dict:
+        out = {}
+        for name, rep in self.spec.run.report.items():
+            v = self.engine.output(rep.output)
+            out[name] = float(np.asarray(v).reshape(v.shape[0], -1)[0, 0])
+        return out
+
+    def execute(self) -> "Run":
+        """Run every phase; always save what was gathered, then re-raise an error or Ctrl-C."""
+        self.out.mkdir(parents=True, exist_ok=True)
+        (self.out / "network.yaml").write_text(
+            f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+        eng = self.engine
+        has_pose = self._has_pose()
+        total_budget = sum((ph.steps or 0) for ph in self.phases)
+        bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
+                   desc=self.spec.name, mininterval=0.5)
+        t0 = time.perf_counter()
+        self.status = "running"
+        try:
+            for ph in self.phases:
+                for gname, changes in ph.set.items():
+                    for k, v in changes.items():
+                        setattr(eng.groups[gname].p, k, v)
+                eng.learning = ph.learning
+                log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
+                self.logs.append(log)
+                lap0 = self._laps()
+                while True:
+                    if ph.steps is not None and log.ticks >= ph.steps:
+                        break
+                    if ph.laps is not None and self._laps() - lap0 >= ph.laps:
+                        break
+                    if ph.max_steps is not None and log.ticks >= ph.max_steps:
+                        break
+                    if ph.steps is None and ph.laps is None and ph.max_steps is None:
+                        break
+                    if self.max_total is not None and eng.t >= self.max_total:
+                        break
+                    tick_start = time.perf_counter()
+                    eng.step()
+                    log.ticks += 1
+                    if has_pose:
+                        log.poses.append(np.array(self.device.pose()[0], copy=True))
+                    for key, buf in self.record.items():
+                        buf.append(np.array(eng.output(key), copy=True))
+                    if self.report_vals:
+                        now = self._report_now()
+                        for name, v in now.items():
+                            self.report_vals[name].append((ph.name, v))
+                    if self.centres_ref and has_pose:
+                        self.centre_hits.append(int(np.argmax(eng.output(self.centres_ref)[0]))
+                                                if np.any(eng.output(self.centres_ref)[0]) else -1)
+                    if self.realtime:
+                        lag = eng.dt - (time.perf_counter() - tick_start)
+                        if lag > 0:
+                            time.sleep(lag)
+                        else:
+                            self.overruns += 1
+                    bar.update(1)
+                    if eng.t % 50 == 0 and not self.quiet:
+                        bar.set_postfix(self._postfix(ph, lap0), refresh=False)
+                log.laps = self._laps() - lap0
+            self.status = "finished"
+        except KeyboardInterrupt:
+            self.status = "interrupted"
+            raise
+        except BaseException:
+            self.status = "failed"
+            raise
+        finally:
+            self.wall = time.perf_counter() - t0
+            bar.close()
+            self.save()
+        return self
+
+    def _postfix(self, ph, lap0) -> dict:
+        el = time.perf_counter()
+        d = {"phase": ph.name}
+        if self.route is not None:
+            d["lap"] = f"{self._laps() - lap0:.2f}"
+        for name, vals in self.report_vals.items():
+            if vals:
+                d[name] = f"{vals[-1][1]:.3g}"
+        return d
+
+    # -- saving ---------------------------------------------------------------------------------
+    def metrics(self) -> dict:
+        ticks = self.engine.t
+        m = {"status": self.status, "network": self.spec.name, "hash": self.spec.digest(),
+             "seed": self.engine.seed, "ticks": ticks, "wall_s": round(self.wall, 3),
+             "ticks_per_s": round(ticks / self.wall, 1) if self.wall > 0 else None,
+             "realtime_factor": round(ticks * self.engine.dt / self.wall, 3) if self.wall > 0 else None,
+             "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": round(lg.laps, 3), "learning": lg.learning,
+                         "evaluate": lg.evaluate} for lg in self.logs]}
+        if self.realtime:
+            m["overruns"] = self.overruns
+        for name, rep in self.spec.run.report.items():
+            vals = [v for ph, v in self.report_vals[name] if rep.phases is None or ph in rep.phases]
+            if vals:
+                fn = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}[rep.reduce]
+                m[name] = float(fn(np.asarray(vals)))
+        if self.route is not None:
+            from neurosim.analysis.metrics import trajectory_metrics
+            m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
+            m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
+            test = [p for lg in self.logs if lg.evaluate for p in lg.poses]
+            if len(test) >= 2:
+                m.update(trajectory_metrics(np.asarray(test)[:, :2], self.route, self.engine.dt))
+        if self.device is not None:
+            m.update(self.device_metrics(m))
+        return m
+
+    def device_metrics(self, m: dict) -> dict:
+        extra = {}
+        summary = self.device.summary()
+        width = summary.get("robot_width")
+        if width and "max_deviation" in m:
+            extra["max_deviation_widths"] = round(m["max_deviation"] / width, 3)
+        return extra
+
+    def save(self) -> None:
+        """Write weights, record, metrics and figures (each atomically, each even if another fails)."""
+        self.engine.save(self.out / "weights.npz")
+        rec = {k: np.stack(v) for k, v in self.record.items() if v}
+        rec["t"] = np.arange(1, self.engine.t + 1) * self.engine.dt
+        if self.logs and any(lg.poses for lg in self.logs):
+            rec["pose"] = np.asarray([p for lg in self.logs for p in lg.poses])
+        save_npz_atomic(self.out / "record.npz", rec)
+        metrics = self.metrics()
+        tmp = self.out / "metrics.json.tmp"
+        tmp.write_text(json.dumps(metrics, indent=2))
+        tmp.replace(self.out / "metrics.json")
+        self.metrics_cache = metrics
+        if self.route is not None and any(lg.poses for lg in self.logs):
+            try:
+                from neurosim.analysis.plots import trajectory_figure
+                trajectory_figure(self, self.out / "trajectory.png")
+            except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
+                print(f"warning: trajectory.png not written: {exc}")
