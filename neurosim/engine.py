@@ -23,20 +23,23 @@ from neurosim.network import NetworkSpec
 
 
 class _Delay:
-    """Ring buffer giving a source's output ``k`` ticks late (zeros before the first tick)."""
+    """Ring buffer giving a source's output ``k`` ticks late (zeros before the first tick).
 
-    __slots__ = ("src", "output", "buf")
+    ``view[output]`` always holds the value to deliver this tick, so a delayed link reads it
+    exactly as an undelayed link reads its source's ``out`` dict.
+    """
+
+    __slots__ = ("src", "output", "buf", "view")
 
     def __init__(self, src, output: str, k: int, batch: int):
         self.src, self.output = src, output
         shape = (batch, *src.shapes[output])
         self.buf = deque((np.zeros(shape) for _ in range(k)), maxlen=k)
-
-    def read(self):
-        return self.buf[0]
+        self.view = {output: self.buf[0]}
 
     def push(self):
         self.buf.append(np.array(self.src.out[self.output], copy=True))
+        self.view[self.output] = self.buf[0]
 
 
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
@@ -179,41 +182,37 @@ class Engine:
         self._compile()
 
     def _compile(self) -> None:
-        """Prepare the per-tick plan: for each group its readers, period, and learning feeds."""
+        """Prepare the per-tick plan: for each group, its period and what feeds each of its ports.
+
+        A feed is ``(port, forward, source_dict, key)``: the link's ``forward`` applied to
+        ``source_dict[key]`` (the source group's ``out``, or a delay buffer's view).
+        """
         delays: dict[tuple[str, str, int], _Delay] = {}
         self._delays = []
-
-        def reader(ls, link):
-            src = self.groups[ls.src]
-            if ls.params.delay == 0:
-                out, key = src.out, ls.output
-                return lambda: out[key]
-            k = (ls.src, ls.output, ls.params.delay)
-            if k not in delays:
-                delays[k] = _Delay(src, ls.output, ls.params.delay, self.batch)
-                self._delays.append(delays[k])
-            return delays[k].read
-
         feeds = {name: {"update": [], "learn": []} for name in self.groups}
         for ls, link in zip(self.spec.links, self.links):
-            g = self.groups[ls.dst]
-            at = g.ports[ls.port].at
-            feeds[ls.dst][at].append((ls.port, link, reader(ls, link)))
+            src = self.groups[ls.src]
+            source = src.out
+            if ls.params.delay:
+                k = (ls.src, ls.output, ls.params.delay)
+                if k not in delays:
+                    delays[k] = _Delay(src, ls.output, ls.params.delay, self.batch)
+                    self._delays.append(delays[k])
+                source = delays[k].view
+            at = self.groups[ls.dst].ports[ls.port].at
+            feeds[ls.dst][at].append((ls.port, link.forward, source, ls.output))
 
-        def group_feeds(items):
-            by_port: dict[str, list] = {}
-            for port, link, read in items:
-                by_port.setdefault(port, []).append((link.forward, read))
-            return [(port, tuple(fs)) for port, fs in by_port.items()]
+        def plan(items):
+            ports = [port for port, *_ in items]
+            return tuple(items), len(set(ports)) != len(ports)
 
         self._plan = []
         self._learners = []
         for name in self.order:
             g = self.groups[name]
-            g.out_sources = None
-            self._plan.append((g, g.p.every, g.p.phase, group_feeds(feeds[name]["update"])))
+            self._plan.append((g, g.p.every, g.p.phase, *plan(feeds[name]["update"])))
             if g.learn is not None:
-                self._learners.append((g, g.p.every, g.p.phase, group_feeds(feeds[name]["learn"])))
+                self._learners.append((g, g.p.every, g.p.phase, *plan(feeds[name]["learn"])))
         self._actuators = [g for g in self.groups.values() if g.actuator]
         for g in self.groups.values():
             g._x = {}
@@ -232,40 +231,37 @@ class Engine:
             g._engine_learning = self._learning
 
     @staticmethod
-    def _gather(feeds) -> dict:
+    def _gather_sum(feeds) -> dict:
+        """Inputs of a group with a port fed by several links: their contributions are summed."""
         x = {}
-        for port, fs in feeds:
-            if len(fs) == 1:
-                fwd, read = fs[0]
-                x[port] = fwd(read())
-            else:
-                total = None
-                for fwd, read in fs:
-                    v = fwd(read())
-                    total = v if total is None else total + v
-                x[port] = total
+        for port, fwd, src, key in feeds:
+            v = fwd(src[key])
+            x[port] = v if port not in x else x[port] + v
         return x
 
     def step(self) -> None:
         """Advance the network and its devices by one tick."""
         t = self.t
-        gather = self._gather
+        gather_sum = self._gather_sum
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds in self._plan:
+        for g, every, phase, feeds, summed in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            x = gather(feeds)
+            if summed:
+                x = gather_sum(feeds)
+            else:
+                x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
             g._x = x
             g.update(x)
         if self._learning:
-            for g, every, phase, feeds in self._learners:
+            for g, every, phase, feeds, summed in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
                 x = g._x
                 if feeds:
-                    x = dict(x)
-                    x.update(gather(feeds))
+                    x = {**x, **(gather_sum(feeds) if summed else
+                                 {port: fwd(src[key]) for port, fwd, src, key in feeds})}
                 g.learn(x)
         for g in self._actuators:
             g.send()
