@@ -1,0 +1,51 @@
+"""Circular population codes of angles, shared by every group that codes a heading or an azimuth.
+
+An angle (degrees, counter-clockwise, 0 = +x) is coded on ``n`` neurons; neuron k prefers
+``k * 360 / n`` degrees and fires ``exp(-d^2 / (2 sigma^2))``, d the wrapped difference between
+the angle and its preferred angle. A code is read back by its population vector.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+#: Default width (degrees) of the action population code, shared by the teacher and the motor group
+#: so that the trainer's code and the re-coded prediction have the same shape.
+ACTION_SIGMA = 15.0
+
+
+def preferred(n: int) -> np.ndarray:
+    """Preferred angles ``(n,)`` in degrees: ``k * 360 / n``."""
+    return np.arange(n) * (360.0 / n)
+
+
+def wrap180(d) -> np.ndarray:
+    """Wrap an angle difference (degrees) into (-180, 180]."""
+    return 180.0 - np.mod(180.0 - np.asarray(d, dtype=float), 360.0)
+
+
+def angle_diff(a, b) -> np.ndarray:
+    """Signed angle from ``a`` to ``b`` in degrees, in (-180, 180]: ``angle_diff(350, 10) == 20``."""
+    return wrap180(np.asarray(b, dtype=float) - np.asarray(a, dtype=float))
+
+
+def encode(theta, n: int, sigma: float) -> np.ndarray:
+    """Population code ``(..., n)`` of angles ``theta`` ``(...)``: a circular Gaussian of width ``sigma``."""
+    d = wrap180(np.asarray(theta, dtype=float)[..., None] - preferred(n))
+    return np.exp(-0.5 * (d / sigma) ** 2)
+
+
+def decode(code) -> tuple[np.ndarray, np.ndarray]:
+    """Population vector of codes ``(..., n)``: angle in [0, 360) and length ``|sum_k a_k e^{i phi_k}|``.
+
+    An all-zero code gives length 0 (and angle 0): test the length before trusting the angle.
+    """
+    code = np.asarray(code, dtype=float)
+    phi = np.radians(preferred(code.shape[-1]))
+    c, s = code @ np.cos(phi), code @ np.sin(phi)
+    angle = np.mod(np.degrees(np.arctan2(s, c)), 360.0)
+    return np.where(angle >= 360.0, 0.0, angle), np.hypot(c, s)
+
+
+def is_zero(code) -> np.ndarray:
+    """Whether each code ``(..., n)`` carries nothing (all activities <= 0)."""
+    return ~np.any(np.asarray(code) > 0.0, axis=-1)

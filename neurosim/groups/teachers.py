@@ -1,0 +1,129 @@
+"""Simulated trainers (paper Sec. IV): prescriptive, proscriptive and a model of the human trainer."""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from neurosim.errors import ShapeError
+from neurosim.group import Group, GroupParams
+from neurosim.groups.angles import ACTION_SIGMA, encode
+from neurosim.params import Field
+from neurosim.registry import group_type
+from neurosim.route import Route
+
+
+@group_type("teacher")
+class Teacher(Group):
+    """A simulated trainer guiding the robot along the device's route (paper Sec. IV, Fig. 4).
+
+    Guiding heading: pure pursuit of the route point ``lookahead`` ahead (in arc length) of the
+    robot's projection on the route, so a displaced robot is brought back. ``action`` is that
+    heading on N_Ac neurons (circular Gaussian of width ``sigma``), ``heading`` the heading in
+    degrees, ``active`` 1 while the trainer holds control. ``strategy`` (read every tick):
+
+    * ``prescriptive`` - a perfect guide that never looks at the robot: always active.
+    * ``proscriptive`` - corrects only when the robot is too far: takes control when the distance
+      to the route exceeds ``threshold`` and keeps it until the distance is below ``release``.
+    * ``human_model`` - a model (not a measurement) of the paper's human with a joystick, who
+      alternates precise demonstration and observing-correcting: demonstration phases
+      (prescriptive) of ``demo_ticks`` alternate with observation phases of ``observe_ticks``.
+      While observing, the human reacts ``reaction_ticks`` (+ a uniform 0..``reaction_jitter``
+      drawn from the group's rng) after the robot got farther than ``threshold`` on straight parts,
+      or ``bend_threshold`` near bends (the route turns by more than ``bend_angle`` degrees within
+      ``bend_window`` of arc length); he then guides for at least ``min_correction_ticks`` and
+      until the robot is within ``release``.
+    * ``none`` - never active.
+
+    The outputs depend only on the device's ground truth (``pose()``, ``route()``) and this
+    group's own state.
+    """
+
+    class Params(GroupParams):
+        strategy: Literal["prescriptive", "proscriptive", "human_model", "none"] = Field(
+            "proscriptive", description="teaching strategy (read every tick)")
+        size: int = Field(36, ge=1, description="N_Ac: action neurons covering 360 degrees")
+        sigma: float = Field(ACTION_SIGMA, gt=0, description="width of the action code (degrees)")
+        lookahead: float = Field(40.0, gt=0, description="pure pursuit: arc length ahead of the projection")
+        threshold: float = Field(20.0, gt=0, description="distance beyond which the trainer corrects")
+        release: float | None = Field(None, ge=0, description="distance below which he lets go (default threshold/4)")
+        demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each demonstration phase")
+        observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
+        reaction_ticks: int = Field(5, ge=0, description="human_model: reaction delay (ticks)")
+        reaction_jitter: int = Field(3, ge=0, description="human_model: extra random delay, 0..jitter ticks")
+        bend_threshold: float = Field(10.0, gt=0, description="human_model: distance threshold near bends")
+        bend_angle: float = Field(30.0, ge=0, description="human_model: a bend turns more than this (degrees)")
+        bend_window: float = Field(40.0, gt=0, description="human_model: arc length either side to look for a bend")
+        min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
+
+    ports = {}
+    outputs = ("action", "active", "heading")
+
+    def output_shapes(self, inputs):
+        if self.device is None:
+            raise ShapeError("a teacher needs the device whose route it teaches: give it `device: <name>`")
+        return {"action": (self.p.size,), "active": (1,), "heading": (1,)}
+
+    def reset(self, batch):
+        super().reset(batch)
+        route = self.device.route()
+        if route is None:
+            raise ShapeError(f"device {self.p.device!r} has no route for the teacher to follow")
+        self._route = route if isinstance(route, Route) else Route(*route)
+        self._restart(self.p.strategy)
+
+    def _restart(self, strategy):
+        b = self.batch
+        self._strategy, self._t = strategy, 0
+        self._hold = np.zeros(b, dtype=bool)        # holding control (proscriptive, human corrections)
+        self._far = np.zeros(b, dtype=int)          # consecutive ticks too far (human)
+        self._since = np.zeros(b, dtype=int)        # ticks since the correction started (human)
+        self._delay = self._draw_delay(b)
+
+    def _draw_delay(self, n):
+        return self.p.reaction_ticks + self.rng.integers(0, self.p.reaction_jitter + 1, size=n)
+
+    def _release(self):
+        return self.p.threshold / 4.0 if self.p.release is None else self.p.release
+
+    def _pursuit(self, xy, s):
+        d = self._route.point_at(s + self.p.lookahead) - xy
+        tan = self._route.tangent_at(s)
+        d = np.where((np.hypot(d[:, 0], d[:, 1]) < 1e-9)[:, None], tan, d)  # at an open route's end
+        return np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 360.0)
+
+    def _human(self, dist, s):
+        p = self.p
+        t, self._t = self._t, self._t + 1
+        if t % max(p.demo_ticks + p.observe_ticks, 1) < p.demo_ticks:
+            self._hold[:], self._far[:] = False, 0
+            return np.ones(self.batch, dtype=bool)
+        limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, p.threshold)
+        self._far = np.where((dist > limit) & ~self._hold, self._far + 1, 0)
+        start = self._far > self._delay
+        if start.any():
+            self._delay[start] = self._draw_delay(int(start.sum()))
+            self._far[start] = 0
+        self._since = np.where(start, 0, self._since + 1)
+        self._hold |= start
+        self._hold &= ~((self._since >= p.min_correction_ticks) & (dist < self._release()))
+        return self._hold.copy()
+
+    def update(self, x):
+        pose = np.asarray(self.device.pose(), dtype=float)
+        xy = pose[:, :2]
+        dist, s = self._route.project(xy)
+        if self.p.strategy != self._strategy:
+            self._restart(self.p.strategy)
+        if self._strategy == "prescriptive":
+            active = np.ones(self.batch, dtype=bool)
+        elif self._strategy == "none":
+            active = np.zeros(self.batch, dtype=bool)
+        elif self._strategy == "proscriptive":
+            self._hold = np.where(self._hold, dist >= self._release(), dist > self.p.threshold)
+            active = self._hold
+        else:
+            active = self._human(dist, s)
+        heading = self._pursuit(xy, s)
+        self.out.update(action=encode(heading, self.p.size, self.p.sigma),
+                        active=active.astype(float)[:, None], heading=heading[:, None])
