@@ -301,7 +301,11 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
         cls = registry.DEVICE_TYPES[dtype]
         opts = LocDict({k: v for k, v in d.items() if k != "type"})
         opts.loc, opts.key_locs = getattr(d, "loc", dloc), getattr(d, "key_locs", {})
-        devices[str(dname)] = (cls, validate(cls.Params, opts, f"device {dname!r} ({dtype})", dloc), dloc)
+        params = validate(cls.Params, opts, f"device {dname!r} ({dtype})", dloc)
+        if isinstance(getattr(params, "file", None), str):
+            # a device's file is relative to the network file; the resolved copy names it absolutely
+            d["file"] = str((path.parent / params.file).resolve())
+        devices[str(dname)] = (cls, params, dloc)
 
     # groups ----------------------------------------------------------------------------------
     groups: dict[str, GroupSpec] = {}

@@ -1,0 +1,232 @@
+"""Attractors and basins of a learned network (paper Fig. 4, right; ``neurosim basin``).
+
+The learned network is started, learning off and with the evaluation phase's settings (the
+teacher silent), from a grid of positions and headings, all at once on the batch axis. After
+``steps`` ticks, the last ``window`` ticks of each trajectory are compared:
+
+* a start whose robot spends most of the window outside the arena has **left** it;
+* the others are grouped into attractors: two windows belong to the same attractor when their
+  mean nearest-point distance is below ``merge_tol``; an attractor is a **fixed point** when its
+  extent is small, otherwise a **cycle**;
+* the attractor that covers the route (its e_p below ``route_tol``) is the **route's attractor**;
+  any other is parasitic.
+
+The basin fraction is the share of starts that settle on the route's attractor.
+"""
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from neurosim.analysis.metrics import e_p, e_t, point_segment_distance
+from neurosim.engine import Engine
+from neurosim.errors import Loc, NetworkError
+from neurosim.network import NetworkSpec, load_network
+
+
+def bounds(summary: dict, route) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper corners of the arena (or of the route's surroundings, outdoors)."""
+    size = summary.get("size")
+    if size is not None and not summary.get("outdoor", False):
+        return np.zeros(2), np.asarray(size[:2], float)
+    lo, hi = route.points.min(axis=0), route.points.max(axis=0)
+    pad = 0.5 * (hi - lo)
+    return lo - pad, hi + pad
+
+
+def start_grid(lo, hi, grid: int, headings: int, margin: float = 0.05) -> np.ndarray:
+    """Poses (grid * grid * headings, 3) on a regular grid inside the arena, headings evenly spread."""
+    span = hi - lo
+    xs = np.linspace(lo[0] + margin * span[0], hi[0] - margin * span[0], grid)
+    ys = np.linspace(lo[1] + margin * span[1], hi[1] - margin * span[1], grid)
+    hs = np.arange(headings) * 360.0 / headings
+    X, Y, H = np.meshgrid(xs, ys, hs, indexing="ij")
+    return np.stack([X.ravel(), Y.ravel(), H.ravel()], axis=1)
+
+
+def window_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Symmetric mean nearest-point distance between two point sets (N, 2) and (M, 2)."""
+    d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+    return 0.5 * (d.min(axis=1).mean() + d.min(axis=0).mean())
+
+
+def classify(windows: np.ndarray, left: np.ndarray, route, merge_tol: float, route_tol: float,
+             fixed_extent: float, dt: float = 1.0):
+    """Label each start (index of its attractor, or -1 for 'left') and describe the attractors."""
+    labels = np.full(len(windows), -1)
+    reps: list[np.ndarray] = []
+    for i in np.flatnonzero(~left):
+        w = windows[i]
+        for j, rep in enumerate(reps):
+            if window_distance(w, rep) < merge_tol:
+                labels[i] = j
+                break
+        else:
+            reps.append(w)
+            labels[i] = len(reps) - 1
+    attractors = []
+    for j, rep in enumerate(reps):
+        members = np.flatnonzero(labels == j)
+        mean_et, _ = e_t(rep, route, dt)
+        ep = e_p(rep, route, step=max(route.length / 400.0, 1e-6))
+        centre = rep.mean(axis=0)
+        extent = float(np.sqrt(((rep - centre) ** 2).sum(-1)).max())
+        kind = "fixed_point" if extent < fixed_extent else "cycle"
+        attractors.append({"kind": kind, "route": bool(ep < route_tol and kind == "cycle"),
+                           "starts": int(len(members)), "e_t": round(mean_et, 3), "e_p": round(ep, 3),
+                           "centre": [round(float(c), 3) for c in centre], "extent": round(extent, 3),
+                           "window": rep})
+    # the route's attractor is the best-covering one among those that qualify
+    route_ids = [j for j, a in enumerate(attractors) if a["route"]]
+    if len(route_ids) > 1:
+        best = min(route_ids, key=lambda j: attractors[j]["e_p"])
+        for j in route_ids:
+            attractors[j]["route"] = j == best
+    return labels, attractors
+
+
+def evaluation_settings(spec: NetworkSpec) -> dict:
+    """Group parameters of the last evaluation phase (else the last phase): how the robot acts alone."""
+    phases = [ph for ph in spec.run.phases if ph.evaluate] or spec.run.phases
+    return phases[-1].set if phases else {}
+
+
+def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4, steps: int = 2000,
+                   window: int | None = None, merge_tol: float | None = None,
+                   route_tol: float | None = None, device: str | None = None) -> dict:
+    """Run the learned network from a grid of starts and classify where each settles.
+
+    Returns a dict ready for ``basin.json`` (plus arrays under ``"_arrays"`` for figures).
+    """
+    eng = Engine(spec, batch=1, learning=False)
+    eng.load(weights)
+    for gname, changes in evaluation_settings(spec).items():
+        for k, v in changes.items():
+            setattr(eng.groups[gname].p, k, v)
+    dev_name = device or spec.run.device or next(iter(eng.devices), None)
+    if dev_name is None:
+        raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
+    dev = eng.devices[dev_name]
+    route = dev.route()
+    if route is None:
+        raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
+    summary = dev.summary()
+    lo, hi = bounds(summary, route)
+    poses = start_grid(lo, hi, grid, headings)
+    diag = float(np.hypot(*(hi - lo)))
+    merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
+    route_tol = route_tol if route_tol is not None else 0.125 * diag
+    window = window or steps // 2
+    t0 = time.perf_counter()
+    eng.reset(batch=len(poses), poses=poses)
+    keep = np.empty((window, len(poses), 2))
+    for t in range(steps):
+        eng.step()
+        if t >= steps - window:
+            keep[t - (steps - window)] = dev.pose()[:, :2]
+    wall = time.perf_counter() - t0
+    windows = keep.transpose(1, 0, 2)[:, ::5]                       # (B, W/5, 2)
+    outside = np.any((windows < lo) | (windows > hi), axis=2).mean(axis=1)
+    left = outside > 0.5
+    labels, attractors = classify(windows, left, route, merge_tol, route_tol, fixed_extent=0.03 * diag,
+                                  dt=spec.dt)
+    route_ids = [j for j, a in enumerate(attractors) if a["route"]]
+    on_route = np.isin(labels, route_ids)
+    result = {
+        "starts": int(len(poses)), "grid": grid, "headings": headings, "steps": steps, "window": window,
+        "counts": {"route": int(on_route.sum()), "other": int(((labels >= 0) & ~on_route).sum()),
+                   "left": int(left.sum())},
+        "basin_fraction": round(float(on_route.mean()), 4),
+        "n_attractors": len(attractors),
+        "n_parasitic": sum(1 for a in attractors if not a["route"]),
+        "attractors": [{k: v for k, v in a.items() if k != "window"} for a in attractors],
+        "route_attractor": next(({k: v for k, v in a.items() if k != "window"}
+                                 for a in attractors if a["route"]), None),
+        "tolerances": {"merge": merge_tol, "route": route_tol},
+        "wall_s": round(wall, 3),
+        "_world": (summary, route),
+        "_arrays": {"poses": poses, "labels": labels, "on_route": on_route, "left": left,
+                    "windows": [a["window"] for a in attractors], "route_flags": [a["route"] for a in attractors]},
+    }
+    eng.close()
+    return result
+
+
+def basin_figure(result: dict, summary: dict, route, path: Path, ax=None) -> None:
+    """Starts coloured by where they settle, attractors drawn over them (like Fig. 4, right)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from neurosim.analysis.plots import draw_world
+
+    arr = result["_arrays"]
+    own = ax is None
+    if own:
+        fig, ax = plt.subplots(figsize=(6.5, 6.5))
+    poses = arr["poses"]
+    n_h = result["headings"]
+    xy = poses[::n_h, :2]
+    frac = arr["on_route"].reshape(-1, n_h).mean(axis=1)
+    gone = arr["left"].reshape(-1, n_h).mean(axis=1)
+    colours = np.stack([0.85 - 0.6 * frac, 0.85 - 0.25 * frac + 0.0 * gone, 0.85 - 0.6 * frac], axis=1)
+    colours[gone > 0.5] = (0.55, 0.55, 0.55)
+    ax.scatter(xy[:, 0], xy[:, 1], c=np.clip(colours, 0, 1), s=60, marker="s", edgecolors="none")
+    draw_world(ax, summary, route)
+    for w, is_route in zip(arr["windows"], arr["route_flags"]):
+        ax.plot(w[:, 0], w[:, 1], color="#0a6" if is_route else "#d0201a", lw=2.0)
+    ax.set_aspect("equal")
+    ax.set_title(f"basin: {100 * result['basin_fraction']:.0f}% of starts reach the route attractor; "
+                 f"{result['n_parasitic']} parasitic", fontsize=8)
+    if own:
+        fig.tight_layout()
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+
+
+def write_basin(result: dict, out: Path, summary: dict, route) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    data = {k: v for k, v in result.items() if not k.startswith("_")}
+    (out / "basin.json").write_text(json.dumps(data, indent=2))
+    basin_figure(result, summary, route, out / "basin.png")
+
+
+def basin_command(args) -> int:
+    target = Path(args.target)
+    if target.is_dir():
+        net, weights = target / "network.yaml", Path(args.load) if args.load else target / "weights.npz"
+        for f in (net, weights):
+            if not f.exists():
+                raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
+        out = Path(args.out) if args.out else target
+    else:
+        if not args.load:
+            raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")
+        net, weights = target, Path(args.load)
+        out = Path(args.out) if args.out else weights.parent
+    sets = list(args.sets)
+    if args.world:
+        sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
+    spec = load_network(net, sets)
+    steps = args.steps or 2000
+    result = basin_analysis(spec, weights, grid=args.grid or 10, headings=args.headings or 4, steps=steps)
+    write_basin(result, out, *result["_world"])
+    c = result["counts"]
+    print(f"{result['starts']} starts x {steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
+          f"attractor, {c['other']} another ({result['n_parasitic']} parasitic attractors), {c['left']} leave; "
+          f"basin fraction {result['basin_fraction']:.2f}")
+    print(f"wrote {out / 'basin.json'} and {out / 'basin.png'}")
+    return 0
+
+
+def _first_device(net: Path) -> str:
+    from neurosim.yamlio import load_file
+
+    data = load_file(net)
+    devs = list((data.get("devices") or {}).keys())
+    if not devs:
+        raise NetworkError("--world needs a network with a device", Loc(str(net)))
+    return devs[0]
