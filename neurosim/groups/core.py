@@ -1,10 +1,13 @@
-"""Generic groups: constant, neurons (weighted sum through a transfer function)."""
+"""Generic groups: constant, neurons (weighted sum through a transfer function), signal, wta."""
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from pydantic import model_validator
 
+from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.params import Field
 from neurosim.registry import group_type
@@ -46,7 +49,7 @@ class Neurons(Group):
     """``out = f(input + bias)``: the weighted sum of the input links through a transfer function.
 
     f is one of linear (u), threshold (1 if u > threshold), sigmoid (1/(1+exp(-slope (u-threshold)))),
-    tanh (tanh(slope u)) and relu (max(u - threshold, 0)).
+    tanh (tanh(slope u)) and relu (max(u - threshold, 0)). With no input link, u = bias.
     """
 
     class Params(GroupParams):
@@ -71,6 +74,137 @@ class Neurons(Group):
 
     def update(self, x):
         u = x.get("input")
-        u = self.p.bias if u is None else (u + self.p.bias if self.p.bias else u)
-        self.out["out"] = np.broadcast_to(self._f(u, self.p), (self.batch, self.p.size)) if np.ndim(u) == 0 \
-            else self._f(u, self.p)
+        if u is None:
+            u = np.full((self.batch, self.p.size), self.p.bias)
+        elif self.p.bias:
+            u = u + self.p.bias
+        self.out["out"] = self._f(u, self.p)
+
+
+def _phi(t, period):
+    return (t % period) / period
+
+
+WAVEFORMS = {  # w(t, period); out = offset + amplitude * w
+    "sine": lambda t, T: np.sin(2 * np.pi * _phi(t, T)),
+    "square": lambda t, T: 1.0 if _phi(t, T) < 0.5 else -1.0,
+    "triangle": lambda t, T: 1.0 - abs(2.0 - 4.0 * _phi(t + T / 4, T)),  # in phase with the sine
+    "sawtooth": lambda t, T: _phi(t, T),
+    "ramp": lambda t, T: t / T,
+}
+
+
+@group_type("signal")
+class Signal(Group):
+    """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform``, one per tick.
+
+    For a waveform, with t the tick (``phase + n * every`` on the group's n-th update) and
+    ``phi = (t mod period) / period``, ``out = offset + amplitude * w`` where w is
+    ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
+    phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
+    ``phi`` (sawtooth, from 0 up to 1 then back to 0); ``t / period`` (ramp, never wraps).
+    The value is repeated on ``size`` neurons. A file gives row n on the n-th update: a CSV
+    (comma-separated, ``#`` comments, an optional header line) or an NPY array ``(T,)`` or
+    ``(T, *shape)``; after the last row it starts again (``loop``) or holds the last row.
+    A relative path is taken relative to ``self.base_dir`` when the engine sets it, else the
+    current directory.
+    """
+
+    class Params(GroupParams):
+        file: str | None = Field(None, description="CSV or NPY file, one row per tick")
+        loop: bool = Field(False, description="file: start again after the last row (else hold it)")
+        waveform: Literal["sine", "square", "triangle", "sawtooth", "ramp"] | None = Field(
+            None, description="a generated waveform instead of a file")
+        period: float = Field(100.0, gt=0.0, description="waveform period in ticks")
+        amplitude: float = Field(1.0, description="waveform amplitude")
+        offset: float = Field(0.0, description="added to the waveform")
+        size: int = Field(1, ge=1, description="waveform: number of neurons (all carry the value)")
+
+        @model_validator(mode="after")
+        def _one_source(self):
+            if (self.file is None) == (self.waveform is None):
+                raise ValueError("a signal needs exactly one of 'file' and 'waveform'")
+            return self
+
+    outputs = ("out",)
+    base_dir: Path | None = None
+
+    def _load(self) -> np.ndarray:
+        path = Path(self.p.file)
+        if not path.is_absolute() and self.base_dir is not None:
+            path = Path(self.base_dir) / path
+        try:
+            if path.suffix.lower() == ".npy":
+                data = np.load(path, allow_pickle=False)
+            else:
+                try:
+                    data = np.loadtxt(path, delimiter=",", ndmin=2)
+                except ValueError:  # a header line
+                    data = np.loadtxt(path, delimiter=",", ndmin=2, skiprows=1)
+        except (OSError, ValueError) as exc:
+            raise ShapeError(f"cannot read signal file {str(path)!r}: {exc}") from None
+        data = np.asarray(data, dtype=float)
+        if data.ndim == 1:
+            data = data[:, None]
+        if len(data) == 0:
+            raise ShapeError(f"signal file {str(path)!r} has no rows")
+        return data
+
+    def output_shapes(self, inputs):
+        if self.p.file is None:
+            return {"out": (self.p.size,)}
+        if getattr(self, "_data", None) is None:
+            self._data = self._load()
+        return {"out": self._data.shape[1:]}
+
+    def reset(self, batch):
+        super().reset(batch)
+        self._n = 0
+
+    def update(self, x):
+        p = self.p
+        n, self._n = self._n, self._n + 1
+        if p.file is not None:
+            data = self._data
+            row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
+            self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
+            return
+        w = WAVEFORMS[p.waveform](p.phase + n * p.every, p.period)
+        self.out["out"] = np.full((self.batch, p.size), p.offset + p.amplitude * w)
+
+
+@group_type("wta")
+class WTA(Group):
+    """Winner-take-all: ``out_i = 1`` (or ``x_i`` with ``keep_values``) for the ``k`` largest
+    inputs, 0 elsewhere; ties go to the lowest (flat) index. There is always a winner, even
+    when every input is 0."""
+
+    class Params(GroupParams):
+        k: int = Field(1, ge=1, description="number of winners")
+        keep_values: bool = Field(False, description="output the winners' values instead of 1")
+
+    ports = {"input": Port("input", multiple=True, doc="competing activities (any shape)")}
+    outputs = ("out",)
+
+    def output_shapes(self, inputs):
+        shapes = inputs["input"]
+        if any(s is None for s in shapes):
+            return None
+        if len(set(shapes)) > 1:
+            raise ShapeError(f"the input links deliver different shapes {shapes}")
+        n = int(np.prod(shapes[0]))
+        if self.p.k > n:
+            raise ShapeError(f"k = {self.p.k} winners among {n} neurons")
+        return {"out": shapes[0]}
+
+    def update(self, x):
+        u = x["input"]
+        b = u.shape[0]
+        flat = u.reshape(b, -1)
+        if self.p.k == 1:
+            idx = flat.argmax(axis=1)[:, None]
+        else:
+            idx = np.argsort(-flat, axis=1, kind="stable")[:, :self.p.k]
+        out = np.zeros_like(flat)
+        np.put_along_axis(out, idx, np.take_along_axis(flat, idx, axis=1) if self.p.keep_values else 1.0, axis=1)
+        self.out["out"] = out.reshape(u.shape)

@@ -1,7 +1,12 @@
 """The built-in link kinds (Promethe's): one_to_one, one_to_all, one_to_neighborhood, random, modulation."""
 from __future__ import annotations
 
+import math
+from typing import Literal
+
 import numpy as np
+from pydantic import model_validator
+from scipy.ndimage import correlate
 
 from neurosim.errors import ShapeError
 from neurosim.links.base import Link, LinkParams
@@ -14,7 +19,8 @@ class OneToOne(Link):
     """Neuron i of the source drives neuron i of the target, times a scalar ``weight``.
 
     ``out = weight * x``; source and port shapes must match (when the port declares one).
-    A learnable one_to_one link has one weight per neuron, starting at ``weight``.
+    A learnable one_to_one link has one weight per neuron, starting at ``weight`` (or drawn as
+    ``init`` says when ``init`` is given): ``out = W * x``.
     """
 
     class Params(LinkParams):
@@ -24,7 +30,8 @@ class OneToOne(Link):
         if port_shape is not None and tuple(port_shape) != tuple(src_shape):
             raise ShapeError(f"one_to_one needs equal shapes, source {tuple(src_shape)} vs port {tuple(port_shape)}")
         if self.spec.learn:
-            self.W = np.full(src_shape, self.p.weight)
+            self.W = (np.full(src_shape, self.p.weight) if self.spec.init is None
+                      else self.init_weights(tuple(src_shape)))
         return tuple(src_shape)
 
     def forward(self, x):
@@ -52,3 +59,135 @@ class OneToAll(Link):
         b = x.shape[0]
         y = x.reshape(b, -1) @ self.W.T
         return y.reshape(b, *self._shape)
+
+
+@link_kind("one_to_neighborhood")
+class OneToNeighborhood(Link):
+    """A kernel ``K`` slid over a 1-D or 2-D map: ``out[i] = weight * sum_k K[k] x[i + k - c]``.
+
+    ``c`` is the kernel's centre (its size must be odd on each axis), so an explicit kernel
+    ``[a, b, c]`` gives ``out[i] = a x[i-1] + b x[i] + c x[i+1]`` (a correlation). Source and
+    target have the same map shape. ``gaussian``: ``K[d] = exp(-|d|^2 / (2 sigma^2))`` (peak 1)
+    for offsets ``|d_axis| <= radius`` (default ``ceil(3 sigma)``); ``box``: ``K[d] = 1`` for
+    ``|d_axis| <= radius`` (default 1). ``wrap: true`` joins opposite edges (a ring or torus);
+    otherwise the map is padded with zeros. When learnable, the kernel is ``W`` (shared by all
+    positions); otherwise ``W`` is None and the kernel is fixed.
+    """
+
+    class Params(LinkParams):
+        kernel: Literal["gaussian", "box"] | list[float] | list[list[float]] = Field(
+            "gaussian", description="gaussian, box, or explicit weights (a list, or a list of rows for 2-D)")
+        sigma: float = Field(1.0, gt=0.0, description="gaussian: width in neurons")
+        radius: int | None = Field(None, ge=0, description="half-size of gaussian/box kernels in neurons")
+        weight: float = Field(1.0, description="gain multiplying the kernel")
+        wrap: bool = Field(False, description="wrap around at the edges")
+
+    def _kernel(self, ndim: int) -> np.ndarray:
+        p = self.p
+        if isinstance(p.kernel, list):
+            k = np.asarray(p.kernel, dtype=float)
+            if k.ndim != ndim:
+                raise ShapeError(f"a {k.ndim}-D kernel on a {ndim}-D map")
+            if any(n % 2 == 0 for n in k.shape):
+                raise ShapeError(f"the kernel needs an odd size on each axis (got {k.shape})")
+            return k * p.weight
+        if p.kernel == "box":
+            r = 1 if p.radius is None else p.radius
+            return np.full((2 * r + 1,) * ndim, p.weight)
+        r = math.ceil(3 * p.sigma) if p.radius is None else p.radius
+        d = np.arange(-r, r + 1, dtype=float)
+        g = np.exp(-d ** 2 / (2 * p.sigma ** 2))
+        return p.weight * (g if ndim == 1 else np.outer(g, g))
+
+    def build(self, src_shape, port_shape):
+        src_shape = tuple(src_shape)
+        if port_shape is not None and tuple(port_shape) != src_shape:
+            raise ShapeError(f"one_to_neighborhood needs equal map shapes, source {src_shape} "
+                             f"vs port {tuple(port_shape)}")
+        if len(src_shape) not in (1, 2):
+            raise ShapeError(f"one_to_neighborhood works on 1-D or 2-D maps, not {src_shape}")
+        self.kernel = self._kernel(len(src_shape))
+        if self.spec.learn:
+            self.W = self.kernel
+        self._mode = "wrap" if self.p.wrap else "constant"
+        return src_shape
+
+    def forward(self, x):
+        self.pre = x
+        k = self.W if self.W is not None else self.kernel
+        return correlate(x, k[None], mode=self._mode, cval=0.0)
+
+
+@link_kind("random")
+class Random(Link):
+    """Sparse fixed random connectivity: ``out = x_flat @ W.T``, ``W = init * mask``.
+
+    ``mask`` (n_target, n_source) is drawn once from the link's RNG: each connection with
+    probability ``p``, or exactly ``n`` distinct sources per target neuron; then the weights
+    are drawn as ``init`` says and zeroed outside the mask. A learning rule that changes ``W``
+    must multiply its change by ``mask`` (lms and hebb do) to keep the connectivity.
+    """
+
+    class Params(LinkParams):
+        p: float | None = Field(None, ge=0.0, le=1.0, description="probability of each connection")
+        n: int | None = Field(None, ge=0, description="number of sources per target neuron")
+
+        @model_validator(mode="after")
+        def _p_or_n(self):
+            if (self.p is None) == (self.n is None):
+                raise ValueError("a random link needs exactly one of 'p' and 'n'")
+            return self
+
+    def build(self, src_shape, port_shape):
+        port_shape = self.need_port_shape(port_shape, "random")
+        self._shape = port_shape
+        shape = (int(np.prod(port_shape)), int(np.prod(src_shape)))
+        if self.p.n is not None:
+            if self.p.n > shape[1]:
+                raise ShapeError(f"n = {self.p.n} sources per neuron, but the source has only {shape[1]}")
+            chosen = np.argsort(self.rng.random(shape), axis=1)[:, :self.p.n]
+            self.mask = np.zeros(shape, dtype=bool)
+            np.put_along_axis(self.mask, chosen, True, axis=1)
+        else:
+            self.mask = self.rng.random(shape) < self.p.p
+        self.W = self.init_weights(shape) * self.mask
+        return port_shape
+
+    def forward(self, x):
+        self.pre = x
+        b = x.shape[0]
+        return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
+
+
+@link_kind("modulation")
+class Modulation(Link):
+    """One number per sample from the whole source: its ``max``, ``mean``, ``sum``, or the
+    ``value`` of neuron ``index`` (flat index). Delivers shape ``(1,)``; no weights."""
+
+    class Params(LinkParams):
+        reduce: Literal["max", "mean", "sum", "value"] = Field("max", description="how the source becomes one number")
+        index: int = Field(0, ge=0, description="value: which source neuron (flat index)")
+
+    def build(self, src_shape, port_shape):
+        if port_shape is not None and tuple(port_shape) != (1,):
+            raise ShapeError(f"a modulation link delivers (1,), the port takes {tuple(port_shape)}")
+        if self.spec.learn:
+            raise ShapeError("a modulation link has no weights to learn")
+        n = int(np.prod(src_shape))
+        if self.p.reduce == "value" and self.p.index >= n:
+            raise ShapeError(f"index {self.p.index} is outside the source ({n} neurons)")
+        self._reduce = self.p.reduce
+        self._i = self.p.index
+        return (1,)
+
+    def forward(self, x):
+        self.pre = x
+        flat = x.reshape(x.shape[0], -1)
+        r = self._reduce
+        if r == "value":
+            return flat[:, self._i:self._i + 1].copy()
+        if r == "max":
+            return flat.max(axis=1, keepdims=True)
+        if r == "mean":
+            return flat.mean(axis=1, keepdims=True)
+        return flat.sum(axis=1, keepdims=True)
