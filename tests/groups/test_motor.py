@@ -1,0 +1,83 @@
+"""motor and heading_actuator against hand-worked values."""
+import numpy as np
+import pytest
+
+from neurosim.errors import ShapeError
+from neurosim.groups.angles import encode
+from neurosim.groups.motor import HeadingActuator, Motor
+from neurosim.testing import drive
+
+N, SIG = 36, 15.0
+
+
+def code(theta, scale=1.0):
+    return scale * encode(float(theta), N, SIG)
+
+
+def test_motor_teacher_override_prediction_and_keep_heading():
+    # t0: teacher active (90) overrides the prediction (180, half-height code)
+    # t1: teacher inactive: prediction 200 (scaled by 0.5) -> clean code of 200
+    # t2: nothing predicted, teacher inactive: keep the compass heading 45
+    pred = np.stack([code(180, .5), code(200, .5), np.zeros(N)])
+    desired = np.stack([code(90), code(90), code(90)])
+    control = np.array([[1.0], [0.0], [0.0]])
+    compass = np.array([[10.0], [20.0], [45.0]])
+    out = drive("motor", {"size": N, "sigma": SIG},
+                inputs={"input": pred, "desired": desired, "control": control, "heading": compass})
+    np.testing.assert_allclose(out["heading"][:, 0, 0], [90, 200, 45], atol=1e-9)
+    np.testing.assert_allclose(out["predicted_heading"][:, 0, 0], [180, 200, 45], atol=1e-9)
+    np.testing.assert_allclose(out["performed"][0, 0], code(90))       # the teacher's code itself
+    np.testing.assert_allclose(out["performed"][1, 0], code(200))      # re-coded at full height
+    np.testing.assert_allclose(out["performed"][2, 0], code(45))
+
+
+class StubRobot:
+    def __init__(self, heading):
+        self.heading = np.array(heading, float)
+        self.sent = []
+
+    def observe(self):
+        return {"heading": self.heading}
+
+    def act(self, commands):
+        self.sent.append(commands)
+
+
+def make(cls, device=None, **params):
+    g = cls("g", cls.Params(**params), np.random.default_rng(0), device=device)
+    g.shapes = g.output_shapes({p: [] for p in cls.ports})
+    return g
+
+
+def test_motor_batch_device_compass_and_no_teacher():
+    # two robots, no teacher links: robot 0 predicts 300, robot 1 predicts nothing and keeps its
+    # compass heading 123 read from the device
+    g = make(Motor, StubRobot([0.0, 123.0]), size=N, sigma=SIG)
+    g.reset(2)
+    g.update({"input": np.stack([code(300), np.zeros(N)])})
+    np.testing.assert_allclose(g.out["heading"][:, 0], [300, 123], atol=1e-9)
+    # batch with the teacher active for robot 1 only
+    g.update({"input": np.stack([code(300), np.zeros(N)]), "desired": np.stack([code(0), code(270)]),
+              "control": np.array([[0.0], [1.0]])})
+    np.testing.assert_allclose(g.out["heading"][:, 0], [300, 270], atol=1e-9)
+    np.testing.assert_allclose(g.out["performed"][1], code(270))
+
+
+def test_motor_without_compass_keeps_last_heading():
+    g = make(Motor, None, size=N, sigma=SIG)
+    g.reset(1)
+    g.update({"input": code(60)[None]})
+    g.update({"input": np.zeros((1, N))})        # nothing predicted, no compass: keep 60
+    assert g.out["heading"][0, 0] == pytest.approx(60)
+
+
+def test_heading_actuator_sends():
+    dev = StubRobot([0.0, 0.0])
+    g = make(HeadingActuator, dev)
+    assert HeadingActuator.actuator
+    g.reset(2)
+    g.update({"input": np.array([[30.0], [250.0]])})
+    g.send()
+    np.testing.assert_array_equal(dev.sent[-1]["heading"], [30.0, 250.0])
+    with pytest.raises(ShapeError):
+        make(HeadingActuator, None)

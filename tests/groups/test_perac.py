@@ -1,0 +1,221 @@
+"""PerAc group types against hand-worked values (docs/perac-dataflow.md)."""
+import numpy as np
+import pytest
+
+from neurosim.errors import ShapeError
+from neurosim.groups.angles import angle_diff, decode, encode
+from neurosim.groups.perac import LandmarkPercepts
+from neurosim.testing import drive
+
+
+def col(*v):
+    """A (T, 1) input from scalars."""
+    return np.array(v, dtype=float)[:, None]
+
+
+# -- angles -------------------------------------------------------------------------------------
+
+def test_angle_helpers():
+    assert angle_diff(350, 10) == 20 and angle_diff(10, 350) == -20
+    assert angle_diff(0, 180) == 180 and angle_diff(0, -180) == 180      # (-180, 180]
+    # N=4, sigma=90, theta=45: distances 45, 45, 135, 135 -> exp(-1/8), exp(-1/8), exp(-9/8), exp(-9/8)
+    e1, e9 = np.exp(-1 / 8), np.exp(-9 / 8)
+    np.testing.assert_allclose(encode(45.0, 4, 90.0), [e1, e1, e9, e9])
+    # population vector of that code: x = e1 - e9 (0 and 180 deg), y = e1 - e9 (90 and 270): 45 deg
+    angle, length = decode(encode(45.0, 4, 90.0))
+    assert angle == pytest.approx(45.0) and length == pytest.approx(np.sqrt(2) * (e1 - e9))
+    assert decode(np.zeros(4))[1] == 0.0
+
+
+# -- landmark_percepts --------------------------------------------------------------------------
+
+class StubArena:
+    def __init__(self, azimuth, visible, n_landmarks=2):
+        self.obs = {"azimuth": np.array(azimuth, float), "visible": np.array(visible, float),
+                    "heading": np.zeros(len(azimuth))}
+        self.n = n_landmarks
+
+    def observe(self):
+        return self.obs
+
+    def summary(self):
+        return {"landmarks": [[0.0, 0.0]] * self.n}
+
+
+def make(cls, device=None, **params):
+    g = cls("g", cls.Params(**params), np.random.default_rng(0), device=device)
+    g.shapes = g.output_shapes({p: [] for p in cls.ports})
+    return g
+
+
+def test_landmark_percepts_codes():
+    # 2 robots, 2 landmarks at azimuths 45 and 350; robot 0 does not see landmark 1.
+    dev = StubArena([[45, 350], [45, 350]], [[1, 0], [1, 1]])
+    g = make(LandmarkPercepts, dev, azimuths=4, sigma=90.0)          # L from the device summary
+    assert g.shapes == {"what": (2, 2), "where": (2, 4)}
+    g.reset(2)
+    g.update({})
+    np.testing.assert_array_equal(g.out["what"], [[[1, 0], [0, 0]], [[1, 0], [0, 1]]])
+    # azimuth 45 vs preferred 0, 90, 180, 270: d = 45, -45, -135, 135
+    e1, e9 = np.exp(-0.5 * 0.25), np.exp(-0.5 * 2.25)
+    # azimuth 350: d = -10, -100, 170, 80 -> exp(-0.5 (d/90)^2)
+    l1 = np.exp(-0.5 * (np.array([10, 100, 170, 80]) / 90) ** 2)
+    np.testing.assert_allclose(g.out["where"][0], [[e1, e1, e9, e9], [0, 0, 0, 0]])
+    np.testing.assert_allclose(g.out["where"][1], [[e1, e1, e9, e9], l1])
+
+
+def test_landmark_percepts_count_mismatch():
+    dev = StubArena([[45, 350]], [[1, 1]])
+    g = make(LandmarkPercepts, dev, azimuths=4, landmarks=3)
+    g.reset(1)
+    with pytest.raises(ShapeError):
+        g.update({})
+    with pytest.raises(ShapeError):
+        make(LandmarkPercepts, None, azimuths=4)
+
+
+# -- merge ----------------------------------------------------------------------------------------
+
+def test_merge_what_times_where():
+    what = np.array([[[1, 0], [0, 1]], [[1, 0], [1, 0]]], float)       # T=2, K=2, M=2
+    where = np.array([[[.1, .2, .3], [.4, .5, .6]]] * 2)                # K=2, A=3
+    out = drive("merge", inputs={"what": what, "where": where})["out"][:, 0]
+    # tick 0: identity rows -> m = [where_0, where_1]; tick 1: both points are landmark 0 ->
+    # m_0 = where_0 + where_1 = [.5, .7, .9], m_1 = 0
+    np.testing.assert_allclose(out, [[.1, .2, .3, .4, .5, .6], [.5, .7, .9, 0, 0, 0]])
+
+
+# -- place_cells ---------------------------------------------------------------------------------
+
+def test_place_cells_recruit_match_capacity_and_state():
+    p0, p1, q = [3, 4, 0], [0, 0, 2], [0, 4, 3]
+    m = np.array([p0, p1, q, q, [0, 0, 0]], float)
+    v = col(1, 1, 1, 0, 1)
+    eng = []
+    out = drive("place_cells", {"capacity": 2}, inputs={"input": m, "vigilance": v}, engine_out=eng)
+    act, win, pm, count = (out[k][:, 0] for k in ("activity", "winner", "max", "count"))
+    # t0: no place yet -> all zero; V=1 stores p0 (learning phase)
+    np.testing.assert_array_equal(act[0], [0, 0]); np.testing.assert_array_equal(win[0], [0, 0])
+    assert pm[0, 0] == 0 and count[0, 0] == 0
+    # t1: m = p1 is orthogonal to p0: activity 0, no winner; V=1 stores p1
+    np.testing.assert_array_equal(act[1], [0, 0]); np.testing.assert_array_equal(win[1], [0, 0])
+    assert count[1, 0] == 1
+    # t2: q = (0,4,3): cos(q, p0) = 16 / (5*5) = 0.64, cos(q, p1) = 6 / (5*2) = 0.6 -> winner 0
+    np.testing.assert_allclose(act[2], [0.64, 0.6]); np.testing.assert_array_equal(win[2], [1, 0])
+    assert pm[2, 0] == pytest.approx(0.64) and count[2, 0] == 2
+    # V=1 at t2 but capacity 2 is reached: nothing stored; t4: m = 0 -> activity 0 and nothing stored
+    np.testing.assert_allclose(act[3], [0.64, 0.6])
+    np.testing.assert_array_equal(act[4], [0, 0]); np.testing.assert_array_equal(win[4], [0, 0])
+    g = eng[0].groups["g"]
+    state = g.state_dict()
+    np.testing.assert_array_equal(state["prototypes"], [p0, p1]); assert int(state["count"]) == 2
+    # round trip: a fresh group that loads the state matches q the same way, without learning
+    eng2 = []
+    drive("place_cells", {"capacity": 2}, inputs={"input": m[:1], "vigilance": col(0)}, engine_out=eng2,
+          learning=False)
+    g2 = eng2[0].groups["g"]
+    g2.load_state_dict(state)
+    g2.update({"input": np.array([q], float)})
+    np.testing.assert_allclose(g2.out["activity"], [[0.64, 0.6]])
+    with pytest.raises(ValueError):
+        g2.load_state_dict({"prototypes": np.zeros((3, 3)), "count": np.array(1)})
+
+
+# -- transition ----------------------------------------------------------------------------------
+
+def test_transition_spikes_on_winner_change():
+    w = np.array([[0, 0], [1, 0], [1, 0], [0, 1], [0, 1], [1, 0], [0, 0]], float)
+    eps = drive("transition", inputs={"input": w})["out"][:, 0, 0]
+    # winners: none, 0, 0, 1, 1, 0, none -> changes at t1 (first place appears), t3, t5, t6
+    np.testing.assert_array_equal(eps, [0, 1, 0, 1, 0, 1, 1])
+
+
+# -- mean_movement -------------------------------------------------------------------------------
+
+def test_mean_movement_resets_on_epsilon():
+    x = np.array([[1, 0], [0, 1], [4, 4], [2, 0], [0, 2]], float)
+    out = drive("mean_movement", inputs={"input": x, "epsilon": col(0, 0, 1, 0, 0)})["out"][:, 0]
+    # x0; (x0+x1)/2; eps -> restart at x2; (x2+x3)/2 = (3, 2); (x2+x3+x4)/3 = (2, 2)
+    np.testing.assert_allclose(out, [[1, 0], [.5, .5], [4, 4], [3, 2], [2, 2]])
+
+
+# -- lms_vigilance -------------------------------------------------------------------------------
+
+def lms_run(rate):
+    # N_Ac = 3 actions, N_P = 2 places. S^d per tick: a at t1 (one-shot), then b, c while in
+    # place 0, then d when a new place 1 is recruited at t4, then back to place 0 at t5.
+    a, b, c, d = [.5, 1, 0], [.1, .8, .6], [.3, .9, .3], [0, 1, 1]
+    P = np.array([[0, 0], [1, 0], [1, 0], [1, 0], [0, 1], [1, 0]], float)
+    Sd = np.array([a, a, b, c, d, c], float)
+    V, eps = col(0, 1, 0, 0, 1, 0), col(0, 1, 0, 0, 1, 1)
+    eng = []
+    drive("lms_vigilance", {"size": 3, "rate": rate}, steps=1, engine_out=eng,
+          inputs={"input": P, "desired": Sd, "vigilance": V, "epsilon": eps},
+          links={"input": {"kind": "one_to_all", "learn": True, "init": "zeros"}})
+    e = eng[0]
+    g, link = e.groups["g"], next(lk for lk in e.links if lk.learnable)
+    rows = [(g.out["out"][0].copy(), g.out["prediction"][0].copy(), link.W.copy())]
+    for _ in range(5):
+        e.step()
+        rows.append((g.out["out"][0].copy(), g.out["prediction"][0].copy(), link.W.copy()))
+    return rows, (a, b, c, d)
+
+
+def test_lms_vigilance_one_shot_then_delayed_adaptation():
+    rows, (a, b, c, d) = lms_run(1.0)
+    W = [r[2] for r in rows]                           # W (N_Ac, N_P) after each tick's learning
+    # t0: no place (P = 0): nothing learned
+    np.testing.assert_array_equal(W[0], np.zeros((3, 2)))
+    # t1: V = eps = 1, new winner 0, s = 0: out = V S^d = a (Eq. 2); Eq. 3 G^i = (a - 0) P V;
+    # Eq. 5 dw = 1 * (G^i + G^d(t0) = 0) * 1 -> w_0 = a exactly
+    np.testing.assert_allclose(rows[1][0], a)
+    np.testing.assert_allclose(W[1][:, 0], a); np.testing.assert_array_equal(W[1][:, 1], 0)
+    # t2, t3: staying in place 0 (eps = 0): s = a, s_max = 1 -> out = prediction = a; no change
+    # (G^d(t2) = b - a and G^d(t3) = c - a are only kept)
+    np.testing.assert_allclose(rows[2][0], a); np.testing.assert_allclose(rows[2][1], a)
+    np.testing.assert_allclose(W[3], W[1])
+    # t4: leaving to a new place 1 (V = eps = 1): out = d; w_1 = d (one shot) and
+    # w_0 += G^d(t3) = c - a -> w_0 = c = (.3, .9, .3)
+    np.testing.assert_allclose(rows[4][0], d)
+    np.testing.assert_allclose(W[4][:, 0], c); np.testing.assert_allclose(W[4][:, 1], d)
+    # t5: back in place 0 (eps = 1, V = 0): s = c, s_max = .9 -> prediction (1/3, 1, 1/3);
+    # G^d(t4) = 0 since eps(t4) = 1, G^i = 0 since V = 0 -> nothing changes
+    np.testing.assert_allclose(rows[5][1], [1 / 3, 1, 1 / 3]); np.testing.assert_allclose(rows[5][0], rows[5][1])
+    np.testing.assert_allclose(W[5], W[4])
+
+
+def test_lms_vigilance_rate():
+    rows, (a, b, c, d) = lms_run(0.5)
+    W = [r[2] for r in rows]
+    # t1: w_0 = 0.5 a = (.25, .5, 0); t3 keeps G^d = c - s = c - 0.5 a = (.05, .4, .3)
+    np.testing.assert_allclose(W[1][:, 0], [.25, .5, 0])
+    # t4: w_0 = 0.5 a + 0.5 (c - 0.5 a) = (.275, .7, .15); w_1 = 0.5 d
+    np.testing.assert_allclose(W[4][:, 0], [.275, .7, .15]); np.testing.assert_allclose(W[4][:, 1], [0, .5, .5])
+
+
+# -- sensorimotor_error -------------------------------------------------------------------------
+
+def test_sensorimotor_error_signed_wraparound():
+    pred = np.stack([0.5 * encode(350.0, 36, 15.0), encode(10.0, 36, 15.0), np.zeros(36)])
+    perf = np.stack([encode(10.0, 36, 15.0), encode(350.0, 36, 15.0), encode(90.0, 36, 15.0)])
+    out = drive("sensorimotor_error", inputs={"input": pred, "desired": perf})
+    # 350 -> 10 is +20 degrees; 10 -> 350 is -20; nothing predicted -> 180
+    np.testing.assert_allclose(out["out"][:, 0, 0], [20, -20, 180], atol=1e-9)
+    np.testing.assert_allclose(out["abs"][:, 0, 0], [20, 20, 180], atol=1e-9)
+
+
+# -- vigilance -----------------------------------------------------------------------------------
+
+def test_vigilance_truth_table():
+    # tP+ = 0.9, tP- = 0.7, tEa+ = 30: V = H0((0.9 - PM) ([Ea - 30]^+ + [0.7 - PM]^+))
+    pm = col(0.95, 0.95, 0.8, 0.8, 0.5, 0.5, 0.8)
+    ea = col(90, 10, 90, 10, 10, 90, -90)
+    # 0.95: -0.05 * (60 or 0) <= 0 -> 0, 0 | 0.8, Ea 90: 0.1 * 60 > 0 -> 1 | 0.8, Ea 10: 0.1 * 0 -> 0
+    # 0.5, Ea 10: 0.4 * 0.2 > 0 -> 1 | 0.5, Ea 90: 0.4 * 60.2 -> 1 | Ea = -90 counts as |Ea| = 90 -> 1
+    params = {"tP_plus": 0.9, "tP_minus": 0.7, "tEa_plus": 30.0}
+    v = drive("vigilance", params, inputs={"PM": pm, "Ea": ea})["out"][:, 0, 0]
+    np.testing.assert_array_equal(v, [0, 0, 1, 0, 1, 1, 1])
+    # force > 0.5 sets V = 1 whatever PM and Ea (rows 0, 1); elsewhere V as above
+    force = col(1, 1, 0, 0, 0, 0, 0)
+    v = drive("vigilance", params, inputs={"PM": pm, "Ea": ea, "force": force})["out"][:, 0, 0]
+    np.testing.assert_array_equal(v, [1, 1, 1, 0, 1, 1, 1])
