@@ -203,6 +203,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
+    e.add_argument("--basin-grid", type=int, default=10, help="basin starts per side")
+    e.add_argument("--basin-headings", type=int, default=4, help="basin headings per start")
+    e.add_argument("--basin-steps", type=int, default=2000, help="basin ticks per start")
     e.set_defaults(func=cmd_experiment)
     return ap
 
