@@ -4,10 +4,10 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-
 from pydantic import model_validator
 
 from neurosim.group import Group, GroupParams, Port
+from neurosim.groups.angles import wrap180
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -63,7 +63,7 @@ class PopulationCode(Group):
     def update(self, x):
         d = x["input"] - self._pref                   # (B, 1) - (size,) -> (B, size)
         if self.p.circular:
-            d = 180.0 - (180.0 - d) % 360.0           # into (-180, 180]
+            d = wrap180(d)                            # into (-180, 180]
         if self.p.tuning == "gaussian":
             self.out["out"] = np.exp(-d * d / (2.0 * self.p.sigma ** 2))
         else:
@@ -108,7 +108,8 @@ class Decode(Group):
             self.out["out"] = self._pref[a.argmax(axis=1)][:, None]
         elif self.p.circular:
             c, s = (a @ self._cs).T
-            self.out["out"] = (np.degrees(np.arctan2(s, c)) % 360.0)[:, None]
+            angle = np.degrees(np.arctan2(s, c)) % 360.0
+            self.out["out"] = np.where(angle >= 360.0, 0.0, angle)[:, None]  # -1e-20 % 360 == 360.0
         else:
             total = a.sum(axis=1, keepdims=True)
             mid = 0.5 * (self.p.range[0] + self.p.range[1])

@@ -98,7 +98,7 @@ WAVEFORMS = {  # w(t, period); out = offset + amplitude * w
 class Signal(Group):
     """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform``, one per tick.
 
-    For a waveform, with t the tick (``phase + n * every`` on the group's n-th update) and
+    For a waveform, with t the tick (``phase % every + n * every`` on the n-th update) and
     ``phi = (t mod period) / period``, ``out = offset + amplitude * w`` where w is
     ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
     phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
@@ -169,7 +169,7 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
-        w = WAVEFORMS[p.waveform](p.phase + n * p.every, p.period)
+        w = WAVEFORMS[p.waveform](p.phase % p.every + n * p.every, p.period)  # the engine tick
         self.out["out"] = np.full((self.batch, p.size), p.offset + p.amplitude * w)
 
 
