@@ -372,7 +372,7 @@ class AzimuthCode(Group):
 
     class Params(GroupParams):
         size: int = Field(36, ge=1, description="A: number of azimuth neurons (neuron a prefers a 360/A degrees)")
-        sigma: float = Field(10.0, gt=0, description="width of the circular Gaussian (degrees)")
+        sigma: float = Field(20.0, gt=0, description="width of the circular Gaussian (degrees), as landmark_percepts")
         width: int = Field(720, ge=1, description="W: width of the panorama the columns come from (pixels)")
 
     ports = {"columns": Port("input", doc="(N,) panorama column of each point, -1 when missing"),
