@@ -30,8 +30,12 @@ def angle_diff(a, b) -> np.ndarray:
 
 def encode(theta, n: int, sigma: float) -> np.ndarray:
     """Population code ``(..., n)`` of angles ``theta`` ``(...)``: a circular Gaussian of width ``sigma``."""
-    d = wrap180(np.asarray(theta, dtype=float)[..., None] - preferred(n))
-    return np.exp(-0.5 * (d / sigma) ** 2)
+    d = np.asarray(theta, dtype=float)[..., None] - preferred(n)
+    d -= 360.0 * np.rint(d * (1.0 / 360.0))       # wrapped to [-180, 180]; the sign at 180 is squared away
+    d *= 1.0 / sigma
+    d *= d
+    d *= -0.5
+    return np.exp(d, out=d)
 
 
 def decode(code) -> tuple[np.ndarray, np.ndarray]:

@@ -83,7 +83,7 @@ class Merge(Group):
         return {"out": (w[1] * a[1],)}
 
     def update(self, x):
-        m = np.einsum("bkm,bka->bma", x["what"], x["where"])
+        m = np.matmul(x["what"].transpose(0, 2, 1), x["where"])      # (B, M, A)
         self.out["out"] = m.reshape(len(m), -1)
 
 
@@ -292,8 +292,8 @@ class Vigilance(Group):
     """
 
     class Params(GroupParams):
-        tP_plus: float = Field(0.9, description="tP+: recognition confidence threshold on P_M")
-        tP_minus: float = Field(0.7, description="tP-: non-recognition threshold on P_M (<= tP+)")
+        tP_plus: float = Field(0.95, description="tP+: recognition confidence threshold on P_M")
+        tP_minus: float = Field(0.8, description="tP-: non-recognition threshold on P_M (<= tP+)")
         tEa_plus: float = Field(30.0, ge=0, description="tEa+: sensorimotor error threshold (degrees)")
 
     ports = {"PM": Port("input", doc="P_M: the best place's activity (place_cells.max)"),
