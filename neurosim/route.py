@@ -82,6 +82,7 @@ class Route:
 
     def densify(self, step: float) -> np.ndarray:
         """Points every ``step`` along the route (for e_p)."""
-        n = max(int(np.ceil(self.length / step)), 1)
-        s = np.linspace(0.0, self.length, n, endpoint=self.closed is False)
+        n = max(int(np.ceil(self.length / step)), 1)      # intervals of at most ``step``
+        s = np.linspace(0.0, self.length, n, endpoint=False) if self.closed \
+            else np.linspace(0.0, self.length, n + 1)     # an open route keeps both ends
         return self.point_at(s)

@@ -1,0 +1,171 @@
+"""``arena2d``: the paper's simulated environment (Section IV, Fig. 4), in its units (pixels).
+
+A rectangular arena with point landmarks (a landmark's identity is its index), a reference route,
+and a batch of unicycle robots moving at constant speed with a maximum turn per tick. The percept
+of a robot is, for each landmark, its absolute azimuth (optionally noisy) and whether it is visible
+(within range and field of view). Everything is numpy over the batch and the landmarks.
+"""
+from __future__ import annotations
+
+import zlib
+from typing import Annotated, Literal, Optional
+
+import numpy as np
+
+from neurosim.device import Device
+from neurosim.errors import NetworkError
+from neurosim.params import Field, Params
+from neurosim.params import Params as ParamsBase
+from neurosim.registry import device_type
+from neurosim.route import Route
+from neurosim.devices.worldfile import load_world, resolve
+from neurosim.yamlio import closest, load_file, loc_of
+
+Point = tuple[float, float]
+Positive = Annotated[float, Field(gt=0)]
+
+
+class RouteSpec(Params):
+    closed: bool = Field(True, description="a loop (false: an open path from the first to the last point)")
+    points: list[Point] = Field(..., min_length=2, description="waypoints [x, y]; the route is the polyline "
+                                                               "through them")
+
+
+class RobotSpec(Params):
+    speed: float = Field(2.0, gt=0, description="forward speed, world units per tick")
+    max_turn: float = Field(15.0, gt=0, le=180, description="maximum turn, degrees per tick")
+
+
+class PerceptionSpec(Params):
+    azimuth_noise: float = Field(0.0, ge=0, description="standard deviation of the azimuth noise, degrees")
+    max_range: Optional[float] = Field(None, gt=0, description="landmarks farther than this are not visible "
+                                                               "(null: unlimited)")
+    fov: float = Field(360.0, gt=0, le=360, description="field of view centred on the heading, degrees")
+
+
+class World(Params):
+    """The schema of an ``arena2d`` world file."""
+
+    type: Literal["arena2d"] = Field("arena2d", description="world type")
+    size: tuple[Positive, Positive] = Field(..., description="width, height of the arena (world units)")
+    landmarks: list[Point] = Field(..., min_length=1, description="point landmarks [x, y]; identity = index")
+    route: RouteSpec = Field(..., description="the reference route")
+    start: Optional[tuple[float, float, float]] = Field(
+        None, description="x, y, heading (deg) of the robots at reset (default: the first route point, "
+                          "heading along the first segment)")
+    robot: RobotSpec = Field(default_factory=RobotSpec, description="the robot's motion")
+    perception: PerceptionSpec = Field(default_factory=PerceptionSpec, description="the landmark percepts")
+
+
+def _check_keys(model: type[Params], data, what: str) -> None:
+    """Unknown keys in nested sections, with a did-you-mean (``validate`` checks the top level)."""
+    if not isinstance(data, dict):
+        return
+    for name, f in model.model_fields.items():
+        sub = f.annotation
+        if name in data and isinstance(data[name], dict) and isinstance(sub, type) and issubclass(sub, Params):
+            for key in data[name]:
+                if key not in sub.model_fields:
+                    raise NetworkError(f"unknown key of '{name}' in {what}{closest(key, sub.model_fields)}",
+                                       loc_of(data[name], key), key=f"{name}.{key}")
+
+
+def read_world(path) -> World:
+    """Load and check an ``arena2d`` world file (errors name the file, line and key)."""
+    _check_keys(World, load_file(path), "world file (arena2d)")
+    return load_world(path, World, "arena2d")
+
+
+def wrap180(a):
+    """Angle difference in [-180, 180)."""
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+@device_type("arena2d")
+class Arena2D(Device):
+    """A 2-D arena with point landmarks and a batch of unicycle robots (DESIGN.md §5)."""
+
+    class Params(ParamsBase):
+        file: str = Field(..., description="the world file (relative to the network file's directory)")
+
+    def __init__(self, name: str, params, base_dir: str = "."):
+        super().__init__(name, params, base_dir)
+        self.path = resolve(base_dir, params.file)
+        self.world = w = read_world(self.path)
+        self.size = np.array(w.size, float)
+        self.landmarks = np.array(w.landmarks, float)                     # (L, 2)
+        self._route = Route(w.route.points, w.route.closed)
+        if w.start is not None:
+            self.start = np.array(w.start, float)
+        else:
+            d = self._route.dir[0]
+            self.start = np.array([*self._route.points[0], np.degrees(np.arctan2(d[1], d[0]))])
+        self.reset(0, 1)
+
+    # -- the device contract ----------------------------------------------------------------------
+    def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
+        super().reset(seed, batch, poses)
+        poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
+        self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
+        self._pose[:, 2] %= 360.0
+        self._desired = np.full(batch, np.nan)
+        self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
+        self._s = self._route.project(self._pose[:, :2])[1]
+        self._progress = np.zeros(batch)
+
+    def sense(self) -> dict[str, np.ndarray]:
+        per = self.world.perception
+        x, y, h = self._pose.T
+        dx = self.landmarks[None, :, 0] - x[:, None]                          # (B, L)
+        dy = self.landmarks[None, :, 1] - y[:, None]
+        az = np.degrees(np.arctan2(dy, dx))
+        visible = np.ones_like(az, dtype=bool)
+        if per.fov < 360.0:
+            visible &= np.abs(wrap180(az - h[:, None])) <= per.fov / 2
+        if per.max_range is not None:
+            visible &= np.hypot(dx, dy) <= per.max_range
+        if per.azimuth_noise > 0:
+            az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
+        return {"azimuth": az % 360.0, "visible": visible.astype(float), "heading": h.copy()}
+
+    def act(self, commands: dict) -> None:
+        """``{"heading": (B,) desired absolute heading, deg}``; held until the next command
+        (NaN, or no command since the reset: keep the current heading)."""
+        if "heading" in commands:
+            self._desired = np.asarray(commands["heading"], float).reshape(self.batch)
+
+    def advance(self, dt: float) -> None:
+        rob = self.world.robot
+        h = self._pose[:, 2]
+        err = np.nan_to_num(wrap180(self._desired - h))                       # NaN -> go straight
+        h = (h + np.clip(err, -rob.max_turn * dt, rob.max_turn * dt)) % 360.0
+        rad = np.radians(h)
+        self._pose[:, 0] += rob.speed * dt * np.cos(rad)
+        self._pose[:, 1] += rob.speed * dt * np.sin(rad)
+        self._pose[:, 2] = h
+        s = self._route.project(self._pose[:, :2])[1]
+        ds = s - self._s
+        if self._route.closed:                                                 # unwrap across the closing point
+            L = self._route.length
+            ds = (ds + L / 2) % L - L / 2
+        self._progress += ds
+        self._s = s
+
+    def pose(self) -> np.ndarray:
+        return self._pose.copy()
+
+    def inside(self) -> np.ndarray:
+        """(B,) whether each robot is inside the arena."""
+        xy = self._pose[:, :2]
+        return np.all((xy >= 0) & (xy <= self.size), axis=1)
+
+    def route(self) -> Route:
+        return self._route
+
+    def laps(self) -> np.ndarray:
+        """(B,) progress along the route since the reset, in route lengths (1.0 = one lap)."""
+        return self._progress / self._route.length
+
+    def summary(self) -> dict:
+        return {"size": self.size.tolist(), "landmarks": self.landmarks.tolist(),
+                "route_points": self._route.points.tolist(), "closed": self._route.closed}
