@@ -94,6 +94,14 @@ WAVEFORMS = {  # w(t, period); out = offset + amplitude * w
 }
 
 
+def _is_numbers(row: str) -> bool:
+    try:
+        [float(v) for v in row.split(",")]
+    except ValueError:
+        return False
+    return True
+
+
 @group_type("signal")
 class Signal(Group):
     """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform``, one per tick.
@@ -106,8 +114,7 @@ class Signal(Group):
     The value is repeated on ``size`` neurons. A file gives row n on the n-th update: a CSV
     (comma-separated, ``#`` comments, an optional header line) or an NPY array ``(T,)`` or
     ``(T, *shape)``; after the last row it starts again (``loop``) or holds the last row.
-    A relative path is taken relative to ``self.base_dir`` when the engine sets it, else the
-    current directory.
+    A relative path is relative to the network file's directory (``base_dir``, set by the engine).
     """
 
     class Params(GroupParams):
@@ -127,20 +134,17 @@ class Signal(Group):
             return self
 
     outputs = ("out",)
-    base_dir: Path | None = None
 
     def _load(self) -> np.ndarray:
-        path = Path(self.p.file)
-        if not path.is_absolute() and self.base_dir is not None:
-            path = Path(self.base_dir) / path
+        path = Path(self.base_dir) / self.p.file  # an absolute file stays as it is
         try:
             if path.suffix.lower() == ".npy":
                 data = np.load(path, allow_pickle=False)
             else:
-                try:
-                    data = np.loadtxt(path, delimiter=",", ndmin=2)
-                except ValueError:  # a header line
-                    data = np.loadtxt(path, delimiter=",", ndmin=2, skiprows=1)
+                rows = [r for r in path.read_text().splitlines() if r.strip() and not r.lstrip().startswith("#")]
+                if rows and not _is_numbers(rows[0]):
+                    rows = rows[1:]  # a header line
+                data = np.loadtxt(rows, delimiter=",", ndmin=2)
         except (OSError, ValueError) as exc:
             raise ShapeError(f"cannot read signal file {str(path)!r}: {exc}") from None
         data = np.asarray(data, dtype=float)
