@@ -111,7 +111,8 @@ class Engine:
                                 tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
                         except ShapeError as exc:
                             raise NetworkError(f"link {ls.src}.{ls.output} {src.shapes[ls.output]} -> "
-                                               f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc) from None
+                                               f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc,
+                                               key="kind") from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape if built[i] else None)
                 try:
@@ -142,7 +143,8 @@ class Engine:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
                         except ShapeError as exc:
-                            raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc) from None
+                            raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc,
+                                               key="kind") from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape)
             try:

@@ -109,19 +109,36 @@ class NetworkSpec:
 
 
 # --------------------------------------------------------------------------------------------
+def _kind(obj) -> str:
+    """What a YAML value is, in the file's terms ('a list', 'a string' ...)."""
+    if isinstance(obj, dict):
+        return "a mapping"
+    if isinstance(obj, list):
+        return "a list"
+    if isinstance(obj, bool):
+        return "a boolean"
+    if isinstance(obj, (int, float)):
+        return "a number"
+    return "a string" if isinstance(obj, str) else type(obj).__name__
+
+
 def _require_mapping(obj, what: str, where: Loc) -> dict:
+    """``obj`` if it is a mapping; an empty LocDict at ``where`` if it is absent (None)."""
     if obj is None:
-        return LocDict()
+        obj = LocDict()
+        obj.loc, obj.key_locs = where, {}
     if not isinstance(obj, dict):
-        raise NetworkError(f"{what} must be a mapping, got {type(obj).__name__}", loc_of(obj, default=where))
+        raise NetworkError(f"{what} must be a mapping, got {_kind(obj)}", loc_of(obj, default=where))
     return obj
 
 
 def _require_list(obj, what: str, where: Loc) -> list:
+    """``obj`` if it is a list; an empty LocList at ``where`` if it is absent (None)."""
     if obj is None:
-        return LocList()
+        obj = LocList()
+        obj.loc, obj.item_locs = where, []
     if not isinstance(obj, list):
-        raise NetworkError(f"{what} must be a list, got {type(obj).__name__}", loc_of(obj, default=where))
+        raise NetworkError(f"{what} must be a list, got {_kind(obj)}", loc_of(obj, default=where))
     return obj
 
 
@@ -131,12 +148,17 @@ def apply_override(data: dict, assignment: str) -> None:
     if "=" not in assignment:
         raise NetworkError(f"expected KEY=VALUE, got {assignment!r}", where, key=assignment)
     path, _, text = assignment.partition("=")
+    path = path.strip()
     try:
         value = load_text(text, f"--set {path}")
     except NetworkError as exc:
         raise NetworkError(exc.message, where, key=path) from None
     node: Any = data
-    parts = path.strip().split(".")
+    parts = path.split(".")
+    if parts[0] not in TOP_KEYS:
+        raise NetworkError(f"no top-level key {parts[0]!r}{closest(parts[0], TOP_KEYS)}", where, key=path)
+    if parts[0] == "include":
+        raise NetworkError("include cannot be changed with --set (includes are expanded first)", where, key=path)
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):
@@ -151,10 +173,10 @@ def apply_override(data: dict, assignment: str) -> None:
         elif isinstance(node, dict):
             if last:
                 node[part] = value
+                if isinstance(node, LocDict):  # errors about this value point at --set, not the file
+                    node.key_locs[part] = where
             else:
                 if part not in node:
-                    if i == 0:
-                        raise NetworkError(f"no top-level key {part!r}{closest(part, TOP_KEYS)}", where, key=path)
                     if i == 1 and parts[0] in ("groups", "devices"):
                         raise NetworkError(f"no {parts[0][:-1]} named {part!r}{closest(part, node)}", where, key=path)
                     node[part] = LocDict()
@@ -212,11 +234,7 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
         prefix = str(item.get("prefix", target.stem))
         fgroups = _require_mapping(frag.get("groups"), "groups", frag.loc)
         local = set(fgroups)
-        groups = data.setdefault("groups", LocDict())
-        if not hasattr(groups, "key_locs"):
-            groups = LocDict(groups)
-            groups.loc, groups.key_locs = data.loc, {}
-            data["groups"] = groups
+        groups = data["groups"] = _require_mapping(data.get("groups"), "groups", data.loc)
         for gname, g in fgroups.items():
             new = f"{prefix}/{gname}"
             if new in groups:
@@ -224,7 +242,7 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
                                    loc_of(fgroups, gname), key=new)
             groups[new] = g
             groups.key_locs[new] = loc_of(fgroups, gname)
-        links = data.setdefault("links", LocList())
+        links = data["links"] = _require_list(data.get("links"), "links", data.loc)
         flinks = _require_list(frag.get("links"), "links", frag.loc)
         for j, link in enumerate(flinks):
             link = _require_mapping(link, "a link", flinks.where(j) if isinstance(flinks, LocList) else frag.loc)
@@ -234,11 +252,12 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             links.append(link)
             if isinstance(links, LocList):
                 links.item_locs.append(link.loc)
-        rec = data.setdefault("record", LocList())
-        for r in _require_list(frag.get("record"), "record", frag.loc):
+        rec = data["record"] = _require_list(data.get("record"), "record", data.loc)
+        frec = _require_list(frag.get("record"), "record", frag.loc)
+        for j, r in enumerate(frec):
             rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
             if isinstance(rec, LocList):
-                rec.item_locs.append(frag.loc)
+                rec.item_locs.append(frec.where(j) if isinstance(frec, LocList) else frag.loc)
 
 
 def _split_ref(ref: Any, what: str, where: Loc, groups: dict[str, GroupSpec], key: str) -> tuple[str, str]:
@@ -274,11 +293,12 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
     top = data.loc
     for key in data:
         if key not in TOP_KEYS:
-            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}", data.where(key), key=str(key))
-    _import_plugins(data.get("plugins"), top)
+            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)}",
+                               data.where(key), key=str(key))
     _expand_includes(data, path, (path.resolve(),))
     for ov in overrides:
         apply_override(data, ov)
+    _import_plugins(data.get("plugins"), top)
 
     name = data.get("name", path.stem)
     dt = data.get("dt", 1.0)

@@ -27,6 +27,30 @@ def _describe_expected(err: dict) -> str:
     return msg[0].lower() + msg[1:] if msg else msg
 
 
+def _follow(data: Any, path: tuple, base: Loc | None) -> tuple[list, Loc | None, int]:
+    """Follow a pydantic error path into the data read from YAML.
+
+    Returns the keys of the file it names (without the names pydantic gives to the members of a
+    union, such as ``'float'`` or ``'InitSpec'``), the location of the deepest one, and how many
+    of them exist in the data.
+    """
+    node, loc, keys, depth = data, base, [], 0
+    for i, part in enumerate(path):
+        if isinstance(node, dict) and part in node:
+            loc = node.where(part) if isinstance(node, LocDict) else loc
+        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+            loc = node.where(part) if isinstance(node, LocList) else loc
+        elif isinstance(part, str) and (i < len(path) - 1 or not isinstance(node, dict)):
+            continue  # the name of a member of a union, not a key of the file
+        else:
+            keys.append(part)  # a required key that is missing
+            break
+        node = node[part]
+        keys.append(part)
+        depth += 1
+    return keys, loc, depth
+
+
 def validate(model: type[Params], data: Any, what: str, where: Loc | None = None) -> Params:
     """Validate ``data`` (a mapping read from YAML) against ``model``.
 
@@ -50,27 +74,23 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
     for key in data:
         if key not in fields:
             raise NetworkError(
-                f"unknown parameter of {what}{closest(key, fields)}",
+                f"unknown parameter of {what}{closest(key, fields) or '; parameters: ' + ', '.join(fields)}",
                 loc_of(data, key, base), key=str(key))
     try:
         return model.model_validate(dict(data))
     except pydantic.ValidationError as exc:
-        err = exc.errors()[0]
-        path = [p for p in err.get("loc", ()) if p != "__root__"]
-        node, loc = data, base
-        for part in path:
-            if isinstance(node, (LocDict, LocList)):
-                try:
-                    loc = node.where(part) if isinstance(node, LocDict) else node.where(int(part))
-                    node = node[part]
-                except (KeyError, IndexError, TypeError, ValueError):
-                    break
-            else:
-                break
-        key = ".".join(str(p) for p in path) or None
+        # the errors about the first bad key; several when its type is a union (one per member):
+        # report the one that got deepest into the value, or all of them when none did
+        errors = [e for e in exc.errors() if e.get("loc", ())[:1] == exc.errors()[0].get("loc", ())[:1]]
+        followed = [(_follow(data, tuple(p for p in e.get("loc", ()) if p != "__root__"), base), e)
+                    for e in errors]
+        deepest = max(depth for (_, _, depth), _ in followed)
+        best = [(keys, loc, e) for (keys, loc, depth), e in followed if depth == deepest]
+        keys, loc, err = best[0]
+        expected = "; or ".join(dict.fromkeys(_describe_expected(e) for k, _, e in best if k == keys))
         got = err.get("input")
         got_s = "" if isinstance(got, dict) else f" (got {got!r})"
-        raise NetworkError(f"{what}: {_describe_expected(err)}{got_s}", loc, key=key) from None
+        raise NetworkError(f"{what}: {expected}{got_s}", loc, key=".".join(str(p) for p in keys) or None) from None
 
 
 def describe(model: type[Params]) -> list[dict]:

@@ -79,6 +79,9 @@ def load_text(text: str, filename: str = "<string>") -> Any:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         loc = Loc(filename, mark.line + 1, mark.column + 1) if mark else Loc(filename)
+        if isinstance(exc, yaml.constructor.ConstructorError) and "determine a constructor" in str(exc.problem):
+            raise NetworkError(f"YAML tag not allowed ({exc.problem}): network files are read with a safe "
+                               "loader and hold plain YAML only", loc) from None
         raise NetworkError(f"YAML syntax error: {exc.problem or exc}", loc) from None
     except yaml.YAMLError as exc:
         raise NetworkError(f"YAML error: {exc}", Loc(filename)) from None
