@@ -14,17 +14,19 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from neurosim.device import Device
 from neurosim.engine import Engine
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.network import load_network
-from neurosim.params import Field
-from neurosim.registry import group_type
+from neurosim.params import Field, Params
+from neurosim.registry import device_type, group_type
 
 ROOT = Path(__file__).resolve().parents[1]
 NEUROSIM = ROOT / ".venv" / "bin" / "neurosim"
 
-#: (phase, group name, engine tick as counted by the group) for every update() and learn() call.
+#: (what, name, n) for every update() and learn() of the groups below (n: the group's own count of
+#: its updates) and every sense(), act() and advance() of the test device (n = 0).
 EVENTS: list[tuple[str, str, int]] = []
 
 
@@ -148,15 +150,18 @@ class Learner(Group):
             self.count = 0
         self.updates = []   # input seen in each update()
         self.learned = []   # (input, teach) seen in each learn()
+        self.ports_seen = []  # ("update" or "learn", sorted ports present in x)
 
     def update(self, x):
         EVENTS.append(("update", self.name, len(self.updates) + 1))
+        self.ports_seen.append(("update", sorted(x)))
         v = x.get("input")
         self.updates.append(None if v is None else np.array(v, copy=True))
         self.out["out"] = np.zeros((self.batch, self.p.size)) if v is None else np.array(v, copy=True)
 
     def learn(self, x):
         EVENTS.append(("learn", self.name, len(self.updates)))
+        self.ports_seen.append(("learn", sorted(x)))
         teach = x.get("teach")
         self.learned.append((None if x.get("input") is None else np.array(x["input"], copy=True),
                              None if teach is None else np.array(teach, copy=True)))
@@ -175,6 +180,68 @@ class Learner(Group):
             raise ValueError(f"memory has shape {state['memory'].shape}, expected {self.memory.shape}")
         self.memory = np.array(state["memory"], dtype=float)
         self.count = int(state["count"][0])
+
+
+@device_type("tst_device")
+class Cart(Device):
+    """A 1-D cart: ``sense()`` gives its position ``x``; ``act({"heading": v})`` sets its speed;
+    ``advance(dt)`` moves it by ``speed * dt``. Every call is logged in ``EVENTS``."""
+
+    class Params(Params):
+        start: float = Field(0.0, description="initial position")
+
+    def reset(self, seed, batch=1, poses=None):
+        super().reset(seed, batch, poses)
+        self.x = np.full(batch, self.p.start)
+        self.speed = np.zeros(batch)
+
+    def sense(self):
+        EVENTS.append(("sense", self.name, 0))
+        return {"x": self.x.copy()}
+
+    def act(self, commands):
+        EVENTS.append(("act", self.name, 0))
+        self.speed = np.asarray(commands["heading"], dtype=float).copy()
+
+    def advance(self, dt):
+        EVENTS.append(("advance", self.name, 0))
+        self.x = self.x + self.speed * dt
+
+
+@group_type("tst_sensor")
+class Sensor(Group):
+    """Reads the cart's position."""
+
+    outputs = ("out",)
+
+    def output_shapes(self, inputs):
+        return {"out": (1,)}
+
+    def update(self, x):
+        EVENTS.append(("update", self.name, 0))
+        self.out["out"] = self.device.observe()["x"][:, None]
+
+
+@group_type("tst_motor")
+class Motor(Group):
+    """Sends its input to the cart as its speed."""
+
+    ports = {"input": Port("input", doc="speed")}
+    outputs = ("out",)
+    actuator = True
+
+    def port_shape(self, port):
+        return (1,)
+
+    def output_shapes(self, inputs):
+        return {"out": (1,)}
+
+    def update(self, x):
+        EVENTS.append(("update", self.name, 0))
+        self.out["out"] = np.array(x["input"], copy=True)
+
+    def send(self):
+        self.device.act({"heading": self.out["out"][:, 0]})
 
 
 # -- fixtures ---------------------------------------------------------------------------------
