@@ -29,7 +29,7 @@ from pathlib import Path
 from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
 import numpy as np
-from pydantic import model_validator
+from pydantic import field_validator, model_validator
 
 from neurosim.device import Device
 from neurosim.devices.panorama import Panorama
@@ -122,14 +122,10 @@ class World(Params):
     camera: CameraSpec = Field(default_factory=CameraSpec, description="the panoramic camera")
     physics: PhysicsSpec = Field(default_factory=PhysicsSpec, description="the physics simulation")
 
-    @model_validator(mode="after")
-    def _inside(self):
-        sx, sy = self.room.size
-        for what, (x, y) in [("route point", p) for p in self.route.points] + (
-                [("start", self.start[:2])] if self.start is not None else []):
-            if not (0 <= x <= sx and 0 <= y <= sy):
-                raise ValueError(f"{what} [{x}, {y}] is outside the room [0, {sx}] x [0, {sy}]")
-        return self
+    @field_validator("objects", mode="before")
+    @classmethod
+    def _no_objects(cls, v):
+        return [] if v is None else v                # "objects:" with nothing under it
 
 
 class RobotFile(Params):
@@ -204,8 +200,20 @@ def check_keys(model: type[Params], data, what: str, prefix: str = "") -> None:
 
 def read_world(path) -> World:
     """Load and check a ``pybullet`` world file (errors name the file, line and key)."""
-    check_keys(World, load_file(path), "world file (pybullet)")
-    return load_world(path, World, "pybullet")
+    data = load_file(path)
+    check_keys(World, data, "world file (pybullet)")
+    world = load_world(path, World, "pybullet")
+    sx, sy = world.room.size
+    places = [("route", "points", i, p) for i, p in enumerate(world.route.points)]
+    if world.start is not None:
+        places.append((None, "start", None, world.start[:2]))
+    for section, key, i, (x, y) in places:
+        if not (0 <= x <= sx and 0 <= y <= sy):
+            node = data[section] if section else data
+            loc = node[key].where(i) if i is not None else node.where(key)
+            name = ".".join(str(k) for k in (section, key, i) if k is not None)
+            raise NetworkError(f"{name} [{x:g}, {y:g}] is outside the room [0, {sx:g}] x [0, {sy:g}]", loc, key=name)
+    return world
 
 
 def find_robot_file(world_path: Path, name: str) -> Path:
@@ -266,6 +274,10 @@ class PyBulletRobot(Device):
         self.path = path
         self.world = w = read_world(path)
         self.robot_path = find_robot_file(path, w.robot.file)
+        if not self.robot_path.exists():
+            raw = load_file(path)["robot"]
+            raise NetworkError(f"robot file not found: {w.robot.file} (looked in {path.parent.parent}, "
+                               f"{path.parent} and {ROBOTS_DIR})", raw.where("file"), key="robot.file")
         self.spec = read_robot(self.robot_path)
         self._route = Route(w.route.points, w.route.closed)
         if w.start is not None:
@@ -281,12 +293,21 @@ class PyBulletRobot(Device):
 
     # -- building (once) ------------------------------------------------------------------------------
     def _connect(self) -> None:
+        import os
+        import sys
+
         import pybullet as pb
         self.pb = pb
+        if self.p.gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            raise NetworkError("gui: true needs a display (DISPLAY is not set); run headless with gui: false",
+                               Loc(str(self.path)), key="gui")
         self.cid = pb.connect(pb.GUI if self.p.gui else pb.DIRECT)
         if self.cid < 0:
-            raise NetworkError("cannot connect to PyBullet" + (" (GUI needs a display)" if self.p.gui else ""),
-                               Loc(str(self.path)))
+            raise NetworkError("cannot connect to PyBullet", Loc(str(self.path)))
+        if self.p.gui:                                   # a clean window looking down on the world
+            sx, sy = self.world.room.size
+            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=self.cid)
+            pb.resetDebugVisualizerCamera(max(sx, sy) * 0.9, 0, -60, [sx / 2, sy / 2, 0], physicsClientId=self.cid)
         ph = self.world.physics
         pb.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         pb.setPhysicsEngineParameter(fixedTimeStep=ph.time_step, numSolverIterations=ph.solver_iterations,
@@ -566,7 +587,8 @@ class PyBulletRobot(Device):
     def summary(self) -> dict:
         w = self.world
         return {"size": list(w.room.size),
-                "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size)} for o in w.objects],
+                "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size), "yaw": o.yaw}
+                            for o in w.objects],
                 "route_points": self._route.points.tolist(), "closed": self._route.closed,
                 "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor}
 

@@ -1,0 +1,283 @@
+"""The pybullet device: wheel kinematics, heading control, determinism, the panorama's geometry,
+world-file errors, batches and resets."""
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import pytest
+
+from neurosim.devices.pybullet_robot import PyBulletRobot
+from neurosim.errors import NetworkError
+
+R, TRACK = 0.06, 0.26            # robots/koala.yaml: wheel radius, axle track (m)
+
+# An outdoor test world: no walls, one thin tall cylinder 2 m to the left of the start (the robot
+# at (10, 10) facing +x, the cylinder at (10, 12): relative azimuth +90 degrees). A small camera.
+MARKER = "  - {shape: cylinder, position: [10.0, 12.0], size: [0.3, 0.3, 3.0], texture_seed: 2}\n"
+MARKER_WORLD = """\
+type: pybullet
+room: {size: [20.0, 20.0], texture_seed: 1}
+outdoor: true
+objects:
+%s
+route: {closed: true, points: [[5.0, 5.0], [15.0, 5.0], [15.0, 15.0], [5.0, 15.0]]}
+start: [10.0, 10.0, 0.0]
+camera: {width: 360, height: 48, views: 6, every: 1}
+""".replace("%s\n", "%s")
+
+
+def make(tmp_path, text: str, name: str = "w.yaml") -> PyBulletRobot:
+    (tmp_path / name).write_text(textwrap.dedent(text))
+    return PyBulletRobot("robot", PyBulletRobot.Params(file=name), str(tmp_path))
+
+
+@pytest.fixture
+def small_room():
+    """The shipped small room (world files are found in robots/worlds/ by name), a small camera."""
+    dev = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml"), ".")
+    dev.world.camera.width, dev.world.camera.height = 360, 48
+    from neurosim.devices.panorama import Panorama
+    dev.camera = Panorama(360, 48, 6, 4.0)
+    yield dev
+    dev.close()
+
+
+def run_ticks(dev, commands, n, dt=0.1):
+    poses = []
+    for _ in range(n):
+        dev.act(commands)
+        dev.advance(dt)
+        poses.append(dev.pose())
+    return np.array(poses)
+
+
+# -- motion ---------------------------------------------------------------------------------------------
+def test_wheels_straight_and_turn_in_place(small_room):
+    dev = small_room
+    dev.reset(0, 1, poses=np.array([[1.5, 1.2, 0.0]]))
+    # both wheels at 0.4 / 0.06 = 6.667 rad/s -> 0.4 m/s straight ahead (+x). After a short
+    # acceleration (< 0.2 s), 1 s (ticks 5 -> 15) moves 0.4 m, no turn, no sideways drift.
+    p = run_ticks(dev, {"wheels": [[0.4 / R, 0.4 / R]]}, 15)
+    assert p[14, 0, 0] - p[4, 0, 0] == pytest.approx(0.4, abs=0.01)
+    assert abs(p[14, 0, 1] - 1.2) < 0.005 and abs(((p[14, 0, 2] + 180) % 360) - 180) < 0.5
+    # turning on the spot at 60 deg/s: omega = 1.0472 rad/s, right wheel +omega*track/2/r =
+    # +2.269 rad/s, left -2.269 rad/s; 1 s in steady state turns 60 degrees counter-clockwise.
+    dev.reset(0, 1, poses=np.array([[1.5, 1.2, 0.0]]))
+    w = np.radians(60) * TRACK / 2 / R
+    p = run_ticks(dev, {"wheels": [[-w, w]]}, 15)
+    assert (p[14, 0, 2] - p[4, 0, 2]) == pytest.approx(60.0, abs=1.5)
+    # the axle middle stays put, but for a little wheel slip (the centre of mass, 4 cm behind the
+    # axle, needs a centripetal force): under 3 cm in 1.5 s
+    assert np.hypot(p[14, 0, 0] - 1.5, p[14, 0, 1] - 1.2) < 0.03
+    np.testing.assert_allclose(dev.twist_to_wheels([0.4], [60.0]), [[0.4 / R - w, 0.4 / R + w]])
+
+
+def test_heading_command_turns_at_max_turn_then_settles(small_room):
+    dev = small_room
+    dev.reset(0, 1, poses=np.array([[1.5, 1.2, 0.0]]))
+    # error 90 deg, gain 3/s -> 270 deg/s saturates at max_turn = 60 deg/s; from tick 3 to 13
+    # (1 s, the error still > 20 deg so still saturated) the heading grows by 60 deg.
+    p = run_ticks(dev, {"heading": [90.0]}, 40)
+    assert p[12, 0, 2] - p[2, 0, 2] == pytest.approx(60.0, abs=2.0)
+    assert abs(p[39, 0, 2] - 90.0) < 1.0                                  # settled after 4 s
+    # forward at speed 0.4 m/s meanwhile: the path length over the last second is 0.4 m
+    assert np.hypot(*(p[39, 0, :2] - p[29, 0, :2])) == pytest.approx(0.4, abs=0.01)
+
+
+def test_follows_the_route_and_counts_laps(small_room):
+    dev = small_room
+    dev.reset(0, 1)
+    route = dev.route()
+    for _ in range(320):                                   # 32 s at 0.4 m/s: 12.8 m > one lap (11.1 m)
+        xy = dev.pose()[:, :2]
+        target = route.point_at(route.project(xy)[1] + 0.6)
+        d = target - xy
+        dev.act({"heading": np.degrees(np.arctan2(d[:, 1], d[:, 0]))})
+        dev.advance(0.1)
+        assert route.distance(dev.pose()[:, :2])[0] < 0.3
+    # progress is the projected arc length, unwrapped at the closing point: one lap plus the arc
+    # length of the final projection (the start is the first route point, s = 0)
+    s_end = route.project(dev.pose()[:, :2])[1][0]
+    assert dev.laps()[0] == pytest.approx(1.0 + s_end / route.length, abs=1e-9) and dev.laps()[0] > 1.0
+
+
+def test_same_seed_same_trajectory(small_room):
+    headings = np.random.default_rng(5).uniform(0, 360, 25)
+    other = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml"), ".")
+    try:
+        runs = []
+        for dev in (small_room, other, small_room):        # two devices, and a reset of the first
+            dev.reset(7, 1)
+            runs.append(np.array([run_ticks(dev, {"heading": [h]}, 1)[0] for h in headings]))
+        assert np.array_equal(runs[0], runs[1]) and np.array_equal(runs[0], runs[2])
+    finally:
+        other.close()
+
+
+# -- the panorama ---------------------------------------------------------------------------------------
+def test_object_at_plus_90_degrees_is_at_three_quarters(tmp_path):
+    dev = make(tmp_path, MARKER_WORLD % MARKER)
+    empty = make(tmp_path, MARKER_WORLD.replace("objects:\n%s", ""), "empty.yaml")
+    try:
+        dev.reset(0, 1)
+        empty.reset(0, 1)
+        pano, ref = dev.sense()["panorama"][0], empty.sense()["panorama"][0]
+        assert pano.shape == (48, 360) and pano.dtype == np.float32 and 0 <= pano.min() and pano.max() <= 1
+        cols = np.flatnonzero(np.abs(pano - ref).max(axis=0) > 0.05)
+        # column c looks at (c + 0.5) * 360 / W - 180 degrees; +90 -> c = 0.75 W - 0.5 = 269.5. The
+        # cylinder (0.3 m wide at 2 m) spans 2 atan(0.075) = 8.6 degrees = 8.6 columns.
+        assert 4 <= len(cols) <= 13
+        assert cols.mean() == pytest.approx(269.5, abs=1.0)
+    finally:
+        dev.close()
+        empty.close()
+
+
+def test_turning_shifts_the_panorama(small_room):
+    dev = small_room
+    W = 360
+    panos = {}
+    for k in (0, 7, -12):                    # turn by k columns = k * 360 / W degrees
+        dev.reset(0, 1, poses=np.array([[2.0, 2.0, 30.0 + k * 360.0 / W]]))
+        panos[k] = dev.sense()["panorama"][0]
+    base = panos[0] - panos[0].mean()
+    for k in (7, -12):
+        # turning left by d degrees moves everything d degrees to the right of the heading, i.e.
+        # to lower columns: pano_k[:, c] = pano_0[:, c + k]. Circular cross-correlation peaks at -k.
+        f = np.fft.ifft(np.fft.fft(panos[k] - panos[k].mean(), axis=1) * np.conj(np.fft.fft(base, axis=1)), axis=1)
+        corr = f.real.sum(axis=0)
+        shift = int(np.argmax(corr))
+        assert (shift + W // 2) % W - W // 2 == -k
+        assert np.abs(np.roll(panos[0], -k, axis=1) - panos[k]).mean() < 0.02
+
+
+def test_compass_noise_is_seeded(tmp_path):
+    dev = make(tmp_path, (MARKER_WORLD % "") + "robot: {compass_noise: 2.0}\n")
+    try:
+        headings = []
+        for seed in (3, 3, 4):
+            dev.reset(seed, 2)
+            headings.append(np.array([dev.sense()["heading"] for _ in range(5)]))
+        assert np.array_equal(headings[0], headings[1]) and not np.array_equal(headings[0], headings[2])
+        err = (headings[0] + 180) % 360 - 180                   # the true heading is 0
+        assert 0 < np.abs(err).max() < 10 and np.all((headings[0] >= 0) & (headings[0] < 360))
+    finally:
+        dev.close()
+
+
+def test_render_every_and_heading(small_room):
+    dev = small_room
+    dev.world.camera.every = 3
+    dev.reset(0, 1)
+    calls = []
+    render = dev.render
+    dev.render = lambda: calls.append(1) or render()
+    for _ in range(7):
+        dev.invalidate()
+        obs = dev.observe()
+        dev.advance(0.1)
+    assert len(calls) == 3                                  # ticks 0, 3, 6
+    assert obs["heading"].shape == (1,) and 0 <= obs["heading"][0] < 360
+
+
+# -- world files ----------------------------------------------------------------------------------------
+def test_unknown_nested_key_has_line_and_did_you_mean(tmp_path):
+    text = """\
+    type: pybullet
+    room:
+      size: [10.0, 7.0]
+      wal_height: 2.5
+    route: {points: [[1, 1], [5, 1]]}
+    """
+    with pytest.raises(NetworkError) as e:
+        make(tmp_path, text)
+    assert e.value.loc.line == 4 and e.value.key == "room.wal_height"
+    assert "did you mean 'wall_height'" in e.value.message and e.value.loc.file.endswith("w.yaml")
+
+
+def test_unknown_key_in_an_object(tmp_path):
+    text = """\
+    type: pybullet
+    room: {size: [10.0, 7.0]}
+    objects:
+      - {shape: box, position: [2, 2], size: [1, 1, 1]}
+      - shape: box
+        position: [3, 3]
+        sise: [1, 1, 1]
+    route: {points: [[1, 1], [5, 1]]}
+    """
+    with pytest.raises(NetworkError) as e:
+        make(tmp_path, text)
+    assert e.value.loc.line == 7 and e.value.key == "objects.1.sise" and "did you mean 'size'" in e.value.message
+
+
+BAD_BASE = """\
+type: pybullet
+room: {size: [10.0, 7.0]}
+route: {points: [[1, 1], [5, 1]]}
+camera:
+  width: 720
+  height: 48
+"""
+
+
+@pytest.mark.parametrize("change, line, key, words", [
+    (("height: 48", "height: -4"), 6, "camera.height", "greater than"),
+    (("[5, 1]", "[12, 1]"), 3, "route.points.1", "outside the room"),
+    (("type: pybullet", "type: arena2d"), 1, "type", "reads 'pybullet' worlds"),
+    (("camera:", "objects:\n  - {shape: cylinder, position: [2, 2], size: [1, 2, 1]}\ncamera:"), 5, "objects.0",
+     "is round"),
+    (("room:", "objets: []\nroom:"), 2, "objets", "did you mean 'objects'"),
+])
+def test_bad_values_give_the_line(tmp_path, change, line, key, words):
+    with pytest.raises(NetworkError) as e:
+        make(tmp_path, BAD_BASE.replace(*change))
+    assert (e.value.loc.line, e.value.key) == (line, key) and words in e.value.message
+
+
+# -- batches and resets ---------------------------------------------------------------------------------
+def test_batch_robots_neither_collide_nor_see_each_other(small_room, monkeypatch):
+    dev = small_room
+    start = np.array([[1.3, 1.5, 0.0]])
+    dev.reset(0, 1, poses=start)
+    alone_pano = dev.sense()["panorama"][0]
+    alone = run_ticks(dev, {"heading": [20.0]}, 12)
+    # two robots at the same place (they would collide), then one 1.5 m in front of the other
+    dev.reset(0, 2, poses=np.repeat(start, 2, axis=0))
+    both = run_ticks(dev, {"heading": [20.0, 20.0]}, 12)
+    assert np.array_equal(both[:, 0], alone[:, 0]) and np.array_equal(both[:, 1], alone[:, 0])
+    dev.reset(0, 2, poses=np.array([[1.3, 1.5, 0.0], [2.8, 1.5, 0.0]]))
+    dev._set_visible(dev.robots[1], True)                   # even a visible robot is hidden from cameras
+    pano = dev.sense()["panorama"]
+    assert np.array_equal(pano[0], alone_pano)
+    # control: were robot 1 not hidden, robot 0 would see it straight ahead (columns ~ W/2 = 180)
+    dev._set_visible(dev.robots[1], True)
+    monkeypatch.setattr(dev, "_set_visible", lambda body, visible: None)
+    seen = np.flatnonzero(np.abs(dev.render()[0] - alone_pano).max(axis=0) > 0.05)
+    assert len(seen) > 0 and np.all(np.abs(seen - 179.5) < 10)
+
+
+def test_reset_moves_bodies_without_rebuilding(small_room):
+    dev = small_room
+    dev.reset(0, 2)
+    pb = dev.pb
+    n, robots = pb.getNumBodies(physicsClientId=dev.cid), list(dev.robots)
+    run_ticks(dev, {"heading": [90.0, 180.0]}, 5)
+    dev.reset(1, 2, poses=np.array([[2.0, 2.0, 45.0], [3.0, 3.0, 90.0]]))
+    assert pb.getNumBodies(physicsClientId=dev.cid) == n and dev.robots == robots
+    np.testing.assert_allclose(dev.pose(), [[2.0, 2.0, 45.0], [3.0, 3.0, 90.0]], atol=1e-9)
+    assert np.all(dev.laps() == 0)
+    dev.reset(0, 1)                                         # a smaller batch drops robots, keeps the world
+    assert pb.getNumBodies(physicsClientId=dev.cid) == n - 1 == dev.world_bodies + 1
+
+
+def test_summary_route_and_pose_before_reset():
+    dev = PyBulletRobot("robot", PyBulletRobot.Params(file="room_10x7.yaml"), ".")
+    assert dev.cid is None                                  # nothing built until the first reset
+    s = dev.summary()
+    assert s["size"] == [10.0, 7.0] and s["robot_width"] == 0.30 and s["outdoor"] is False and s["closed"]
+    assert s["objects"][0] == {"shape": "box", "position": [4.6, 3.4], "size": [1.6, 0.8, 0.75], "yaw": 0.0}
+    assert dev.route().length > 15 and dev.pose().shape == (1, 3)
+    assert dev.route().distance(dev.pose()[:, :2])[0] < 1e-9
+    dev.close()
