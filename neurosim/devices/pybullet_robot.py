@@ -53,7 +53,9 @@ class RoomSpec(Params):
                                                              "mapped area) spans [0, x] x [0, y]")
     wall_height: float = Field(2.5, gt=0, le=100, description="height of the walls, m")
     wall_thickness: float = Field(0.1, gt=0, le=5, description="thickness of the walls, m (outside the room)")
-    texture_seed: int = Field(0, ge=0, description="seed of the wall and floor textures (each wall differs)")
+    texture_seed: int = Field(0, ge=0, description="seed of the textures: floor (or ground) seed, walls seed * 16 + "
+                                                   "0..3 (south, north, west, east), objects without their own "
+                                                   "seed * 16 + 4 + index")
 
 
 class ObjectSpec(Params):
@@ -287,6 +289,7 @@ class PyBulletRobot(Device):
             self.start = np.array([*self._route.points[0], math.degrees(math.atan2(d[1], d[0]))])
         self.camera = Panorama(w.camera.width, w.camera.height, w.camera.views, w.camera.margin)
         self.cid: int | None = None          # the physics client, connected at the first reset
+        self._shapes: dict | None = None
         self.robots: list[int] = []          # body ids, one per sample
         self._pose = self.start[None].copy()
         self._progress = np.zeros(1)
@@ -389,30 +392,44 @@ class PyBulletRobot(Device):
             tex = pb.loadTexture(str(texture_file("foliage", seed, *size)), physicsClientId=cid)
             self._static(-1, vis, [x, y, h - crown], texture=tex)
 
-    def _build_robot(self) -> int:
-        """One robot: chassis (base) + left wheel (link 0) + right wheel (link 1) + caster (link 2)."""
+    def _robot_shapes(self) -> dict:
+        """Collision and visual shapes of the robot, made once and shared by every robot of the batch."""
+        if getattr(self, "_shapes", None) is not None:
+            return self._shapes
         pb, cid, s = self.pb, self.cid, self.spec
         r = s.wheel_radius
         chassis_w = s.axle_track - s.wheel_width - 0.01
         body_z = s.clearance + s.body_height / 2 - r                   # chassis centre, relative to the axle
         he = [s.length / 2, chassis_w / 2, s.body_height / 2]
-        col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=he, collisionFramePosition=[s.body_x, 0, body_z],
-                                      physicsClientId=cid)
         mast = max(s.camera_height - (s.clearance + s.body_height), 0.01)
-        vis = pb.createVisualShapeArray(
-            [pb.GEOM_BOX, pb.GEOM_CYLINDER], halfExtents=[he, [0, 0, 0]], radii=[0, 0.015], lengths=[0, mast],
-            visualFramePositions=[[s.body_x, 0, body_z], [0, 0, s.clearance + s.body_height + mast / 2 - r]],
-            physicsClientId=cid)
-        wheel_c = pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=s.wheel_width, physicsClientId=cid)
-        wheel_v = pb.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=s.wheel_width, physicsClientId=cid)
-        caster_c = pb.createCollisionShape(pb.GEOM_SPHERE, radius=s.caster_radius, physicsClientId=cid)
-        caster_v = pb.createVisualShape(pb.GEOM_SPHERE, radius=s.caster_radius, physicsClientId=cid)
+        self._inertial_offset = np.array([s.body_x, 0.0, body_z])     # base COM in the robot's frame
+        self._shapes = {
+            "chassis": pb.createCollisionShape(pb.GEOM_BOX, halfExtents=he,
+                                               collisionFramePosition=[s.body_x, 0, body_z], physicsClientId=cid),
+            "chassis_v": pb.createVisualShapeArray(                     # the chassis and the camera mast
+                [pb.GEOM_BOX, pb.GEOM_CYLINDER], halfExtents=[he, [0, 0, 0]], radii=[0, 0.015], lengths=[0, mast],
+                visualFramePositions=[[s.body_x, 0, body_z], [0, 0, s.clearance + s.body_height + mast / 2 - r]],
+                physicsClientId=cid),
+            "wheel": pb.createCollisionShape(pb.GEOM_CYLINDER, radius=r, height=s.wheel_width, physicsClientId=cid),
+            "wheel_v": pb.createVisualShape(pb.GEOM_CYLINDER, radius=r, length=s.wheel_width, physicsClientId=cid),
+            "caster": pb.createCollisionShape(pb.GEOM_SPHERE, radius=s.caster_radius, physicsClientId=cid),
+            "caster_v": pb.createVisualShape(pb.GEOM_SPHERE, radius=s.caster_radius, physicsClientId=cid),
+        }
+        return self._shapes
+
+    def _build_robot(self) -> int:
+        """One robot: chassis (base) + left wheel (link 0) + right wheel (link 1) + caster (link 2, a
+        frictionless sphere fixed under the back of the chassis)."""
+        pb, cid, s = self.pb, self.cid, self.spec
+        r = s.wheel_radius
+        sh = self._robot_shapes()
         axis_y = pb.getQuaternionFromEuler([-math.pi / 2, 0, 0])      # wheel's local z -> world +y
         body = pb.createMultiBody(
-            baseMass=s.mass, baseCollisionShapeIndex=col, baseVisualShapeIndex=vis,
-            basePosition=[0, 0, r], baseInertialFramePosition=[s.body_x, 0, body_z],
+            baseMass=s.mass, baseCollisionShapeIndex=sh["chassis"], baseVisualShapeIndex=sh["chassis_v"],
+            basePosition=[0, 0, r], baseInertialFramePosition=list(self._inertial_offset),
             linkMasses=[s.wheel_mass, s.wheel_mass, 0.05],
-            linkCollisionShapeIndices=[wheel_c, wheel_c, caster_c], linkVisualShapeIndices=[wheel_v, wheel_v, caster_v],
+            linkCollisionShapeIndices=[sh["wheel"], sh["wheel"], sh["caster"]],
+            linkVisualShapeIndices=[sh["wheel_v"], sh["wheel_v"], sh["caster_v"]],
             linkPositions=[[0, s.axle_track / 2, 0], [0, -s.axle_track / 2, 0], [s.caster_x, 0, s.caster_radius - r]],
             linkOrientations=[axis_y, axis_y, [0, 0, 0, 1]],
             linkInertialFramePositions=[[0, 0, 0]] * 3, linkInertialFrameOrientations=[[0, 0, 0, 1]] * 3,
@@ -425,7 +442,6 @@ class PyBulletRobot(Device):
                               maxJointVelocity=s.max_wheel_speed * 2, physicsClientId=cid)
         pb.changeDynamics(body, 2, lateralFriction=0.0, rollingFriction=0.0, spinningFriction=0.0, physicsClientId=cid)
         pb.changeDynamics(body, -1, lateralFriction=0.0, linearDamping=0.0, angularDamping=0.0, physicsClientId=cid)
-        self._inertial_offset = np.array([s.body_x, 0.0, body_z])     # base COM in the robot's frame
         self._set_visible(body, self.p.gui)           # headless: robots never need to be seen
         return body
 
@@ -590,7 +606,9 @@ class PyBulletRobot(Device):
                 "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size), "yaw": o.yaw}
                             for o in w.objects],
                 "route_points": self._route.points.tolist(), "closed": self._route.closed,
-                "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor}
+                "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor,
+                "camera": {"width": w.camera.width, "height": w.camera.height, "views": w.camera.views,
+                           "every": w.camera.every}}
 
     def close(self) -> None:
         if self.cid is not None:
@@ -600,3 +618,4 @@ class PyBulletRobot(Device):
                 pass
             self.cid = None
             self.robots = []
+            self._shapes = None
