@@ -490,11 +490,10 @@ class PyBulletRobot(Device):
         poses = np.broadcast_to(poses, (batch, 3))
         for body, (x, y, h) in zip(self.robots, poses):
             self._place(body, x, y, h)
-        self._wheels = np.zeros((batch, 2))
+        self._pose = self._read_pose()
         self._command = ("heading", np.full(batch, np.nan), np.full(batch, self.world.robot.speed))
         self._apply_command()
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
-        self._pose = self._read_pose()
         self._s = self._route.project(self._pose[:, :2])[1]
         self._progress = np.zeros(batch)
         self._tick = 0

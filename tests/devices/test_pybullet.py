@@ -270,6 +270,9 @@ def test_reset_moves_bodies_without_rebuilding(small_room):
     assert np.all(dev.laps() == 0)
     dev.reset(0, 1)                                         # a smaller batch drops robots, keeps the world
     assert pb.getNumBodies(physicsClientId=dev.cid) == n - 1 == dev.world_bodies + 1
+    dev.reset(0, 3)                                         # a larger one adds robots
+    assert pb.getNumBodies(physicsClientId=dev.cid) == dev.world_bodies + 3
+    assert run_ticks(dev, {}, 2).shape == (2, 3, 3) and dev.sense()["panorama"].shape == (3, 48, 360)
 
 
 def test_summary_route_and_pose_before_reset():
