@@ -24,12 +24,38 @@ def wrap180(d) -> np.ndarray:
 
 
 def angle_diff(a, b) -> np.ndarray:
-    """Signed angle from ``a`` to ``b`` in degrees, in (-180, 180]: ``angle_diff(350, 10) == 20``."""
+    """Signed angle from ``a`` to ``b``.
+
+    Parameters
+    ----------
+    a, b : array_like
+        Angles in degrees (broadcast together).
+
+    Returns
+    -------
+    ndarray
+        ``b - a`` wrapped into (-180, 180]: ``angle_diff(350, 10) == 20``.
+    """
     return wrap180(np.asarray(b, dtype=float) - np.asarray(a, dtype=float))
 
 
 def encode(theta, n: int, sigma: float) -> np.ndarray:
-    """Population code ``(..., n)`` of angles ``theta`` ``(...)``: a circular Gaussian of width ``sigma``."""
+    """Population code of angles on ``n`` neurons: a circular Gaussian of width ``sigma``.
+
+    Parameters
+    ----------
+    theta : array_like (...)
+        Angles in degrees.
+    n : int
+        Number of neurons; neuron k prefers ``k * 360 / n`` degrees.
+    sigma : float
+        Width of the Gaussian in degrees.
+
+    Returns
+    -------
+    ndarray (..., n)
+        ``exp(-d_k^2 / (2 sigma^2))``, d_k the wrapped difference between theta and k 360 / n.
+    """
     d = np.asarray(theta, dtype=float)[..., None] - preferred(n)
     d -= 360.0 * np.rint(d * (1.0 / 360.0))       # wrapped to [-180, 180]; the sign at 180 is squared away
     d *= 1.0 / sigma
@@ -39,9 +65,20 @@ def encode(theta, n: int, sigma: float) -> np.ndarray:
 
 
 def decode(code) -> tuple[np.ndarray, np.ndarray]:
-    """Population vector of codes ``(..., n)``: angle in [0, 360) and length ``|sum_k a_k e^{i phi_k}|``.
+    """Read codes back by their population vector.
 
-    An all-zero code gives length 0 (and angle 0): test the length before trusting the angle.
+    Parameters
+    ----------
+    code : array_like (..., n)
+        Activities of n neurons, neuron k preferring ``phi_k = k * 360 / n`` degrees.
+
+    Returns
+    -------
+    angle : ndarray (...)
+        ``atan2(sum_k a_k sin phi_k, sum_k a_k cos phi_k)`` in [0, 360) degrees.
+    length : ndarray (...)
+        Length of the population vector; an all-zero code gives 0 (and angle 0), so test the
+        length before trusting the angle.
     """
     code = np.asarray(code, dtype=float)
     phi = np.radians(preferred(code.shape[-1]))
@@ -49,7 +86,3 @@ def decode(code) -> tuple[np.ndarray, np.ndarray]:
     angle = np.mod(np.degrees(np.arctan2(s, c)), 360.0)
     return np.where(angle >= 360.0, 0.0, angle), np.hypot(c, s)
 
-
-def is_zero(code) -> np.ndarray:
-    """Whether each code ``(..., n)`` carries nothing (all activities <= 0)."""
-    return ~np.any(np.asarray(code) > 0.0, axis=-1)
