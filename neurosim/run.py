@@ -226,10 +226,13 @@ class Run:
     def save(self) -> None:
         """Write weights, record, metrics and figures (each atomically, each even if another fails)."""
         self.engine.save(self.out / "weights.npz")
-        rec = {k: np.stack(v) for k, v in self.record.items() if v}
-        rec["t"] = np.arange(1, self.engine.t + 1) * self.engine.dt
-        if self.logs and any(lg.poses for lg in self.logs):
-            rec["pose"] = np.asarray([p for lg in self.logs for p in lg.poses])
+        poses = [p for lg in self.logs for p in lg.poses]
+        # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
+        n = min([len(v) for v in self.record.values()] + ([len(poses)] if poses else []), default=self.engine.t)
+        rec = {k: np.stack(v[:n]) for k, v in self.record.items() if n}
+        rec["t"] = np.arange(1, n + 1) * self.engine.dt
+        if poses:
+            rec["pose"] = np.asarray(poses[:n])
         save_npz_atomic(self.out / "record.npz", rec)
         metrics = self.metrics()
         tmp = self.out / "metrics.json.tmp"

@@ -182,6 +182,28 @@ class Learner(Group):
         self.count = int(state["count"][0])
 
 
+@group_type("tst_interrupt")
+class Interrupt(Group):
+    """Raises KeyboardInterrupt in its ``at``-th update, as Ctrl-C would (for run tests)."""
+
+    class Params(GroupParams):
+        at: int = Field(..., ge=1, description="the update that raises")
+
+    outputs = ("out",)
+
+    def output_shapes(self, inputs):
+        return {"out": (1,)}
+
+    def reset(self, batch):
+        super().reset(batch)
+        self.n = 0
+
+    def update(self, x):
+        self.n += 1
+        if self.n == self.p.at:
+            raise KeyboardInterrupt
+
+
 @device_type("tst_device")
 class Cart(Device):
     """A 1-D cart: ``sense()`` gives its position ``x``; ``act({"heading": v})`` sets its speed;
