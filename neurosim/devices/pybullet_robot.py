@@ -218,6 +218,18 @@ def read_world(path) -> World:
     return world
 
 
+def find_world_file(base_dir, file: str, device: str) -> Path:
+    """A world file named in a network file: relative to that file, else in robots/worlds/."""
+    path = resolve(base_dir, file)
+    if path.exists():
+        return path
+    if (ROBOTS_DIR / "worlds" / file).exists():
+        return ROBOTS_DIR / "worlds" / file
+    known = sorted(p.name for p in (ROBOTS_DIR / "worlds").glob("*.yaml"))
+    raise NetworkError(f"device {device!r}: world file not found: {file} (looked in {Path(base_dir)} and "
+                       f"{ROBOTS_DIR / 'worlds'}){closest(Path(file).name, known)}", Loc(str(path)), key="file")
+
+
 def find_robot_file(world_path: Path, name: str) -> Path:
     """``robot.file`` is relative to robots/: the world file's parent folder, else the package's robots/."""
     p = Path(name)
@@ -270,10 +282,7 @@ class PyBulletRobot(Device):
 
     def __init__(self, name: str, params, base_dir: str = "."):
         super().__init__(name, params, base_dir)
-        path = resolve(base_dir, params.file)
-        if not path.exists() and (ROBOTS_DIR / "worlds" / params.file).exists():
-            path = ROBOTS_DIR / "worlds" / params.file
-        self.path = path
+        self.path = path = find_world_file(base_dir, params.file, name)
         self.world = w = read_world(path)
         self.robot_path = find_robot_file(path, w.robot.file)
         if not self.robot_path.exists():

@@ -284,3 +284,22 @@ def test_summary_route_and_pose_before_reset():
     assert dev.route().length > 15 and dev.pose().shape == (1, 3)
     assert dev.route().distance(dev.pose()[:, :2])[0] < 1e-9
     dev.close()
+
+
+def test_missing_world_and_bad_robot_files(tmp_path):
+    with pytest.raises(NetworkError) as e:
+        PyBulletRobot("robot", PyBulletRobot.Params(file="room_smal.yaml"), str(tmp_path))
+    assert e.value.key == "file" and "did you mean 'room_small.yaml'" in e.value.message
+    # robot.file is looked up in the world's parent folder (robots/) first
+    (tmp_path / "worlds").mkdir()
+    (tmp_path / "bot.yaml").write_text("type: differential_drive\nwidth: 0.3\nlength: 0.3\nbody_height: 0.1\n"
+                                       "wheel_radius: 0.05\naxle_track: 0.25\ncaster_radius: 0.02\ncaster_x: -0.1\n"
+                                       "mass: 2.0\ncamera_hieght: 0.4\n")
+    (tmp_path / "worlds" / "w.yaml").write_text(BAD_BASE + "robot:\n  file: bot.yaml\n")
+    with pytest.raises(NetworkError) as e:
+        PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
+    assert e.value.loc.file.endswith("bot.yaml") and e.value.loc.line == 10 and "camera_height" in e.value.message
+    (tmp_path / "worlds" / "w.yaml").write_text(BAD_BASE + "robot:\n  file: nobot.yaml\n")
+    with pytest.raises(NetworkError) as e:
+        PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
+    assert e.value.loc.line == 8 and e.value.key == "robot.file"
