@@ -123,22 +123,26 @@ def _kind(obj) -> str:
 
 
 def _require_mapping(obj, what: str, where: Loc) -> dict:
-    """``obj`` if it is a mapping; an empty LocDict at ``where`` if it is absent (None)."""
+    """``obj`` if it is a mapping; an empty LocDict at ``where`` if it is absent (None).
+
+    ``what`` names the value in messages, and is the error's key when it is one word (a section)."""
     if obj is None:
         obj = LocDict()
         obj.loc, obj.key_locs = where, {}
     if not isinstance(obj, dict):
-        raise NetworkError(f"{what} must be a mapping, got {_kind(obj)}", loc_of(obj, default=where))
+        raise NetworkError(f"{what} must be a mapping, got {_kind(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
     return obj
 
 
 def _require_list(obj, what: str, where: Loc) -> list:
-    """``obj`` if it is a list; an empty LocList at ``where`` if it is absent (None)."""
+    """``obj`` if it is a list; an empty LocList at ``where`` if it is absent (None); see _require_mapping."""
     if obj is None:
         obj = LocList()
         obj.loc, obj.item_locs = where, []
     if not isinstance(obj, list):
-        raise NetworkError(f"{what} must be a list, got {_kind(obj)}", loc_of(obj, default=where))
+        raise NetworkError(f"{what} must be a list, got {_kind(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
     return obj
 
 
@@ -190,7 +194,8 @@ def _import_plugins(plugins, where: Loc) -> None:
     plugins = _require_list(plugins, "plugins", where)
     for i, mod in enumerate(plugins):
         if not isinstance(mod, str):
-            raise NetworkError("a plugin is a module name", plugins.where(i) if isinstance(plugins, LocList) else where)
+            raise NetworkError(f"a plugin is a module name, got {_kind(mod)}",
+                               plugins.where(i) if isinstance(plugins, LocList) else where, key="plugins")
         try:
             importlib.import_module(mod)
         except Exception as exc:  # noqa: BLE001 - any failure to import is the user's to fix
@@ -205,7 +210,8 @@ def _prefixed(name: str, prefix: str, local: set) -> str:
 
 def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
     """Replace ``include:`` items by their groups/links/record, renamed ``prefix/name``."""
-    items = _require_list(data.pop("include", None), "include", data.loc)
+    items = _require_list(data.get("include"), "include", loc_of(data, "include", data.loc))
+    data.pop("include", None)
     for i, item in enumerate(items):
         iloc = items.where(i) if isinstance(items, LocList) else data.loc
         if isinstance(item, str):
@@ -229,12 +235,12 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             if key not in FRAGMENT_KEYS:
                 raise NetworkError(f"key not allowed in an included fragment{closest(key, FRAGMENT_KEYS)}",
                                    loc_of(frag, key), key=str(key))
-        _import_plugins(frag.get("plugins"), frag.loc)
+        _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
         _expand_includes(frag, target, (*stack, target))
         prefix = str(item.get("prefix", target.stem))
-        fgroups = _require_mapping(frag.get("groups"), "groups", frag.loc)
+        fgroups = _require_mapping(frag.get("groups"), "groups", loc_of(frag, "groups", frag.loc))
         local = set(fgroups)
-        groups = data["groups"] = _require_mapping(data.get("groups"), "groups", data.loc)
+        groups = data["groups"] = _require_mapping(data.get("groups"), "groups", loc_of(data, "groups", data.loc))
         for gname, g in fgroups.items():
             new = f"{prefix}/{gname}"
             if new in groups:
@@ -242,8 +248,8 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
                                    loc_of(fgroups, gname), key=new)
             groups[new] = g
             groups.key_locs[new] = loc_of(fgroups, gname)
-        links = data["links"] = _require_list(data.get("links"), "links", data.loc)
-        flinks = _require_list(frag.get("links"), "links", frag.loc)
+        links = data["links"] = _require_list(data.get("links"), "links", loc_of(data, "links", data.loc))
+        flinks = _require_list(frag.get("links"), "links", loc_of(frag, "links", frag.loc))
         for j, link in enumerate(flinks):
             link = _require_mapping(link, "a link", flinks.where(j) if isinstance(flinks, LocList) else frag.loc)
             for key in ("from", "to"):
@@ -252,8 +258,8 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             links.append(link)
             if isinstance(links, LocList):
                 links.item_locs.append(link.loc)
-        rec = data["record"] = _require_list(data.get("record"), "record", data.loc)
-        frec = _require_list(frag.get("record"), "record", frag.loc)
+        rec = data["record"] = _require_list(data.get("record"), "record", loc_of(data, "record", data.loc))
+        frec = _require_list(frag.get("record"), "record", loc_of(frag, "record", frag.loc))
         for j, r in enumerate(frec):
             rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
             if isinstance(rec, LocList):
@@ -298,7 +304,7 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
     _expand_includes(data, path, (path.resolve(),))
     for ov in overrides:
         apply_override(data, ov)
-    _import_plugins(data.get("plugins"), top)
+    _import_plugins(data.get("plugins"), loc_of(data, "plugins", top))
 
     name = data.get("name", path.stem)
     dt = data.get("dt", 1.0)
@@ -310,12 +316,12 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
 
     # devices ---------------------------------------------------------------------------------
     devices: dict[str, tuple[type, Any, Loc]] = {}
-    raw_devices = _require_mapping(data.get("devices"), "devices", top)
+    raw_devices = _require_mapping(data.get("devices"), "devices", loc_of(data, "devices", top))
     for dname, d in raw_devices.items():
         dloc = loc_of(raw_devices, dname, top)
         d = _require_mapping(d, f"device {dname!r}", dloc)
         dtype = d.get("type")
-        if dtype not in registry.DEVICE_TYPES:
+        if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:
             raise NetworkError(f"unknown device type {dtype!r}{closest(dtype, registry.DEVICE_TYPES)}; "
                                f"known: {', '.join(sorted(registry.DEVICE_TYPES))}", loc_of(d, "type", dloc), key="type")
         cls = registry.DEVICE_TYPES[dtype]
@@ -329,7 +335,7 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
 
     # groups ----------------------------------------------------------------------------------
     groups: dict[str, GroupSpec] = {}
-    raw_groups = _require_mapping(data.get("groups"), "groups", top)
+    raw_groups = _require_mapping(data.get("groups"), "groups", loc_of(data, "groups", top))
     if not raw_groups:
         raise NetworkError("a network needs at least one group", loc_of(data, "groups", top), key="groups")
     for gname, g in raw_groups.items():
@@ -341,7 +347,7 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
         gtype = g.get("type")
         if gtype is None:
             raise NetworkError(f"group {gname!r} has no 'type'", gloc, key=gname)
-        if gtype not in registry.GROUP_TYPES:
+        if not isinstance(gtype, str) or gtype not in registry.GROUP_TYPES:
             raise NetworkError(f"unknown group type {gtype!r}{closest(gtype, registry.GROUP_TYPES)} "
                                "(`neurosim groups` lists them)", loc_of(g, "type", gloc), key="type")
         cls = registry.GROUP_TYPES[gtype]
@@ -355,13 +361,13 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
 
     # links -----------------------------------------------------------------------------------
     links: list[LinkSpec] = []
-    raw_links = _require_list(data.get("links"), "links", top)
+    raw_links = _require_list(data.get("links"), "links", loc_of(data, "links", top))
     fan_in: dict[tuple[str, str], LinkSpec] = {}
     for i, link in enumerate(raw_links):
         lloc = raw_links.where(i) if isinstance(raw_links, LocList) else top
         link = _require_mapping(link, "a link", lloc)
         kind = link.get("kind", "one_to_one")
-        if kind not in registry.LINK_KINDS:
+        if not isinstance(kind, str) or kind not in registry.LINK_KINDS:
             raise NetworkError(f"unknown link kind {kind!r}{closest(kind, registry.LINK_KINDS)}; "
                                f"known: {', '.join(sorted(registry.LINK_KINDS))}", loc_of(link, "kind", lloc), key="kind")
         cls = registry.LINK_KINDS[kind]
@@ -409,14 +415,14 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
 
     # record ----------------------------------------------------------------------------------
     record = []
-    raw_rec = _require_list(data.get("record"), "record", top)
+    raw_rec = _require_list(data.get("record"), "record", loc_of(data, "record", top))
     for i, r in enumerate(raw_rec):
         rloc = raw_rec.where(i) if isinstance(raw_rec, LocList) else top
         g, o = _split_ref(r, "a record entry", rloc, groups, "record")
         record.append((g, o, rloc))
 
     run_raw = data.get("run")
-    run = validate(RunParams, _require_mapping(run_raw, "run", top), "run", loc_of(data, "run", top))
+    run = validate(RunParams, _require_mapping(run_raw, "run", loc_of(data, "run", top)), "run", loc_of(data, "run", top))
     if run.device is not None and run.device not in devices:
         raise NetworkError(f"no device named {run.device!r}{closest(run.device, devices)}",
                            loc_of(run_raw, "device", top), key="run.device")

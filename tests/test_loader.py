@@ -119,6 +119,43 @@ def test_section_of_the_wrong_kind(error):
     assert (e.loc.line, e.loc.col) == (1, 9)
 
 
+@pytest.mark.parametrize("section, value, expected", [
+    ("record", "a", "record must be a list, got a string"),
+    ("plugins", "mod", "plugins must be a list, got a string"),
+    ("include", "3", "include must be a list, got a number"),
+    ("links", "{a: b}", "links must be a list, got a mapping"),
+    ("devices", "[x]", "devices must be a mapping, got a list"),
+    ("run", "fast", "run must be a mapping, got a string"),
+])
+def test_section_given_a_scalar_points_at_its_key(error, section, value, expected):
+    e = error(f"""
+    groups:
+      a: {{type: constant}}
+    {section}: {value}
+    """)
+    assert e.message == expected and e.key == section
+    assert e.loc.line == 3 and e.loc.col in (1, len(section) + 3)   # the key, or the value when it has a place
+
+
+@pytest.mark.parametrize("text, line, col, key", [
+    ("groups:\n  a: {type: [constant]}\n", 2, 7, "type"),
+    ("groups:\n  a: {type: constant}\nlinks:\n  - {from: a, to: a, kind: [x]}\n", 4, 22, "kind"),
+    ("devices:\n  w: {type: {x: 1}}\ngroups:\n  a: {type: constant}\n", 2, 7, "type"),
+])
+def test_type_that_is_not_a_name(error, text, line, col, key):
+    e = error(text)
+    assert (e.loc.line, e.loc.col, e.key) == (line, col, key) and "unknown" in e.message
+
+
+def test_plugin_entry_that_is_not_a_name(error):
+    e = error("""
+    groups:
+      a: {type: constant}
+    plugins: [3]
+    """)
+    assert e.key == "plugins" and (e.loc.line, e.loc.col) == (3, 11) and "module name" in e.message
+
+
 @pytest.mark.parametrize("text, key, line, expected", [
     ("groups:\n  a: {type: constant}\ndt: 0\n", "dt", 3, "dt must be a positive number (got 0)"),
     ("seed: -1\ngroups:\n  a: {type: constant}\n", "seed", 1, "seed must be a non-negative integer (got -1)"),
