@@ -70,8 +70,9 @@ class OneToNeighborhood(Link):
     target have the same map shape. ``gaussian``: ``K[d] = exp(-|d|^2 / (2 sigma^2))`` (peak 1)
     for offsets ``|d_axis| <= radius`` (default ``ceil(3 sigma)``); ``box``: ``K[d] = 1`` for
     ``|d_axis| <= radius`` (default 1). ``wrap: true`` joins opposite edges (a ring or torus);
-    otherwise the map is padded with zeros. When learnable, the kernel is ``W`` (shared by all
-    positions); otherwise ``W`` is None and the kernel is fixed.
+    otherwise the map is padded with zeros. When learnable, ``W`` is the kernel ``weight * K``
+    (shared by all positions); otherwise ``W`` is None and the kernel is fixed. ``init`` is not
+    used: the kernel gives the weights.
     """
 
     class Params(LinkParams):
