@@ -441,6 +441,10 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
                 raise NetworkError(f"phase {ph.name!r}: unknown parameter {bad[0]!r} of group {gname!r}"
                                    f"{closest(bad[0], model.model_fields)}", loc_of(run_raw, "phases", top),
                                    key="run.phases")
+            # the values too, so that a bad one stops the load rather than the run when the phase starts
+            merged = LocDict({**groups[gname].params.model_dump(by_alias=True), **changes})
+            merged.loc, merged.key_locs = loc_of(run_raw, "phases", top), {}
+            validate(model, merged, f"phase {ph.name!r} sets group {gname!r}", merged.loc)
 
     resolved = plain(data)
     return NetworkSpec(path=path, name=str(name), description=str(data.get("description", "")), dt=float(dt),

@@ -119,6 +119,28 @@ def test_run_with_steps_and_default_directory(cli, write, tmp_path, monkeypatch)
     assert load_npz(run_dir / "record.npz")["b.out"].shape == (3, 1, 2)
 
 
+def test_run_in_phases(cli, write, tmp_path):
+    net = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 3}
+    - {name: test, steps: 2, learning: false, set: {b: {bias: 5}}}
+"""))
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 0, err
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["ticks"] == 5
+    assert [(p["name"], p["ticks"], p["learning"]) for p in metrics["phases"]] == [("train", 3, True),
+                                                                                  ("test", 2, False)]
+    assert load_npz(tmp_path / "run" / "weights.npz")["group:l:count"].tolist() == [3]   # learnt in train only
+    rec = load_npz(tmp_path / "run" / "record.npz")
+    b_minus_noise = rec["b.out"][:, 0] - rec["noise.out"][:, 0] @ load_npz(
+        tmp_path / "run" / "weights.npz")["link:noise.out->b.input"].T
+    assert np.allclose(b_minus_noise, [[1, 2]] * 3 + [[6, 7]] * 2)                      # bias 5 in test
+    # --steps caps the total over the phases
+    assert cli("run", net, "--out", tmp_path / "capped", "--quiet", "--steps", 4)[0] == 0
+    assert json.loads((tmp_path / "capped" / "metrics.json").read_text())["ticks"] == 4
+
+
 def test_progress_bar_shows_ticks_per_second(cli, write, tmp_path):
     status, _, err = cli("run", write(NET), "--out", tmp_path / "r", "--steps", 5)
     assert status == 0

@@ -534,6 +534,19 @@ def test_unknown_parameter_in_a_phase(error):
     assert "unknown parameter 'sise'" in e.message and "did you mean 'size'?" in e.message
 
 
+def test_bad_value_set_by_a_phase(error):
+    e = error("""
+    groups:
+      a: {type: neurons, size: 2}
+    run:
+      phases:
+        - {name: train, steps: 10}
+        - {name: test, steps: 10, set: {a: {bias: abc}}}
+    """)
+    assert e.key == "bias" and e.loc.line == 4
+    assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
+
+
 # -- plugins ------------------------------------------------------------------------------------
 PLUGIN = '''
 import numpy as np
