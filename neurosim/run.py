@@ -16,6 +16,7 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
+from neurosim.errors import Loc, NetworkError
 from neurosim.network import NetworkSpec, PhaseParams
 
 
@@ -111,7 +112,10 @@ class Run:
 
     def execute(self) -> "Run":
         """Run every phase; always save what was gathered, then re-raise an error or Ctrl-C."""
-        self.out.mkdir(parents=True, exist_ok=True)
+        try:
+            self.out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise NetworkError(f"cannot create the run directory {self.out}: {exc.strerror}", Loc("--out")) from None
         (self.out / "network.yaml").write_text(
             f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
         eng = self.engine

@@ -119,6 +119,12 @@ def test_run_with_steps_and_default_directory(cli, write, tmp_path, monkeypatch)
     assert load_npz(run_dir / "record.npz")["b.out"].shape == (3, 1, 2)
 
 
+def test_out_that_is_a_file(cli, write, tmp_path):
+    (tmp_path / "taken").write_text("")
+    status, _, err = cli("run", write(NET), "--out", tmp_path / "taken", "--quiet")
+    assert status == 2 and err.startswith(f"--out: error: cannot create the run directory {tmp_path / 'taken'}")
+
+
 def test_run_in_phases(cli, write, tmp_path):
     net = write(NET.replace("run: {steps: 7}\n", """run:
   phases:

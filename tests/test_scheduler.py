@@ -423,6 +423,19 @@ def test_state_of_included_groups_round_trips(engine, write, tmp_path):
     assert fresh.groups["p/l"].count == 2
 
 
+def test_two_links_with_the_same_ends_have_their_own_weights(engine, tmp_path):
+    text = STATE_NET + "  - {from: a, to: l, kind: one_to_all, init: uniform, learn: true}\n"
+    eng = engine(text)
+    state = eng.state_dict()
+    assert {WKEY + "#0", WKEY + "#1"} <= set(state)
+    assert not state[WKEY + "#0"].any() and state[WKEY + "#1"].any()
+    eng.run(2)                                     # each learns: +1 per tick
+    fresh = engine(text)
+    fresh.load(eng.save(tmp_path / "w.npz"))
+    assert np.array_equal(fresh.links[0].W, np.full((3, 2), 2.0))
+    assert np.array_equal(fresh.links[1].W, state[WKEY + "#1"] + 2.0)
+
+
 def test_load_weights_of_another_network(engine, tmp_path):
     eng = engine(STATE_NET)
     path = eng.save(tmp_path / "w.npz")
