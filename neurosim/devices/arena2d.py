@@ -94,7 +94,14 @@ class Arena2D(Device):
         self.world = w = read_world(self.path)
         self.size = np.array(w.size, float)
         self.landmarks = np.array(w.landmarks, float)                     # (L, 2)
-        self._route = Route(w.route.points, w.route.closed)
+        pts = np.array(w.route.points, float)
+        if w.route.closed and len(pts) > 2 and np.all(pts[0] == pts[-1]):
+            pts = pts[:-1]                                     # a loop written back to its first point
+        try:
+            self._route = Route(pts, w.route.closed)
+        except ValueError as exc:
+            where = loc_of(load_file(self.path)["route"], "points")
+            raise NetworkError(f"world file (arena2d): {exc}", where, key="route.points") from None
         if w.start is not None:
             self.start = np.array(w.start, float)
         else:
