@@ -679,6 +679,8 @@ def test_include_under_a_prefix(write, load):
     # locations point into the fragment
     assert spec.groups["left/y"].loc.file.endswith("frag.yaml") and spec.groups["left/y"].loc.line == 3
     assert spec.links[1].loc.file.endswith("frag.yaml") and spec.links[1].loc.line == 5
+    rec_loc = spec.record[1][2]
+    assert rec_loc.file.endswith("frag.yaml") and (rec_loc.line, rec_loc.col) == (7, 10)
     # the resolved file has no include left
     assert "include" not in spec.data and "left/x" in spec.data["groups"]
 
@@ -793,6 +795,23 @@ def test_error_inside_an_included_file_names_that_file(write, error):
       a: {type: constant}
     """)
     assert e.loc.file.endswith("frag.yaml") and (e.loc.line, e.loc.col) == (2, 23) and e.key == "sise"
+
+
+def test_bad_record_entry_of_an_included_file_points_into_it(write, error):
+    write("""
+    groups:
+      x: {type: constant}
+    record:
+      - x
+      - x.nope
+    """, "frag.yaml")
+    e = error("""
+    include: [frag.yaml]
+    groups:
+      a: {type: constant}
+    """)
+    assert e.loc.file.endswith("frag.yaml") and (e.loc.line, e.loc.col) == (5, 5)
+    assert "group 'frag/x' (constant) has no output 'nope'" in e.message
 
 
 def test_include_with_a_key_a_fragment_may_not_have(write, error):
