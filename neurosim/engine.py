@@ -171,11 +171,11 @@ class Engine:
     # -- running --------------------------------------------------------------------------------
     def reset(self, batch: int | None = None, poses: np.ndarray | None = None) -> None:
         """Reset devices and group activities (not learned state) for ``batch`` samples."""
-        if batch is not None:
-            self.batch = batch
-        if self.batch > 1 and self._learning:
+        if (batch or self.batch) > 1 and self._learning:  # checked first: a refused reset changes nothing
             raise NetworkError("learning runs only with batch 1 (learned state is shared across the batch); "
                                "run with learning off", Loc(str(self.spec.path)))
+        if batch is not None:
+            self.batch = batch
         self.t = 0
         for name, dev in self.devices.items():
             dev.reset(self.seed, self.batch, poses)

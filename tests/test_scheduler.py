@@ -303,8 +303,12 @@ def test_batch_with_learning_is_refused(load):
     with pytest.raises(NetworkError, match="batch 1"):
         eng.learning = True
     eng1 = Engine(spec)
+    eng1.run(2)
     with pytest.raises(NetworkError, match="batch 1"):
         eng1.reset(batch=3)
+    assert eng1.batch == 1 and eng1.t == 2          # the refused reset changed nothing
+    eng1.step()
+    assert eng1.output("n").shape == (1, 2)
 
 
 def test_batch_must_be_positive(load):
