@@ -179,8 +179,17 @@ class Engine:
         self.t = 0
         for name, dev in self.devices.items():
             dev.reset(self.seed, self.batch, poses)
-        for g in self.groups.values():
-            g.reset(self.batch)
+        for name, g in self.groups.items():
+            try:
+                g.reset(self.batch)
+            except ShapeError as exc:
+                raise NetworkError(f"group {name!r} ({g.type_name}): {exc}", self.spec.groups[name].loc,
+                                   key=name) from None
+            except NetworkError as exc:
+                if exc.loc.line:
+                    raise
+                raise NetworkError(f"group {name!r} ({g.type_name}): {exc.message}",
+                                   self.spec.groups[name].loc, key=name) from None
         self._compile()
 
     def _compile(self) -> None:

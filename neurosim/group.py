@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 import numpy as np
+from pydantic import model_validator
 
 from neurosim.params import Field, Params
 
@@ -71,6 +72,12 @@ class GroupParams(Params):
     phase: int = Field(0, ge=0, description="offset of the ticks the group runs on")
     device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
     learning: bool = Field(True, description="false freezes this group's learning")
+
+    @model_validator(mode="after")
+    def _phase_within_period(self):
+        if self.phase >= self.every:
+            raise ValueError(f"phase must be smaller than every ({self.every}), or the group never runs")
+        return self
 
 
 class Group:

@@ -212,9 +212,12 @@ class Run:
             from neurosim.analysis.metrics import trajectory_metrics
             m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
             m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
-            test = [p for lg in self.logs if lg.evaluate for p in lg.poses]
-            if len(test) >= 2:
-                m.update(trajectory_metrics(np.asarray(test)[:, :2], self.route, self.engine.dt))
+            # a NaN row between evaluation phases, so that no segment joins two of them
+            pieces = [np.asarray(lg.poses)[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
+            if sum(len(p) for p in pieces) >= 2:
+                gap = np.full((1, 2), np.nan)
+                test = np.concatenate([x for p in pieces for x in (p, gap)][:-1])
+                m.update(trajectory_metrics(test, self.route, self.engine.dt))
         if self.device is not None:
             m.update(self.device_metrics(m))
         return m

@@ -39,7 +39,7 @@ TRANSFER = {
     "linear": lambda u, p: u,
     "threshold": lambda u, p: (u > p.threshold).astype(float),
     "sigmoid": lambda u, p: 1.0 / (1.0 + np.exp(-p.slope * (u - p.threshold))),
-    "tanh": lambda u, p: np.tanh(p.slope * u),
+    "tanh": lambda u, p: np.tanh(u) if p.slope == 1.0 else np.tanh(p.slope * u),
     "relu": lambda u, p: np.maximum(u - p.threshold, 0.0),
 }
 

@@ -56,9 +56,10 @@ class OneToAll(Link):
 
     def forward(self, x):
         self.pre = x
+        if x.ndim == 2 and len(self._shape) == 1:      # the common case: vectors in, a vector out
+            return x @ self.W.T
         b = x.shape[0]
-        y = x.reshape(b, -1) @ self.W.T
-        return y.reshape(b, *self._shape)
+        return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
 
 
 @link_kind("one_to_neighborhood")
