@@ -180,6 +180,7 @@ class Engine:
         for name, dev in self.devices.items():
             dev.reset(self.seed, self.batch, poses)
         for name, g in self.groups.items():
+            g.rng = np.random.default_rng(group_seed(self.seed, name))   # a reset run repeats exactly
             try:
                 g.reset(self.batch)
             except ShapeError as exc:
@@ -322,7 +323,7 @@ class Engine:
                 detail.append("not in this network: " + ", ".join(extra[:5]) + (" ..." if len(extra) > 5 else ""))
             raise NetworkError(f"weights do not fit this network ({'; '.join(detail)})", Loc(source))
         for k, v in mine.items():
-            if k.startswith("link:") and state[k].shape != v.shape:
+            if state[k].shape != v.shape:
                 raise NetworkError(f"weights do not fit this network: {k} has shape {state[k].shape}, "
                                    f"expected {v.shape}", Loc(source), key=k)
         for link in self.links:

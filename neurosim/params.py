@@ -7,6 +7,7 @@ checks a mapping read from YAML against such a model and turns any problem into 
 """
 from __future__ import annotations
 
+import typing
 from typing import Any
 
 import pydantic
@@ -90,7 +91,35 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         expected = "; or ".join(dict.fromkeys(_describe_expected(e) for k, _, e in best if k == keys))
         got = err.get("input")
         got_s = "" if isinstance(got, dict) else f" (got {got!r})"
+        if err.get("type") == "extra_forbidden" and keys:
+            names = _field_names(model, keys[:-1])
+            hint = closest(keys[-1], names) or (f"; keys: {', '.join(names)}" if names else "")
+            raise NetworkError(f"{what}: unknown key{hint}", loc, key=".".join(str(p) for p in keys)) from None
         raise NetworkError(f"{what}: {expected}{got_s}", loc, key=".".join(str(p) for p in keys) or None) from None
+
+
+def _submodel(annotation):
+    """The Params model inside an annotation such as ``Model``, ``Model | None`` or ``list[Model]``."""
+    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
+        return annotation
+    for arg in typing.get_args(annotation):
+        found = _submodel(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _field_names(model: type[BaseModel], path) -> list[str]:
+    """Names of the keys accepted at ``path`` inside ``model`` (for did-you-mean on nested keys)."""
+    current = model
+    for part in path:
+        if isinstance(part, int) or current is None:
+            continue
+        field = current.model_fields.get(str(part))
+        current = _submodel(field.annotation) if field is not None else None
+    if current is None:
+        return []
+    return [f.alias or n for n, f in current.model_fields.items()]
 
 
 def describe(model: type[Params]) -> list[dict]:

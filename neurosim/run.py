@@ -8,6 +8,8 @@ Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered i
 from __future__ import annotations
 
 import json
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -125,6 +127,7 @@ class Run:
                    desc=self.spec.name, mininterval=0.5)
         t0 = time.perf_counter()
         self.status = "running"
+        previous = self._catch_sigint()
         try:
             for ph in self.phases:
                 for gname, changes in ph.set.items():
@@ -145,6 +148,8 @@ class Run:
                         break
                     if self.max_total is not None and eng.t >= self.max_total:
                         break
+                    if self._stop:
+                        raise KeyboardInterrupt
                     tick_start = time.perf_counter()
                     eng.step()
                     log.ticks += 1
@@ -177,10 +182,25 @@ class Run:
             self.status = "failed"
             raise
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             self.wall = time.perf_counter() - t0
             bar.close()
             self.save()
         return self
+
+    def _catch_sigint(self):
+        """Ctrl-C stops the run between two ticks (a second Ctrl-C stops at once)."""
+        self._stop = False
+        if threading.current_thread() is not threading.main_thread():
+            return None
+
+        def on_sigint(signum, frame):
+            if self._stop:
+                raise KeyboardInterrupt
+            self._stop = True
+
+        return signal.signal(signal.SIGINT, on_sigint)
 
     def _postfix(self, ph, lap0) -> dict:
         el = time.perf_counter()

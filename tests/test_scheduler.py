@@ -474,7 +474,7 @@ def test_load_group_state_of_another_shape(engine):
     state["group:l:memory"] = np.zeros(7)
     with pytest.raises(NetworkError) as info:
         eng.load_state_dict(state, "w.npz")
-    assert "weights do not fit group 'l'" in info.value.message and "(7,)" in info.value.message
+    assert "group:l:memory" in info.value.message and "(7,)" in info.value.message
 
 
 def test_weights_file_that_is_not_an_npz_or_needs_pickle(engine, tmp_path):
