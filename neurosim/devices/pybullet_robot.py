@@ -270,7 +270,7 @@ class PyBulletRobot(Device):
     ``sense()`` -> ``{"panorama": (B, H, W) float32 grey levels in [0, 1], "heading": (B,) compass deg}``.
     ``act(commands)`` takes, in order of precedence, ``{"wheels": (B, 2)}`` left/right wheel speeds in
     rad/s; ``{"linear": (B,) m/s, "angular": (B,) deg/s}``; or ``{"heading": (B,) desired absolute
-    heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed``, or
+    heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed`` times max(cos(error), 0), so it turns on the spot beyond 90 degrees, or
     at ``{"speed": (B,)}`` if given). A command is held until the next; after a reset the robot goes
     straight on at ``speed``.
     """
@@ -539,7 +539,10 @@ class PyBulletRobot(Device):
             rob = self.world.robot
             err = np.nan_to_num(wrap180(self._command[1] - self._pose[:, 2]))   # NaN -> straight on
             angular = np.clip(rob.turn_gain * err, -rob.max_turn, rob.max_turn)
-            wheels = self.twist_to_wheels(self._command[2], angular)
+            # slow down while the heading is far off, and turn on the spot beyond 90 degrees (as a
+            # driver would): a robot facing a wall can still turn away from it
+            linear = self._command[2] * np.clip(np.cos(np.radians(err)), 0.0, 1.0)
+            wheels = self.twist_to_wheels(linear, angular)
         self._wheels = np.clip(wheels, -self.spec.max_wheel_speed, self.spec.max_wheel_speed)
         pb, cid = self.pb, self.cid
         for body, (wl, wr) in zip(self.robots, self._wheels):
