@@ -88,6 +88,10 @@ def bench_demo(ticks: int, repeats: int):
     spec = load_network(demo)
     eng = Engine(spec)
     hand = ref.HandWritten(eng)
+    eng.run(300)
+    hand.run(300)
+    assert np.allclose(eng.output("field_angle")[0], hand.field_angle), "engine and reference disagree"
+    assert np.allclose(eng.output("assoc_angle")[0], hand.assoc_angle), "engine and reference disagree"
 
     def engine_loop(n):
         step = eng.step
