@@ -9,6 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import networkx as nx
+import numpy as np
 
 from neurosim.network import NetworkSpec
 
@@ -31,6 +32,28 @@ def _layers(spec: NetworkSpec) -> dict[str, int]:
         if ls.params.delay == 0 and spec.groups[ls.dst].cls.ports[ls.port].at == "update":
             g.add_edge(ls.src, ls.dst)
     return {n: i for i, layer in enumerate(nx.topological_generations(g)) for n in layer}
+
+
+def _positions(spec: NetworkSpec) -> dict[str, tuple[float, float]]:
+    """Layers left to right (execution order), spread in 2-D by a force layout started from them."""
+    layer = _layers(spec)
+    columns: dict[int, list[str]] = {}
+    for name in spec.groups:
+        columns.setdefault(layer[name], []).append(name)
+    start = {name: (x * 1.0, j - (len(names) - 1) / 2) for x, names in columns.items()
+             for j, name in enumerate(names)}
+    g = nx.Graph()
+    g.add_nodes_from(spec.groups)
+    g.add_edges_from((ls.src, ls.dst) for ls in spec.links if ls.src != ls.dst)
+    if len(g) > 2:
+        pos = nx.kamada_kawai_layout(g, pos=start)
+    else:
+        pos = start
+    arr = np.array(list(pos.values()), dtype=float)
+    span = np.ptp(arr, axis=0)
+    span[span == 0] = 1.0
+    scale = np.array([max(3.0 * np.sqrt(len(g)), 4.0), max(2.2 * np.sqrt(len(g)), 2.5)]) / span
+    return {n: tuple((np.asarray(p) - arr.min(axis=0)) * scale) for n, p in pos.items()}
 
 
 def to_dot(spec: NetworkSpec) -> str:
@@ -60,35 +83,32 @@ def draw(spec: NetworkSpec, out: Path) -> None:
     import matplotlib.pyplot as plt
     from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
-    layer = _layers(spec)
-    columns: dict[int, list[str]] = {}
-    for name in spec.groups:
-        columns.setdefault(layer[name], []).append(name)
-    pos = {}
-    for x, names in columns.items():
-        for j, name in enumerate(names):
-            pos[name] = (x * 3.2, -(j - (len(names) - 1) / 2) * 1.6)
-    width = max(len(columns) * 3.2, 6)
-    height = max(max(len(v) for v in columns.values()) * 1.6, 3)
-    fig, ax = plt.subplots(figsize=(min(width * 1.1, 40), min(height * 1.2, 30)))
+    pos = _positions(spec)
+    xs = [p[0] for p in pos.values()]
+    ys = [p[1] for p in pos.values()]
+    width, height = max(xs) - min(xs) + 3.2, max(ys) - min(ys) + 2.4
+    fig, ax = plt.subplots(figsize=(min(max(width * 0.9, 6), 30), min(max(height * 0.9, 4), 24)))
     for name, (x, y) in pos.items():
-        ax.add_patch(FancyBboxPatch((x - 1.1, y - 0.42), 2.2, 0.84, boxstyle="round,pad=0.05",
+        ax.add_patch(FancyBboxPatch((x - 0.85, y - 0.32), 1.7, 0.64, boxstyle="round,pad=0.05",
                                     fc="#eef3fb", ec="#2b4c7e", lw=1.2, zorder=2))
-        ax.text(x, y + 0.12, name, ha="center", va="center", fontsize=9, weight="bold", zorder=3)
-        ax.text(x, y - 0.2, spec.groups[name].cls.type_name, ha="center", va="center", fontsize=7,
+        ax.text(x, y + 0.1, name, ha="center", va="center", fontsize=9, weight="bold", zorder=3)
+        ax.text(x, y - 0.14, spec.groups[name].cls.type_name, ha="center", va="center", fontsize=7,
                 color="#444", zorder=3)
+    seen: dict[tuple[str, str], int] = {}
     for ls, role, label in _edges(spec):
         (x0, y0), (x1, y1) = pos[ls.src], pos[ls.dst]
         dashed = role == "modulation" or ls.params.kind == "modulation"
-        rad = 0.35 if (ls.params.delay or x1 <= x0) else 0.0
-        arrow = FancyArrowPatch((x0 + 1.1, y0), (x1 - 1.1, y1) if x1 > x0 else (x1, y1 - 0.42),
-                                connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>", mutation_scale=12,
-                                lw=2.4 if ls.params.learn else 1.0, ls="--" if dashed else "-",
-                                color="#b5462f" if ls.params.learn else "#333", zorder=1)
+        n = seen.get((ls.src, ls.dst), 0)
+        seen[(ls.src, ls.dst)] = n + 1
+        rad = 0.15 * n + (0.3 if ls.params.delay else 0.0)
+        colour = "#b5462f" if ls.params.learn else "#333"
+        arrow = FancyArrowPatch((x0, y0), (x1, y1), connectionstyle=f"arc3,rad={rad}", arrowstyle="-|>",
+                                mutation_scale=12, shrinkA=28, shrinkB=28, lw=2.4 if ls.params.learn else 1.0,
+                                ls="--" if dashed else "-", color=colour, zorder=1)
         ax.add_patch(arrow)
-        ax.text((x0 + x1) / 2 + 0.3 * rad, (y0 + y1) / 2 + 0.18 + rad, label, fontsize=6.5, ha="center",
-                color="#b5462f" if ls.params.learn else "#333", zorder=4,
-                bbox=dict(fc="white", ec="none", alpha=0.7, pad=0.5))
+        mx, my = (x0 + x1) / 2 - rad * (y1 - y0) / 2, (y0 + y1) / 2 + rad * (x1 - x0) / 2
+        ax.text(mx, my, label, fontsize=6.5, ha="center", va="center", color=colour, zorder=4,
+                bbox=dict(fc="white", ec="none", alpha=0.8, pad=0.4))
     xs = [p[0] for p in pos.values()]
     ys = [p[1] for p in pos.values()]
     ax.set_xlim(min(xs) - 1.6, max(xs) + 1.6)
