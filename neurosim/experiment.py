@@ -71,7 +71,7 @@ def markdown(summary: dict, world: str, seeds: int, laps) -> str:
         v = e[k]
         return "–" if v["mean"] is None else f"{v['mean']:.{nd}f} ± {v['std']:.{nd}f}"
 
-    lines = [f"# Teachers experiment (paper Fig. 4)", "",
+    lines = ["# Teachers experiment (paper Fig. 4)", "",
              f"World: `{world}`; {seeds} seeds; training laps: {laps if laps is not None else 'as in the network file'}.",
              "Means ± standard deviations over the seeds; e_t and e_p in world units (the paper's pixels), "
              "measured on the autonomous laps.", "",

@@ -86,3 +86,29 @@ class Route:
         s = np.linspace(0.0, self.length, n, endpoint=False) if self.closed \
             else np.linspace(0.0, self.length, n + 1)     # an open route keeps both ends
         return self.point_at(s)
+
+
+class LapCounter:
+    """Laps driven along a route by a batch of robots: the projected arc length, unwrapped each tick.
+
+    On a closed route a step across the closing point counts as the short way round, so a robot
+    driving the loop gains one lap per circuit (and loses one driving it backwards).
+    """
+
+    def __init__(self, route: Route, xy):
+        self.route = route
+        self._s = route.project(np.asarray(xy, dtype=float))[1]
+        self.progress = np.zeros(len(self._s))
+
+    def update(self, xy) -> None:
+        s = self.route.project(np.asarray(xy, dtype=float))[1]
+        ds = s - self._s
+        if self.route.closed:
+            half = self.route.length / 2
+            ds = (ds + half) % self.route.length - half
+        self.progress += ds
+        self._s = s
+
+    def laps(self) -> np.ndarray:
+        """(B,) laps completed since the counter was made (progress / length)."""
+        return self.progress / self.route.length

@@ -2,7 +2,8 @@
 
 A run directory holds the resolved network file with its hash (``network.yaml``),
 ``metrics.json``, ``record.npz`` (the ``record:`` outputs each tick, with tick times),
-``weights.npz`` (:meth:`Engine.state_dict`) and, where a device has a route, ``trajectory.png``.
+``weights.npz`` (:meth:`Engine.state_dict`), where a device has a route, ``trajectory.png``, and with
+``run.snapshot``, ``panorama.png`` (the last image output with its points marked).
 Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered is saved.
 """
 from __future__ import annotations
@@ -203,7 +204,6 @@ class Run:
         return signal.signal(signal.SIGINT, on_sigint)
 
     def _postfix(self, ph, lap0) -> dict:
-        el = time.perf_counter()
         d = {"phase": ph.name}
         if self.route is not None:
             d["lap"] = f"{self._laps() - lap0:.2f}"
@@ -248,7 +248,36 @@ class Run:
         width = summary.get("robot_width")
         if width and "max_deviation" in m:
             extra["max_deviation_widths"] = round(m["max_deviation"] / width, 3)
+        every = (summary.get("camera") or {}).get("every")
+        if every:                                       # the device renders once every `every` ticks
+            extra["perception_hz"] = round(1.0 / (every * self.engine.dt), 3)           # per simulated second
+            if self.wall > 0:
+                extra["perception_hz_wall"] = round(np.ceil(self.engine.t / every) / self.wall, 2)  # per wall second
         return extra
+
+    def snapshot(self, path: Path) -> None:
+        """``run.snapshot``: the last image (grey) with its points of interest marked, to ``path``."""
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        snap = self.spec.run.snapshot
+        img = np.asarray(self.engine.output(snap.image))[0]
+        h, w = img.shape[:2]
+        fig, ax = plt.subplots(figsize=(min(16.0, max(4.0, w / 60)), max(1.5, min(16.0, w / 60) * h / w + 0.6)))
+        ax.imshow(img, cmap="gray", vmin=0.0, vmax=1.0, aspect="equal", interpolation="nearest")
+        title = f"{snap.image} at tick {self.engine.t}"
+        if snap.points:
+            pts = np.asarray(self.engine.output(snap.points))[0].reshape(-1, 2)
+            pts = pts[(pts >= 0).all(axis=1)]
+            ax.scatter(pts[:, 1], pts[:, 0], s=40, facecolors="none", edgecolors="#ff3020", linewidths=1.2)
+            title += f"; {len(pts)} {snap.points}"
+        ax.set_title(title, fontsize=8)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        fig.tight_layout()
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
 
     def save(self) -> None:
         """Write weights, record, metrics and figures (each atomically, each even if another fails)."""
@@ -272,3 +301,8 @@ class Run:
                 trajectory_figure(self, self.out / "trajectory.png")
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
                 print(f"warning: trajectory.png not written: {exc}")
+        if self.spec.run.snapshot is not None and self.engine.t > 0:
+            try:
+                self.snapshot(self.out / "panorama.png")
+            except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
+                print(f"warning: panorama.png not written: {exc}")

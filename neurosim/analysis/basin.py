@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim.analysis.metrics import e_p, e_t, point_segment_distance
+from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError
 from neurosim.network import NetworkSpec, load_network

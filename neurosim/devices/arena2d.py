@@ -17,9 +17,9 @@ from neurosim.errors import NetworkError
 from neurosim.params import Field, Params
 from neurosim.params import Params as ParamsBase
 from neurosim.registry import device_type
-from neurosim.route import Route
+from neurosim.route import LapCounter, Route
 from neurosim.devices.worldfile import load_world, resolve
-from neurosim.yamlio import closest, load_file, loc_of
+from neurosim.yamlio import load_file, loc_of
 
 Point = tuple[float, float]
 Positive = Annotated[float, Field(gt=0)]
@@ -57,22 +57,8 @@ class World(Params):
     perception: PerceptionSpec = Field(default_factory=PerceptionSpec, description="the landmark percepts")
 
 
-def _check_keys(model: type[Params], data, what: str) -> None:
-    """Unknown keys in nested sections, with a did-you-mean (``validate`` checks the top level)."""
-    if not isinstance(data, dict):
-        return
-    for name, f in model.model_fields.items():
-        sub = f.annotation
-        if name in data and isinstance(data[name], dict) and isinstance(sub, type) and issubclass(sub, Params):
-            for key in data[name]:
-                if key not in sub.model_fields:
-                    raise NetworkError(f"unknown key of '{name}' in {what}{closest(key, sub.model_fields)}",
-                                       loc_of(data[name], key), key=f"{name}.{key}")
-
-
 def read_world(path) -> World:
     """Load and check an ``arena2d`` world file (errors name the file, line and key)."""
-    _check_keys(World, load_file(path), "world file (arena2d)")
     return load_world(path, World, "arena2d")
 
 
@@ -117,8 +103,7 @@ class Arena2D(Device):
         self._pose[:, 2] %= 360.0
         self._desired = np.full(batch, np.nan)
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
-        self._s = self._route.project(self._pose[:, :2])[1]
-        self._progress = np.zeros(batch)
+        self._laps = LapCounter(self._route, self._pose[:, :2])
 
     def sense(self) -> dict[str, np.ndarray]:
         per = self.world.perception
@@ -150,13 +135,7 @@ class Arena2D(Device):
         self._pose[:, 0] += rob.speed * dt * np.cos(rad)
         self._pose[:, 1] += rob.speed * dt * np.sin(rad)
         self._pose[:, 2] = h
-        s = self._route.project(self._pose[:, :2])[1]
-        ds = s - self._s
-        if self._route.closed:                                                 # unwrap across the closing point
-            L = self._route.length
-            ds = (ds + L / 2) % L - L / 2
-        self._progress += ds
-        self._s = s
+        self._laps.update(self._pose[:, :2])
 
     def pose(self) -> np.ndarray:
         return self._pose.copy()
@@ -171,7 +150,7 @@ class Arena2D(Device):
 
     def laps(self) -> np.ndarray:
         """(B,) progress along the route since the reset, in route lengths (1.0 = one lap)."""
-        return self._progress / self._route.length
+        return self._laps.laps()
 
     def summary(self) -> dict:
         return {"size": self.size.tolist(), "landmarks": self.landmarks.tolist(),
