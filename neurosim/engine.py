@@ -262,6 +262,9 @@ class Engine:
                 continue
             if summed:
                 x = gather_sum(feeds)
+            elif len(feeds) == 1:                      # the common case, without a comprehension's frame
+                port, fwd, src, key = feeds[0]
+                x = {port: fwd(src[key])}
             else:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
             g._x = x

@@ -47,6 +47,17 @@ def start_grid(lo, hi, grid: int, headings: int, margin: float = 0.05) -> np.nda
     return np.stack([X.ravel(), Y.ravel(), H.ravel()], axis=1)
 
 
+def free_starts(poses: np.ndarray, summary: dict) -> np.ndarray:
+    """Drop starts inside an object of the world (its bounding circle plus the robot's half-width)."""
+    keep = np.ones(len(poses), dtype=bool)
+    margin = 0.5 * float(summary.get("robot_width") or 0.0)
+    for obj in summary.get("objects") or []:
+        x, y = obj["position"][:2]
+        radius = 0.5 * float(np.hypot(*obj["size"][:2])) + margin
+        keep &= np.hypot(poses[:, 0] - x, poses[:, 1] - y) > radius
+    return poses[keep]
+
+
 def window_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Symmetric mean nearest-point distance between two point sets (N, 2) and (M, 2)."""
     d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
@@ -115,7 +126,7 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
         raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
     summary = dev.summary()
     lo, hi = bounds(summary, route)
-    poses = start_grid(lo, hi, grid, headings)
+    poses = free_starts(start_grid(lo, hi, grid, headings), summary)
     diag = float(np.hypot(*(hi - lo)))
     merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
     route_tol = route_tol if route_tol is not None else 0.125 * diag
