@@ -23,6 +23,9 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.network import NetworkSpec, PhaseParams
 
 
+REDUCE = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}
+
+
 def default_run_dir(spec: NetworkSpec) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     base = Path("runs") / f"{spec.name}-{stamp}"
@@ -126,7 +129,7 @@ class Run:
         total_budget = sum((ph.steps or 0) for ph in self.phases)
         bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
                    desc=self.spec.name, mininterval=0.5)
-        t0 = time.perf_counter()
+        t0 = self._t0 = time.perf_counter()
         self.status = "running"
         previous = self._catch_sigint()
         try:
@@ -204,12 +207,17 @@ class Run:
         return signal.signal(signal.SIGINT, on_sigint)
 
     def _postfix(self, ph, lap0) -> dict:
+        """Progress-bar fields: phase, lap, the report figures so far, and the real-time factor."""
         d = {"phase": ph.name}
         if self.route is not None:
             d["lap"] = f"{self._laps() - lap0:.2f}"
-        for name, vals in self.report_vals.items():
+        for name, rep in self.spec.run.report.items():
+            vals = [v for p, v in self.report_vals[name] if rep.phases is None or p in rep.phases]
             if vals:
-                d[name] = f"{vals[-1][1]:.3g}"
+                d[name] = f"{REDUCE[rep.reduce](np.asarray(vals)):.3g}"
+        wall = time.perf_counter() - self._t0
+        if wall > 0:
+            d["rt"] = f"{self.engine.t * self.engine.dt / wall:.2g}x"
         return d
 
     # -- saving ---------------------------------------------------------------------------------
@@ -226,8 +234,7 @@ class Run:
         for name, rep in self.spec.run.report.items():
             vals = [v for ph, v in self.report_vals[name] if rep.phases is None or ph in rep.phases]
             if vals:
-                fn = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}[rep.reduce]
-                m[name] = float(fn(np.asarray(vals)))
+                m[name] = float(REDUCE[rep.reduce](np.asarray(vals)))
         if self.route is not None:
             from neurosim.analysis.metrics import trajectory_metrics
             m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
