@@ -72,8 +72,7 @@ class Engine:
         self.dt = spec.dt
         self.t = 0
         self._learning = False
-        self.devices = devices if devices is not None else {
-            name: cls(name, params, str(spec.base_dir)) for name, (cls, params, _) in spec.devices.items()}
+        self.devices = devices if devices is not None else self._make_devices(spec)
         self.groups = {}
         for name, gs in spec.groups.items():
             rng = np.random.default_rng(group_seed(self.seed, name))
@@ -92,6 +91,18 @@ class Engine:
         self.learning = learning
 
     # -- building -------------------------------------------------------------------------------
+    @staticmethod
+    def _make_devices(spec: NetworkSpec) -> dict:
+        devices = {}
+        for name, (cls, params, loc) in spec.devices.items():
+            try:
+                devices[name] = cls(name, params, str(spec.base_dir))
+            except NetworkError as exc:
+                if exc.loc.line:            # an error inside the device's own file: it names its line
+                    raise
+                raise NetworkError(f"device {name!r}: {exc.message} ({exc.loc})", loc, key=exc.key) from None
+        return devices
+
     def _infer_shapes(self) -> None:
         spec = self.spec
         built = [False] * len(spec.links)

@@ -48,6 +48,14 @@ class ReportParams(Params):
     phases: list[str] | None = Field(None, description="only ticks of these phases (default: all)")
 
 
+class SnapshotParams(Params):
+    """``run.snapshot``: an image output saved as ``panorama.png`` at the end of a run."""
+
+    image: str = Field(..., description="a 2-D image output (e.g. camera.image), drawn in grey")
+    points: str | None = Field(None, description="an (N, 2) row/column output (e.g. poi.points) marked on the "
+                                                 "image; rows with a negative coordinate are skipped")
+
+
 class RunParams(Params):
     """The ``run:`` section: how long a run lasts and in which phases."""
 
@@ -57,6 +65,8 @@ class RunParams(Params):
     report: dict[str, ReportParams] = Field(default_factory=dict, description="figures to report: name -> entry")
     centres: str | None = Field(None, description="a one-hot output (e.g. places.winner): trajectory.png marks "
                                                   "the mean position of each of its winners")
+    snapshot: SnapshotParams | None = Field(None, description="the last value of an image output (and points "
+                                                              "on it) written to panorama.png")
 
 
 @dataclass
@@ -328,7 +338,7 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
         opts = LocDict({k: v for k, v in d.items() if k != "type"})
         opts.loc, opts.key_locs = getattr(d, "loc", dloc), getattr(d, "key_locs", {})
         params = validate(cls.Params, opts, f"device {dname!r} ({dtype})", dloc)
-        if isinstance(getattr(params, "file", None), str):
+        if isinstance(getattr(params, "file", None), str) and (path.parent / params.file).exists():
             # a device's file is relative to the network file; the resolved copy names it absolutely
             d["file"] = str((path.parent / params.file).resolve())
         devices[str(dname)] = (cls, params, dloc)
@@ -430,6 +440,12 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
         _split_ref(rep.output, f"run.report.{rname}", loc_of(run_raw, "report", top), groups, f"run.report.{rname}")
     if run.centres:
         _split_ref(run.centres, "run.centres", loc_of(run_raw, "centres", top), groups, "run.centres")
+    if run.snapshot:
+        snap_raw = run_raw.get("snapshot") if isinstance(run_raw, dict) else None
+        for key in ("image", "points"):
+            if getattr(run.snapshot, key):
+                _split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
+                           loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
     for i, ph in enumerate(run.phases):
         for gname, changes in ph.set.items():
             if gname not in groups:
