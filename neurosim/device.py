@@ -29,6 +29,8 @@ from neurosim.params import Params
 class Device:
     type_name: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    #: The schema of the device's world file, if it reads one (shown by ``neurosim groups TYPE``).
+    WorldSchema: ClassVar[type[Params] | None] = None
 
     def __init__(self, name: str, params: Params, base_dir: str = "."):
         self.name = name

@@ -14,6 +14,23 @@ def _first_paragraph(cls) -> str:
     return doc.split("\n\n")[0].replace("\n", " ")
 
 
+def _schema_rows(model, indent: str) -> list[str]:
+    """Rows of a (nested) schema: a section's keys are listed under it."""
+    from neurosim.params import _submodel
+
+    rows = []
+    for row, field in zip(describe(model), model.model_fields.values()):
+        default = "required" if row["required"] else f"default {row['default']!r}"
+        sub = _submodel(field.annotation)
+        if sub is not None:
+            rows.append(f"{indent}{row['name']}: {row['doc']}")
+            rows += _schema_rows(sub, indent + "  ")
+        else:
+            rng = f", {row['range']}" if row["range"] else ""
+            rows.append(f"{indent}{row['name']} ({row['type']}, {default}{rng}): {row['doc']}")
+    return rows
+
+
 def describe_type(cls, full: bool = True) -> str:
     lines = [f"{cls.type_name}: {_first_paragraph(cls)}"]
     if not full:
@@ -36,6 +53,10 @@ def describe_type(cls, full: bool = True) -> str:
             if port.at == "learn":
                 flags.append("read when learning")
             lines.append(f"    {name} ({', '.join(flags)}): {port.doc}")
+    world = getattr(cls, "WorldSchema", None)
+    if world is not None:
+        lines.append("  world file:")
+        lines += _schema_rows(world, "    ")
     if getattr(cls, "outputs", None):
         lines.append("  outputs: " + ", ".join(f"{o}{' (default)' if i == 0 else ''}"
                                               for i, o in enumerate(cls.outputs)))

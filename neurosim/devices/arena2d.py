@@ -71,6 +71,8 @@ def wrap180(a):
 class Arena2D(Device):
     """A 2-D arena with point landmarks and a batch of unicycle robots (DESIGN.md §5)."""
 
+    WorldSchema = World          # the world file's schema, listed by ``neurosim groups arena2d``
+
     class Params(ParamsBase):
         file: str = Field(..., description="the world file (relative to the network file's directory)")
 

@@ -270,10 +270,13 @@ class PyBulletRobot(Device):
     ``sense()`` -> ``{"panorama": (B, H, W) float32 grey levels in [0, 1], "heading": (B,) compass deg}``.
     ``act(commands)`` takes, in order of precedence, ``{"wheels": (B, 2)}`` left/right wheel speeds in
     rad/s; ``{"linear": (B,) m/s, "angular": (B,) deg/s}``; or ``{"heading": (B,) desired absolute
-    heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed`` times max(cos(error), 0), so it turns on the spot beyond 90 degrees, or
+    heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed`` times
+    ``max(cos(error), 0)``, so it turns on the spot beyond 90 degrees, or
     at ``{"speed": (B,)}`` if given). A command is held until the next; after a reset the robot goes
     straight on at ``speed``.
     """
+
+    WorldSchema = World          # the world file's schema, listed by ``neurosim groups pybullet``
 
     class Params(Params):
         file: str = Field(..., description="the world file (relative to the network file's directory, "
