@@ -13,10 +13,20 @@ devices:
 groups:
   # -- Fig. 1: vision (every 2 ticks, the camera's period in the world file) -----------------------
   camera:   {type: panorama_camera, device: robot, every: 2}
-  poi:      {type: points_of_interest, n: 20, radius: 10, every: 2}      # 20 points per panorama
+  # 30 points per panorama (was 20): with 20 the constellation hangs on which few points win, and
+  # P_M dropped from 1 to 0.86 within 8 cm; 30 points give smoother place fields (max deviation
+  # 0.43 m instead of 0.67 m, all else equal). 40 adds little and fills the landmark capacity.
+  poi:      {type: points_of_interest, n: 30, radius: 10, every: 2}
   views:    {type: log_polar_views, size: 16, radius: 12, every: 2}
-  what:     {type: landmarks, capacity: 800, vigilance: 0.8, every: 2}   # one-shot landmark recruitment; ~2 new views per panorama at first
-  where:    {type: azimuth_code, size: 36, sigma: 20.0, width: 720, every: 2}
+  # one-shot landmark recruitment at vigilance 0.7 (was 0.8): broader landmarks, ~300 instead of
+  # ~620 with 30 points; a view seen from a little farther stays the same landmark, so stored
+  # constellations are not redrawn by every new landmark: 64 places instead of 109. 0.65 is too
+  # coarse (a parasitic detour near the cupboard).
+  what:     {type: landmarks, capacity: 800, vigilance: 0.7, every: 2}
+  # azimuth code 10 degrees wide (was 20, as in 2-D): at 3-5 m from the walls a 20-degree code
+  # barely changes over a metre, P_M stayed compressed high (median 0.92) and places were confused
+  # along the east side (max deviation 1.16 m); 10 degrees: median ~0.85, 5% quantile ~0.75
+  where:    {type: azimuth_code, size: 36, sigma: 10.0, width: 720, every: 2}
   merge:    {type: merge, every: 2}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
   places:   {type: place_cells, capacity: 120}
@@ -28,8 +38,11 @@ groups:
     device: robot
     strategy: human_model
     size: 36
-    lookahead: 0.6           # m: pure pursuit 15 ticks ahead
-    threshold: 0.3           # m: one robot width
+    lookahead: 0.4           # m: pure pursuit 10 ticks ahead (was 0.6: the demonstrations cut the
+                             # corners by ~0.2 m and the robot learned the cut; 0.4 m: max deviation
+                             # 0.39 m instead of 0.43 m; the turning radius, 0.4 m/s / 60 deg/s = 0.38 m,
+                             # allows no shorter)
+    threshold: 0.3           # m: one robot width (the goal is 1.5 widths)
     release: 0.1             # m
     bend_threshold: 0.15     # m
     bend_window: 0.6         # m
@@ -38,7 +51,12 @@ groups:
     min_correction_ticks: 10
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
-  vigilance: {type: vigilance, tP_plus: 0.95, tP_minus: 0.8, tEa_plus: 30.0}
+  # thresholds on the visual P_M distribution (not the 2-D one): tP+ = 0.9 a little above its
+  # median (a place is "recognised with confidence" above it), tP- = 0.75 near its 5% quantile (not
+  # recognised at all below it); tEa+ = 30 degrees as in the paper. With 0.95 / 0.8 nearly every
+  # tick was below tP+, and 0.86-0.88 starves the east bend of places (parasitic loops). A larger
+  # tEa+ saves places (45: 60 places, 60: 53) at the cost of precision (0.45 m, 0.54 m).
+  vigilance: {type: vigilance, tP_plus: 0.9, tP_minus: 0.75, tEa_plus: 30.0}
   wheels:   {type: heading_actuator, device: robot}
 
 links:
@@ -75,6 +93,7 @@ record: [places.count, places.max, what.count, teacher.active, vigilance, motor.
 run:
   device: robot
   centres: places.winner
+  snapshot: {image: camera.image, points: poi.points}   # panorama.png: the last panorama, its points of interest
   phases:
     - {name: train, laps: 3, max_steps: 6000}
     - {name: test, laps: 2, max_steps: 3000, learning: false, evaluate: true,
