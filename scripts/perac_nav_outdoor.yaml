@@ -1,0 +1,96 @@
+# The paper's outdoor experiment (Section V, Fig. 5 right): the same Fig. 1 + Fig. 2 network as
+# scripts/perac_nav.yaml on the Koala, on a ~200 m loop among distant buildings and trees
+# (robots/worlds/outdoor_loop.yaml). "After two laps of proscriptive learning (14 place-action
+# associations learned), the 200 m are covered in 9 mn." Only the scale changes: the tick, and the
+# trainer's distances (metres), which are ~5-10 times the indoor ones. Units: metres, seconds, degrees.
+name: perac_nav_outdoor
+description: Visual PerAc route learning outdoors (Fig. 5, right) on a PyBullet Koala, a 200 m loop
+dt: 0.25                     # seconds per tick: 0.4 m/s gives 10 cm per tick, a 201 m lap is ~2000 ticks
+                             # (indoors 0.1 s; the heading controller's gain 3/s x 0.25 s stays below 1)
+seed: 1
+
+devices:
+  robot: {type: pybullet, file: ../robots/worlds/outdoor_loop.yaml}
+
+groups:
+  # -- Fig. 1: vision, as indoors (every 2 ticks = 0.5 s = 20 cm, the world file's camera period) --
+  camera:   {type: panorama_camera, device: robot, every: 2}
+  poi:      {type: points_of_interest, n: 30, radius: 10, every: 2}
+  views:    {type: log_polar_views, size: 16, radius: 12, every: 2}
+  what:     {type: landmarks, capacity: 1200, vigilance: 0.8, every: 2}
+  where:    {type: azimuth_code, size: 36, sigma: 10.0, width: 720, every: 2}
+  merge:    {type: merge, every: 2}
+  # -- Fig. 2: places and place-action learning ----------------------------------------------------
+  places:   {type: place_cells, capacity: 200}
+  eps:      {type: transition}
+  mean_mvt: {type: mean_movement}
+  pa:       {type: lms_vigilance, size: 36, rate: 1.0}
+  teacher:
+    type: teacher
+    device: robot
+    # the paper trained outdoors with "two laps of proscriptive learning"; here proscriptive alone
+    # (threshold 1 m) left the autonomous lap 6.7 m inside the loop (max deviation), the human model
+    # (demonstrations, then observing-correcting) 4.0 m: no basin is built without the demonstrations
+    strategy: human_model
+    size: 36
+    lookahead: 3.0           # m: pure pursuit 30 ticks ahead; the loop's corners are 3 m chamfers
+    threshold: 1.0           # m: he takes over beyond 1 m (the goal is within 2 m) ...
+    release: 0.3             # m: ... and lets go once back within 30 cm
+    # human_model: the indoor distances at outdoor scale
+    bend_threshold: 0.6      # m: a tighter watch near the corners
+    bend_window: 4.0         # m
+    demo_ticks: 400          # 100 s (40 m) of demonstration ...
+    observe_ticks: 800       # ... then 200 s (80 m) of observing and correcting
+    min_correction_ticks: 20 # 5 s
+  motor:    {type: motor, device: robot, size: 36}
+  error:    {type: sensorimotor_error}
+  # thresholds on the outdoor P_M: one place's P_M measured along the first straight falls to a
+  # plateau of ~0.7 within 0.5 m (which points win changes), ~0.67 at 4 m, 0.6 at 6 m, 0.37 at
+  # 10 m; the indoor 0.9 / 0.75 recruited on every panorama and filled 200 places in 70 m.
+  # tP- = 0.5 gives a place every ~6-8 m on straights, tP+ = 0.65 the confident recognition.
+  vigilance: {type: vigilance, tP_plus: 0.65, tP_minus: 0.5, tEa_plus: 30.0}
+  wheels:   {type: heading_actuator, device: robot}
+
+links:
+  - {from: camera.image, to: poi, port: image}
+  - {from: camera.image, to: views, port: image}
+  - {from: poi.points, to: views, port: points}
+  - {from: views, to: what, port: views}
+  - {from: poi.valid, to: what, port: valid}
+  - {from: poi.columns, to: where, port: columns}
+  - {from: camera.heading, to: where, port: heading}
+  - {from: poi.valid, to: where, port: valid}
+  - {from: what.activity, to: merge, port: what}
+  - {from: where.where, to: merge, port: where}
+  - {from: merge, to: places}
+  - {from: vigilance, to: places, port: vigilance, kind: modulation}
+  - {from: places.winner, to: eps}
+  - {from: motor.performed, to: mean_mvt, delay: 1}
+  - {from: eps, to: mean_mvt, port: epsilon, kind: modulation}
+  - {from: places.winner, to: pa, port: input, kind: one_to_all, learn: true, init: zeros}
+  - {from: mean_mvt, to: pa, port: desired}
+  - {from: vigilance, to: pa, port: vigilance, kind: modulation, delay: 1}
+  - {from: eps, to: pa, port: epsilon, kind: modulation}
+  - {from: pa.prediction, to: motor}
+  - {from: teacher.action, to: motor, port: desired}
+  - {from: teacher.active, to: motor, port: control, kind: modulation}
+  - {from: pa.prediction, to: error}
+  - {from: motor.performed, to: error, port: desired}
+  - {from: places.max, to: vigilance, port: PM}
+  - {from: error.abs, to: vigilance, port: Ea}
+  - {from: motor.heading, to: wheels}
+
+record: [places.count, places.max, what.count, teacher.active, vigilance, motor.heading]
+
+run:
+  device: robot
+  centres: places.winner
+  snapshot: {image: camera.image, points: poi.points}
+  phases:
+    - {name: train, laps: 2, max_steps: 6000}     # the paper's two laps of proscriptive learning
+    - {name: test, laps: 1, max_steps: 4000, learning: false, evaluate: true,
+       set: {teacher: {strategy: none}}}
+  report:
+    places: {output: places.count, reduce: last}
+    landmarks: {output: what.count, reduce: last}
+    teacher_active_fraction: {output: teacher.active, reduce: mean, phases: [train]}
