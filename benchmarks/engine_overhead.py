@@ -10,6 +10,8 @@ Both measurements run in this process, interleaved, best of several repeats.
 """
 from __future__ import annotations
 
+import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py)
+
 import argparse
 import sys
 import tempfile

@@ -18,6 +18,8 @@ simulated and per wall second) and the ratio rendering / vision.
 """
 from __future__ import annotations
 
+import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py)
+
 import argparse
 import json
 import sys

@@ -7,15 +7,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 from pathlib import Path
 
-# The networks multiply small matrices many times per second: a multi-threaded BLAS spends more time
-# waking its threads than computing (a 400 x 300 product: 7.3 ms with 2 threads, 0.6 ms with 1).
-# Set before numpy is imported; a user's own setting wins.
-for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
 
 from neurosim import __version__
 from neurosim.errors import Loc, NetworkError

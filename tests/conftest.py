@@ -6,6 +6,8 @@ with ``tst_`` so they cannot clash with real types. They record what they see in
 """
 from __future__ import annotations
 
+import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py)
+
 import itertools
 import sys
 import textwrap
