@@ -38,7 +38,7 @@ from neurosim.devices.worldfile import load_world, resolve
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.registry import device_type
-from neurosim.route import Route
+from neurosim.route import LapCounter, Route
 from neurosim.yamlio import closest, load_file, loc_of
 
 Point = tuple[float, float]
@@ -304,7 +304,7 @@ class PyBulletRobot(Device):
         self._shapes: dict | None = None
         self.robots: list[int] = []          # body ids, one per sample
         self._pose = self.start[None].copy()
-        self._progress = np.zeros(1)
+        self._laps = LapCounter(self._route, self._pose[:, :2])
 
     # -- building (once) ------------------------------------------------------------------------------
     def _connect(self) -> None:
@@ -506,8 +506,7 @@ class PyBulletRobot(Device):
         self._command = ("heading", np.full(batch, np.nan), np.full(batch, self.world.robot.speed))
         self._apply_command()
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
-        self._s = self._route.project(self._pose[:, :2])[1]
-        self._progress = np.zeros(batch)
+        self._laps = LapCounter(self._route, self._pose[:, :2])
         self._tick = 0
         self._pano: np.ndarray | None = None
         self._pano_tick = 0
@@ -560,13 +559,7 @@ class PyBulletRobot(Device):
         self._pose = self._read_pose()
         if self._command[0] == "heading":               # the heading controller sees the new heading
             self._apply_command()
-        s = self._route.project(self._pose[:, :2])[1]
-        ds = s - self._s
-        if self._route.closed:                          # unwrap across the closing point
-            L = self._route.length
-            ds = (ds + L / 2) % L - L / 2
-        self._progress += ds
-        self._s = s
+        self._laps.update(self._pose[:, :2])
 
     def sense(self) -> dict[str, np.ndarray]:
         if self._pano is None or self._tick - self._pano_tick >= self.world.camera.every:
@@ -612,7 +605,7 @@ class PyBulletRobot(Device):
 
     def laps(self) -> np.ndarray:
         """(B,) progress along the route since the reset, in route lengths (1.0 = one lap)."""
-        return self._progress / self._route.length
+        return self._laps.laps()
 
     def summary(self) -> dict:
         w = self.world
