@@ -10,17 +10,48 @@ devices:
 
 groups:
   # -- perception: what x where -> places ------------------------------------------------
-  percepts: {type: landmark_percepts, device: world, azimuths: 36, sigma: 20.0}
+  # sigma 6 deg (not 20): the azimuth code must tell apart views ~10-20 px apart across the route,
+  # or no place can exist beside the route and a correction only tilts the heading of the place on
+  # it (with 20 deg a place spans ~50 px: 20-30 places a lap, neutral bands wider than the
+  # trainer's 20 px tolerance). 6 deg over the 10 deg spacing of 36 neurons still codes an azimuth
+  # smoothly; much sharper codes make 1-2 deg of perception noise recruit places of their own.
+  percepts: {type: landmark_percepts, device: world, azimuths: 36, sigma: 6.0}
   merge:    {type: merge}
-  places:   {type: place_cells, capacity: 400}
+  places:   {type: place_cells, capacity: 400}     # 40-80 places used on the default world, ~200 at most elsewhere
   eps:      {type: transition}
   # -- place-action learning (Eq. 1-5) ---------------------------------------------------
   mean_mvt: {type: mean_movement}
-  pa:       {type: lms_vigilance, size: 36, rate: 1.0}
+  pa:       {type: lms_vigilance, size: 36, rate: 1.0}   # rate 1: Eq. 5 as printed
   # -- action ----------------------------------------------------------------------------
-  teacher:  {type: teacher, device: world, strategy: human_model, size: 36, threshold: 20.0}
+  # The trainers (neurosim/groups/teachers.py). Shared by the three strategies:
+  #  * threshold 20: the paper's proscriptive threshold (20 px); release 5 (= threshold / 4): the
+  #    proscriptive trainer lets go once the robot is back on the route, not half-way;
+  #  * lookahead 14: when the trainer drives along the route (prescriptive, the human's
+  #    demonstrations) he steers at the route 14 px ahead, ~2 turning radii (7.6 px): a smooth
+  #    guide that takes the corners the way a driver does. With 10 px the guide hugs the route
+  #    so tightly that a purely prescriptive network often replays it well (see README);
+  #  * correction_lookahead 10: when he takes over to bring the robot back (proscriptive, the
+  #    human's corrections) he steers decisively, at the route 10 px ahead, so that the movement
+  #    he imposes differs from the robot's by more than tEa+ (30 deg) even 10 px away from the
+  #    route and a place of its own is recruited there (the border of the basin).
+  # The human model's own parameters (a model, not a measurement): the same 20 px tolerance on
+  # straight parts as the proscriptive trainer (human_threshold unset); 10 px within 40 px of a
+  # bend (the route turns > 30 deg), where errors matter more; he reacts after 5-8 ticks
+  # (10-16 px of travel); a correction lasts >= 10 ticks and, once the robot is back within 5 px,
+  # goes on as a precise demonstration along the route for 20 more ticks (40 px) before he lets
+  # go (without it the robot learns to leave the route again the way it came back); every
+  # 600 ticks (~1.1 laps) of observing he demonstrates for 50 ticks. No first demonstration lap
+  # (first_demo_laps 0): a network first shaped by a demonstration lap learns headings parallel
+  # to the route that the later corrections do not undo (a neutral band, like prescriptive).
+  teacher:  {type: teacher, device: world, strategy: human_model, size: 36,
+             threshold: 20.0, release: 5.0, lookahead: 14.0, correction_lookahead: 10.0,
+             bend_threshold: 10.0, bend_angle: 30.0, bend_window: 40.0,
+             reaction_ticks: 5, reaction_jitter: 3, min_correction_ticks: 10, settle_ticks: 20,
+             first_demo_laps: 0.0, demo_ticks: 50, observe_ticks: 550}
   motor:    {type: motor, device: world, size: 36}
   error:    {type: sensorimotor_error}
+  # tP+ 0.95 / tP- 0.8 / tEa+ 30 deg: confidence thresholds as in the paper's text (tEa+ 30 deg);
+  # raising tP-/tP+ makes 1-2 deg of azimuth noise recruit places by the hundred.
   vigilance: {type: vigilance, tP_plus: 0.95, tP_minus: 0.8, tEa_plus: 30.0}
   wheels:   {type: heading_actuator, device: world}
 
@@ -50,8 +81,13 @@ record: [places.count, places.max, teacher.active, vigilance, motor.heading]
 run:
   device: world
   centres: places.winner
+  # e_t and e_p are measured on the attractor, as in the paper (Fig. 4: "the mean position of the
+  # robot after a long time"): 4 training laps (the paper's), then 2 autonomous laps not measured
+  # (the robot settles on what it learned), then 2 measured autonomous laps. A robot that
+  # diverges or sticks to a parasitic attractor ends a phase at max_steps.
   phases:
     - {name: train, laps: 4, max_steps: 20000}
+    - {name: settle, laps: 2, max_steps: 4000, learning: false, set: {teacher: {strategy: none}}}
     - {name: test, laps: 2, max_steps: 4000, learning: false, evaluate: true,
        set: {teacher: {strategy: none}}}
   report:

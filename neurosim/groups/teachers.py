@@ -12,13 +12,18 @@ from neurosim.params import Field
 from neurosim.registry import group_type
 from neurosim.route import Route
 
+OBSERVE, CORRECT, SETTLE = 0, 1, 2
+
 
 @group_type("teacher")
 class Teacher(Group):
     """A simulated trainer guiding the robot along the device's route (paper Sec. IV, Fig. 4).
 
     Guiding heading: pure pursuit of the route point ``lookahead`` ahead (in arc length) of the
-    robot's projection on the route, so a displaced robot is brought back. ``action`` is that
+    robot's projection on the route, so a displaced robot is brought back; while the trainer
+    *corrects* (the proscriptive trainer whenever it holds control, the human model's
+    corrections) the point is ``correction_lookahead`` ahead instead (default ``lookahead``): a
+    correction steers back more decisively than a demonstration drives along. ``action`` is that
     heading on N_Ac neurons (circular Gaussian of width ``sigma``), ``heading`` the heading in
     degrees, ``active`` 1 while the trainer holds control. ``strategy`` (read every tick):
 
@@ -26,13 +31,24 @@ class Teacher(Group):
     * ``proscriptive`` - corrects only when the robot is too far: takes control when the distance
       to the route exceeds ``threshold`` and keeps it until the distance is below ``release``.
     * ``human_model`` - a model (not a measurement) of the paper's human with a joystick, who
-      alternates precise demonstration and observing-correcting: demonstration phases
-      (prescriptive) of ``demo_ticks`` alternate with observation phases of ``observe_ticks``.
-      While observing, the human reacts ``reaction_ticks`` (+ a uniform 0..``reaction_jitter``
-      drawn from the group's rng) after the robot got farther than ``threshold`` on straight parts,
-      or ``bend_threshold`` near bends (the route turns by more than ``bend_angle`` degrees within
-      ``bend_window`` of arc length); he then guides for at least ``min_correction_ticks`` and
-      until the robot is within ``release``.
+      alternates precise demonstration (prescriptive phases) and observing-correcting
+      (proscriptive phases):
+
+      1. he first shows the route: a demonstration of ``first_demo_laps`` laps (progress along
+         the route, measured from the robot's projections);
+      2. then cycles of observation (``observe_ticks``) and demonstration (``demo_ticks``);
+      3. while observing he lets the robot act and reacts ``reaction_ticks`` (+ a uniform
+         0..``reaction_jitter`` drawn from the group's rng) after the robot got farther than
+         ``human_threshold`` (default ``threshold``) on straight parts, or ``bend_threshold``
+         near bends (the route turns by more than ``bend_angle`` degrees within ``bend_window``
+         of arc length);
+      4. a correction lasts at least ``min_correction_ticks`` and until the robot is within
+         ``release``; it then goes on as a short precise demonstration of ``settle_ticks`` along
+         the route (steering with ``lookahead``) before he lets go and observes again.
+
+      A demonstration phase supersedes a correction under way; the observation count restarts
+      after it.
+
     * ``none`` - never active.
 
     The outputs depend only on the device's ground truth (``pose()``, ``route()``) and this
@@ -45,16 +61,23 @@ class Teacher(Group):
         size: int = Field(36, ge=1, description="N_Ac: action neurons covering 360 degrees")
         sigma: float = Field(ACTION_SIGMA, gt=0, description="width of the action code (degrees)")
         lookahead: float = Field(40.0, gt=0, description="pure pursuit: arc length ahead of the projection")
+        correction_lookahead: float | None = Field(None, gt=0, description="pure pursuit while correcting "
+                                                   "(proscriptive, human corrections; default lookahead)")
         threshold: float = Field(20.0, gt=0, description="distance beyond which the trainer corrects")
         release: float | None = Field(None, ge=0, description="distance below which he lets go (default threshold/4)")
-        demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each demonstration phase")
+        first_demo_laps: float = Field(0.0, ge=0, description="human_model: laps of the first demonstration")
+        demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each later demonstration phase")
         observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
         reaction_ticks: int = Field(5, ge=0, description="human_model: reaction delay (ticks)")
         reaction_jitter: int = Field(3, ge=0, description="human_model: extra random delay, 0..jitter ticks")
+        human_threshold: float | None = Field(None, gt=0, description="human_model: distance threshold on "
+                                                                      "straight parts (default threshold)")
         bend_threshold: float = Field(10.0, gt=0, description="human_model: distance threshold near bends")
         bend_angle: float = Field(30.0, ge=0, description="human_model: a bend turns more than this (degrees)")
         bend_window: float = Field(40.0, gt=0, description="human_model: arc length either side to look for a bend")
         min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
+        settle_ticks: int = Field(0, ge=0, description="human_model: guiding on along the route after a "
+                                                       "correction (ticks)")
 
     ports = {}
     outputs = ("action", "active", "heading")
@@ -74,10 +97,14 @@ class Teacher(Group):
 
     def _restart(self, strategy):
         b = self.batch
-        self._strategy, self._t = strategy, 0
-        self._hold = np.zeros(b, dtype=bool)        # holding control (proscriptive, human corrections)
+        self._strategy = strategy
+        self._hold = np.zeros(b, dtype=bool)        # holding control (proscriptive)
+        self._mode = np.full(b, OBSERVE)            # human: observing, correcting or settling
         self._far = np.zeros(b, dtype=int)          # consecutive ticks too far (human)
-        self._since = np.zeros(b, dtype=int)        # ticks since the correction started (human)
+        self._since = np.zeros(b, dtype=int)        # ticks in the current correction / settling (human)
+        self._t = np.zeros(b, dtype=int)            # ticks since the first demonstration ended (human)
+        self._progress = np.zeros(b)                # arc length travelled along the route (human)
+        self._s_prev = None
         self._delay = self._draw_delay(b)
 
     def _draw_delay(self, n):
@@ -86,28 +113,50 @@ class Teacher(Group):
     def _release(self):
         return self.p.threshold / 4.0 if self.p.release is None else self.p.release
 
-    def _pursuit(self, xy, s):
-        d = self._route.point_at(s + self.p.lookahead) - xy
+    def _pursuit(self, xy, s, ahead):
+        d = self._route.point_at(s + ahead) - xy
         tan = self._route.tangent_at(s)
         d = np.where((np.hypot(d[:, 0], d[:, 1]) < 1e-9)[:, None], tan, d)  # at an open route's end
         return np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 360.0)
 
+    def _advance(self, s):
+        """Progress along the route since the restart (unwrapped across a loop's closing point)."""
+        if self._s_prev is not None:
+            ds = s - self._s_prev
+            if self._route.closed:
+                L = self._route.length
+                ds = (ds + L / 2) % L - L / 2
+            self._progress += ds
+        self._s_prev = s
+
     def _human(self, dist, s):
         p = self.p
-        t, self._t = self._t, self._t + 1
-        if t % max(p.demo_ticks + p.observe_ticks, 1) < p.demo_ticks:
-            self._hold[:], self._far[:] = False, 0
-            return np.ones(self.batch, dtype=bool)
-        limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, p.threshold)
-        self._far = np.where((dist > limit) & ~self._hold, self._far + 1, 0)
+        self._advance(s)
+        first = self._progress < p.first_demo_laps * self._route.length
+        t = np.where(first, 0, self._t)
+        self._t = np.where(first, 0, self._t + 1)
+        demo = first | (t % max(p.observe_ticks + p.demo_ticks, 1) >= p.observe_ticks)
+        # observing: react to a robot too far for longer than the reaction delay
+        thr = p.threshold if p.human_threshold is None else p.human_threshold
+        limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, thr)
+        observing = self._mode == OBSERVE
+        self._far = np.where(observing & (dist > limit), self._far + 1, 0)
         start = self._far > self._delay
         if start.any():
             self._delay[start] = self._draw_delay(int(start.sum()))
             self._far[start] = 0
-        self._since = np.where(start, 0, self._since + 1)
-        self._hold |= start
-        self._hold &= ~((self._since >= p.min_correction_ticks) & (dist < self._release()))
-        return self._hold.copy()
+        self._since += 1
+        self._since[start] = 0
+        self._mode[start] = CORRECT
+        # a correction ends once back on the route, then goes on as a short demonstration
+        back = (self._mode == CORRECT) & (self._since >= p.min_correction_ticks) & (dist < self._release())
+        self._mode[back], self._since[back] = SETTLE, 0
+        done = (self._mode == SETTLE) & (self._since >= p.settle_ticks)
+        self._mode[done] = OBSERVE
+        # a demonstration phase supersedes whatever was going on
+        self._mode[demo], self._far[demo] = OBSERVE, 0
+        self._correcting = ~demo & (self._mode == CORRECT)
+        return demo | (self._mode != OBSERVE)
 
     def update(self, x):
         pose = np.asarray(self.device.pose(), dtype=float)
@@ -115,15 +164,20 @@ class Teacher(Group):
         dist, s = self._route.project(xy)
         if self.p.strategy != self._strategy:
             self._restart(self.p.strategy)
+        correcting = None
         if self._strategy == "prescriptive":
             active = np.ones(self.batch, dtype=bool)
         elif self._strategy == "none":
             active = np.zeros(self.batch, dtype=bool)
         elif self._strategy == "proscriptive":
             self._hold = np.where(self._hold, dist >= self._release(), dist > self.p.threshold)
-            active = self._hold
+            active = correcting = self._hold
         else:
             active = self._human(dist, s)
-        heading = self._pursuit(xy, s)
+            correcting = self._correcting
+        ahead = self.p.lookahead
+        if self.p.correction_lookahead is not None and correcting is not None:
+            ahead = np.where(correcting, self.p.correction_lookahead, ahead)
+        heading = self._pursuit(xy, s, ahead)
         self.out.update(action=encode(heading, self.p.size, self.p.sigma),
                         active=active.astype(float)[:, None], heading=heading[:, None])

@@ -29,4 +29,8 @@ route:
   points: [[80, 80], [320, 80], [200, 200], [320, 320], [80, 320]]
 start: [200, 80, 0]       # mid bottom straight, heading along the route (+x)
 robot: {speed: 2.0, max_turn: 15.0}   # turning radius 2 / (15 deg in rad) ~ 7.6 px
-perception: {azimuth_noise: 0.0, max_range: null, fov: 360.0}   # a panoramic, noiseless compass-referenced view
+# Panoramic and compass-referenced. 1 deg of azimuth noise (a camera's precision, well under the
+# 6 deg of the azimuth code): without any, the prescriptive and proscriptive runs are the same for
+# every seed (only the human model draws random reaction delays), so 10 seeds would measure
+# nothing; 2 deg already makes the place cells recruit 2-3 times as many places.
+perception: {azimuth_noise: 1.0, max_range: null, fov: 360.0}

@@ -74,21 +74,60 @@ def test_proscriptive_per_robot():
     np.testing.assert_array_equal(active, [[1, 0], [1, 0], [0, 0]])
 
 
-def test_human_model_demo_observe_react_correct():
+def test_human_model_observe_react_correct_then_demo():
     world = StubWorld(STRAIGHT)
     g = make(world, batch=2, strategy="human_model", demo_ticks=2, observe_ticks=10, reaction_ticks=2,
-             reaction_jitter=0, min_correction_ticks=3, threshold=20.0)
+             reaction_jitter=0, min_correction_ticks=3, threshold=20.0)          # release 20 / 4 = 5
     far, near, on = [100, 30], [100, 3], [300, 0]
-    pos = [[far, on]] * 8 + [[near, on]] + [[far, on]] * 3
+    pos = [[far, on]] * 5 + [[near, on]] + [[far, on]] * 9
     active = run(g, world, pos)
-    # robot 0: t0, t1 demonstration (active); t2 observing, too far for 1 tick; t3: 2 ticks;
-    # t4: 3 ticks > reaction 2 -> intervenes; guides t4..t7 (>= 3 ticks, still far at t7);
-    # t8: 4 ticks since the start and distance 3 < release 5 -> lets go; far again from t9, so
-    # intervenes at t11. Robot 1 on the route: only the demonstrations.
-    np.testing.assert_array_equal(active[:, 0], [1, 1, 0, 0, 1, 1, 1, 1, 0, 0, 0, 1])
-    np.testing.assert_array_equal(active[:, 1], [1, 1] + [0] * 10)
-    # t12 = 12 % (2 + 10) = 0: a new demonstration phase
-    assert run(g, world, [[near, on]])[0].tolist() == [1, 1]
+    # no first demonstration (first_demo_laps = 0): the cycle starts with 10 ticks of observation.
+    # Robot 0: too far at t0 (1 tick), t1 (2); t2: 3 ticks > reaction 2 -> intervenes; guides
+    # t2..t4; t5: 3 ticks since the start (>= 3) and distance 3 < release 5 -> lets go (no
+    # settling). Far again from t6: t6 (1), t7 (2), t8 (3 > 2) -> intervenes at t8, t9. t10, t11:
+    # 10 % 12 and 11 % 12 >= 10: the demonstration phase (active; the correction is over). t12:
+    # observing again, the count restarts: t12 (1), t13 (2), t14 (3) -> intervenes at t14.
+    # Robot 1 on the route: only the demonstration.
+    np.testing.assert_array_equal(active[:, 0], [0, 0, 1, 1, 1, 0, 0, 0, 1, 1, 1, 1, 0, 0, 1])
+    np.testing.assert_array_equal(active[:, 1], [0] * 10 + [1, 1] + [0] * 3)
+
+
+def test_human_model_first_demonstration_lap():
+    # a closed 100 x 100 square (400 long): the first demonstration lasts one lap of progress
+    world = StubWorld([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]], closed=True)
+    g = make(world, strategy="human_model", first_demo_laps=1.0, demo_ticks=0, observe_ticks=100,
+             reaction_ticks=0, reaction_jitter=0)
+    # arc lengths 50, 150, 250, 350, 395, then 40 (across the closing point: +45), 60:
+    # progress 0, 100, 200, 300, 345, 390 (< 400: still demonstrating), 410 (>= 400: observes;
+    # on the route, so he lets the robot act)
+    pts = [[50, 0], [100, 50], [50, 100], [0, 50], [0, 5], [40, 0], [60, 0]]
+    np.testing.assert_array_equal(run(g, world, pts)[:, 0], [1, 1, 1, 1, 1, 1, 0])
+    np.testing.assert_allclose(g._progress, [410.0])
+
+
+def test_human_model_settles_after_a_correction():
+    world = StubWorld(STRAIGHT)
+    pos = [[100, 30], [110, 3], [120, 3], [130, 3], [140, 3]]
+    # far at t0: intervenes at once (no delay); t1: back within release 5 after >= 0 ticks, then
+    # guides on along the route for settle_ticks = 2 (t1, t2: 0 and 1 tick of settling), lets
+    # go at t3 (2 ticks). Without settling he lets go at t1.
+    kw = dict(strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=0, reaction_jitter=0,
+              min_correction_ticks=0, threshold=20.0)
+    np.testing.assert_array_equal(run(make(world, settle_ticks=2, **kw), world, pos)[:, 0], [1, 1, 1, 0, 0])
+    np.testing.assert_array_equal(run(make(world, settle_ticks=0, **kw), world, pos)[:, 0], [1, 0, 0, 0, 0])
+
+
+def test_human_threshold_is_the_humans_only():
+    world = StubWorld(STRAIGHT)
+    # 12 from the route: beyond the human's own tolerance (8), within the shared threshold (20)
+    human = make(world, strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=0,
+                 reaction_jitter=0, threshold=20.0, human_threshold=8.0)
+    assert run(human, world, [[100.0, 12.0]])[0, 0] == 1
+    pros = make(world, strategy="proscriptive", threshold=20.0, human_threshold=8.0)
+    assert run(pros, world, [[100.0, 12.0]])[0, 0] == 0
+    default = make(world, strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=0,
+                   reaction_jitter=0, threshold=20.0)          # human_threshold unset: threshold
+    assert run(default, world, [[100.0, 12.0]])[0, 0] == 0
 
 
 def test_human_model_stricter_near_bends():
@@ -119,3 +158,29 @@ def test_teacher_needs_a_route():
         make(NoRoute(STRAIGHT))
     with pytest.raises(ShapeError):
         Teacher("t", Teacher.Params(), np.random.default_rng(0)).output_shapes({})
+
+
+def test_correction_lookahead():
+    world = StubWorld(STRAIGHT)
+    along = 360.0 - np.degrees(np.arctan2(30.0, 40.0))      # (100, 30) -> (140, 0): 323.1301
+    back = 360.0 - np.degrees(np.arctan2(30.0, 10.0))       # (100, 30) -> (110, 0): 288.4349
+    # proscriptive: it only ever corrects, so it steers at the point 10 ahead
+    g = make(world, strategy="proscriptive", lookahead=40.0, correction_lookahead=10.0)
+    run(g, world, [[100.0, 30.0]])
+    assert g.out["active"][0, 0] == 1 and g.out["heading"][0, 0] == pytest.approx(back)
+    # prescriptive: always demonstrating, 40 ahead
+    g = make(world, strategy="prescriptive", lookahead=40.0, correction_lookahead=10.0)
+    run(g, world, [[100.0, 30.0]])
+    assert g.out["heading"][0, 0] == pytest.approx(along)
+    # human: a demonstration (t0) drives along, a correction (t1, no reaction delay) steers back;
+    # once back within release (t2) the settling demonstration drives along again
+    g = make(world, strategy="human_model", lookahead=40.0, correction_lookahead=10.0, demo_ticks=1,
+             observe_ticks=100, reaction_ticks=0, reaction_jitter=0, min_correction_ticks=0, settle_ticks=5)
+    g._t[:] = 100                                            # the next tick is the demonstration one
+    headings = []
+    for xy in ([100.0, 30.0], [100.0, 30.0], [100.0, 3.0]):
+        run(g, world, [xy])
+        headings.append(g.out["heading"][0, 0])
+    np.testing.assert_array_equal(np.array(run(g, world, [[100.0, 3.0]]))[:, 0], [1])
+    assert headings[0] == pytest.approx(along) and headings[1] == pytest.approx(back)
+    assert headings[2] == pytest.approx(360.0 - np.degrees(np.arctan2(3.0, 40.0)))

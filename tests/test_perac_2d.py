@@ -1,0 +1,95 @@
+"""The perac_2d network (paper Fig. 2 and 4) end to end: a short run through the command line,
+the adaptive paving of the default world, and a basin analysis of a trained run."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurosim.analysis.plots import place_centres
+from neurosim.cli import main
+from neurosim.network import load_network
+from neurosim.run import Run
+
+ROOT = Path(__file__).resolve().parents[1]
+NET = ROOT / "scripts" / "perac_2d.yaml"
+METRICS = ("e_t", "e_t_integral", "e_p", "max_deviation", "places", "laps_trained", "laps_tested",
+           "teacher_active_fraction", "ticks", "wall_s", "ticks_per_s")
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory):
+    """One training lap, a quarter lap to settle and half a lap of test, through ``neurosim run``."""
+    out = tmp_path_factory.mktemp("perac_2d") / "run"
+    status = main(["run", str(NET), "--laps", "1", "--set", "run.phases.1.laps=0.25",
+                   "--set", "run.phases.2.laps=0.5", "--out", str(out), "--quiet"])
+    assert status == 0
+    return out
+
+
+def test_short_run_metrics_and_figure(short_run):
+    m = json.loads((short_run / "metrics.json").read_text())
+    for key in METRICS:
+        assert key in m, key
+    assert m["status"] == "finished"
+    assert m["laps_trained"] == pytest.approx(1.0, abs=0.01)
+    assert m["laps_tested"] == pytest.approx(0.5, abs=0.01)
+    assert m["places"] >= 5 and 0.0 < m["teacher_active_fraction"] < 1.0     # the human model corrects
+    assert np.isfinite(m["e_t"]) and m["e_t"] >= 0 and m["max_deviation"] >= m["e_t"]
+    assert (short_run / "trajectory.png").stat().st_size > 0
+    assert (short_run / "weights.npz").exists()
+
+
+def test_basin_of_a_short_run(short_run, capsys):
+    status = main(["basin", str(short_run), "--grid", "3", "--headings", "2", "--steps", "200"])
+    assert status == 0
+    assert "basin fraction" in capsys.readouterr().out
+    b = json.loads((short_run / "basin.json").read_text())
+    for key in ("starts", "grid", "headings", "steps", "window", "counts", "basin_fraction", "n_attractors",
+                "n_parasitic", "attractors", "route_attractor", "tolerances", "wall_s"):
+        assert key in b, key
+    assert b["starts"] == 3 * 3 * 2 and b["steps"] == 200
+    assert sum(b["counts"].values()) == b["starts"]
+    assert 0.0 <= b["basin_fraction"] <= 1.0
+    assert b["n_attractors"] == len(b["attractors"])
+    assert (short_run / "basin.png").stat().st_size > 0
+
+
+def sharp_bends(route, min_turn: float = 90.0) -> np.ndarray:
+    """Arc lengths of the route's vertices where it turns by ``min_turn`` degrees or more."""
+    pts, n, out = route.points, len(route.points), []
+    for i in range(n):
+        u, v = pts[i] - pts[i - 1], pts[(i + 1) % n] - pts[i]
+        if abs(np.degrees(np.arctan2(u[0] * v[1] - u[1] * v[0], u @ v))) >= min_turn:
+            out.append(route.s0[i])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_adaptive_paving_denser_in_the_bends(tmp_path, seed):
+    """Paper Sec. III-B: more places per unit of route length in the bends than on the straight parts.
+
+    After the 4 training laps on the default world, each place is put on the route by projecting
+    its centre (the mean position of the robot while it was the winner); the places within 30 of
+    the arc length of a sharp bend (the route turns by >= 90 deg: the five corners of the default
+    route) are compared with the others, per unit of route length.
+    """
+    spec = load_network(NET, ["run.phases.1.laps=0", "run.phases.2.laps=0"])     # training only
+    run = Run(spec, out=tmp_path / "run", quiet=True, seed=seed).execute()
+    train = run.logs[0]
+    assert train.learning and train.laps == pytest.approx(4.0, abs=0.01)
+    centres = place_centres(np.asarray(train.poses), np.asarray(run.centre_hits[:train.ticks]))
+    centres = centres[np.all(np.isfinite(centres), axis=1)]
+    assert len(centres) >= 20
+    route, window = run.route, 30.0
+    _, s = route.project(centres)
+    bends = sharp_bends(route)
+    assert len(bends) == 5
+    L = route.length
+    near = np.abs((s[:, None] - bends[None] + L / 2) % L - L / 2).min(axis=1) <= window
+    bend_length = 2 * window * len(bends)
+    in_bends = near.sum() / bend_length
+    on_straights = (~near).sum() / (L - bend_length)
+    assert in_bends > 1.4 * on_straights, (in_bends, on_straights)
