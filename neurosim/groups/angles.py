@@ -6,6 +6,8 @@ the angle and its preferred angle. A code is read back by its population vector.
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 #: Default width (degrees) of the action population code, shared by the teacher and the motor group
@@ -16,6 +18,18 @@ ACTION_SIGMA = 15.0
 def preferred(n: int) -> np.ndarray:
     """Preferred angles ``(n,)`` in degrees: ``k * 360 / n``."""
     return np.arange(n) * (360.0 / n)
+
+
+@functools.lru_cache(maxsize=None)
+def _preferred(n: int) -> np.ndarray:
+    """:func:`preferred`, computed once per ``n`` (read-only)."""
+    pref = preferred(n)
+    pref.flags.writeable = False
+    return pref
+
+
+#: Codes of at least this many values are wrapped by masked shifts (see :func:`encode`).
+_MASKED_WRAP = 4096
 
 
 def wrap180(d) -> np.ndarray:
@@ -56,8 +70,17 @@ def encode(theta, n: int, sigma: float) -> np.ndarray:
     ndarray (..., n)
         ``exp(-d_k^2 / (2 sigma^2))``, d_k the wrapped difference between theta and k 360 / n.
     """
-    d = np.asarray(theta, dtype=float)[..., None] - preferred(n)
-    d -= 360.0 * np.rint(d * (1.0 / 360.0))       # wrapped to [-180, 180]; the sign at 180 is squared away
+    theta = np.asarray(theta, dtype=float)
+    d = np.subtract(theta[..., None], _preferred(n))
+    # wrapped to [-180, 180] (the sign at 180 is squared away) as d - 360 rint(d / 360) would; on
+    # large arrays of angles within [-180, 540) (every caller's: azimuths and headings in
+    # [0, 360)), by one masked shift of 360 each way, which gives the same numbers without rint's
+    # temporaries
+    if d.size >= _MASKED_WRAP and -180.0 <= theta.min() and theta.max() < 540.0:
+        np.subtract(d, 360.0, out=d, where=d > 180.0)
+        np.add(d, 360.0, out=d, where=d < -180.0)
+    else:
+        d -= 360.0 * np.rint(d * (1.0 / 360.0))
     d *= 1.0 / sigma
     d *= d
     d *= -0.5

@@ -60,7 +60,9 @@ class LandmarkPercepts(Group):
         if vis.shape[1:] != self._eye.shape[:1]:
             raise ShapeError(f"the device sees {vis.shape[1]} landmarks, this group codes {len(self._eye)}")
         self.out["what"] = vis[:, :, None] * self._eye
-        self.out["where"] = encode(obs["azimuth"], self.p.azimuths, self.p.sigma) * vis[:, :, None]
+        where = encode(obs["azimuth"], self.p.azimuths, self.p.sigma)
+        where *= vis[:, :, None]
+        self.out["where"] = where
 
 
 @group_type("merge")
@@ -127,9 +129,11 @@ class PlaceCells(Group):
         act = self.zeros((self.p.capacity,))
         if n:
             dots = m @ self._protos[:n].T
-            den = np.linalg.norm(m, axis=1)[:, None] * self._norms[:n]
-            act[:, :n] = np.divide(dots, den, out=np.zeros_like(dots), where=den > 0)
-        best = act.argmax(axis=1)
+            den = np.sqrt(np.add.reduce(m * m, axis=1))[:, None] * self._norms[:n]   # |m|, as linalg.norm
+            np.divide(dots, den, out=act[:, :n], where=den > 0)            # 0 where den = 0
+        # activities are >= 0 (m and the prototypes are), so the best of the n used cells is the
+        # best of all (index 0 when every activity is 0)
+        best = act[:, :max(n, 1)].argmax(axis=1)
         pm = act[rows, best]
         win = self.zeros((self.p.capacity,))
         win[rows, best] = pm > 0
