@@ -95,13 +95,16 @@ class LapCounter:
     driving the loop gains one lap per circuit (and loses one driving it backwards).
     """
 
-    def __init__(self, route: Route, xy):
+    def __init__(self, route: Route, xy=None, s=None):
         self.route = route
-        self._s = route.project(np.asarray(xy, dtype=float))[1]
+        self._s = route.project(np.asarray(xy, dtype=float))[1] if s is None else np.asarray(s, dtype=float)
         self.progress = np.zeros(len(self._s))
 
     def update(self, xy) -> None:
-        s = self.route.project(np.asarray(xy, dtype=float))[1]
+        self.advance(self.route.project(np.asarray(xy, dtype=float))[1])
+
+    def advance(self, s) -> None:
+        """Move on to arc lengths ``s`` (B,), already projected."""
         ds = s - self._s
         if self.route.closed:
             half = self.route.length / 2

@@ -10,7 +10,7 @@ from neurosim.group import Group, GroupParams
 from neurosim.groups.angles import ACTION_SIGMA, encode
 from neurosim.params import Field
 from neurosim.registry import group_type
-from neurosim.route import Route
+from neurosim.route import LapCounter, Route
 
 OBSERVE, CORRECT, SETTLE = 0, 1, 2
 
@@ -103,8 +103,7 @@ class Teacher(Group):
         self._far = np.zeros(b, dtype=int)          # consecutive ticks too far (human)
         self._since = np.zeros(b, dtype=int)        # ticks in the current correction / settling (human)
         self._t = np.zeros(b, dtype=int)            # ticks since the first demonstration ended (human)
-        self._progress = np.zeros(b)                # arc length travelled along the route (human)
-        self._s_prev = None
+        self._lap: LapCounter | None = None         # progress along the route (human's first demonstration)
         self._delay = self._draw_delay(b)
 
     def _draw_delay(self, n):
@@ -119,20 +118,13 @@ class Teacher(Group):
         d = np.where((np.hypot(d[:, 0], d[:, 1]) < 1e-9)[:, None], tan, d)  # at an open route's end
         return np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 360.0)
 
-    def _advance(self, s):
-        """Progress along the route since the restart (unwrapped across a loop's closing point)."""
-        if self._s_prev is not None:
-            ds = s - self._s_prev
-            if self._route.closed:
-                L = self._route.length
-                ds = (ds + L / 2) % L - L / 2
-            self._progress += ds
-        self._s_prev = s
-
     def _human(self, dist, s):
         p = self.p
-        self._advance(s)
-        first = self._progress < p.first_demo_laps * self._route.length
+        if self._lap is None:
+            self._lap = LapCounter(self._route, s=s)
+        else:
+            self._lap.advance(s)
+        first = self._lap.laps() < p.first_demo_laps
         t = np.where(first, 0, self._t)
         self._t = np.where(first, 0, self._t + 1)
         demo = first | (t % max(p.observe_ticks + p.demo_ticks, 1) >= p.observe_ticks)

@@ -102,7 +102,7 @@ def test_human_model_first_demonstration_lap():
     # on the route, so he lets the robot act)
     pts = [[50, 0], [100, 50], [50, 100], [0, 50], [0, 5], [40, 0], [60, 0]]
     np.testing.assert_array_equal(run(g, world, pts)[:, 0], [1, 1, 1, 1, 1, 1, 0])
-    np.testing.assert_allclose(g._progress, [410.0])
+    np.testing.assert_allclose(g._lap.progress, [410.0])
 
 
 def test_human_model_settles_after_a_correction():
