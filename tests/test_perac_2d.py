@@ -93,3 +93,22 @@ def test_adaptive_paving_denser_in_the_bends(tmp_path, seed):
     in_bends = near.sum() / bend_length
     on_straights = (~near).sum() / (L - bend_length)
     assert in_bends > 1.4 * on_straights, (in_bends, on_straights)
+
+
+def test_encode_fast_wrap_gives_the_same_numbers():
+    """encode wraps large arrays by masked shifts: the same numbers as d - 360 rint(d / 360)."""
+    from neurosim.groups.angles import _MASKED_WRAP, encode, preferred
+
+    rng = np.random.default_rng(0)
+    edges = np.array([-180.0, -179.999, 0.0, 5.0, 175.0, 180.0, 185.0, 359.999, 539.999])
+    inside = np.concatenate([edges, rng.uniform(-180.0, 540.0, _MASKED_WRAP)])
+    outside = np.concatenate([inside, [-1e5, 720.0, 1e6]])                 # takes the rint path
+
+    def reference(theta, n, sigma):
+        d = np.asarray(theta, float)[..., None] - preferred(n)
+        d -= 360.0 * np.rint(d * (1.0 / 360.0))
+        return np.exp(-0.5 * (d / sigma) ** 2)
+
+    for theta in (inside, outside, inside[:4104].reshape(-1, 3)):
+        for n, sigma in ((36, 6.0), (36, 15.0), (7, 30.0)):
+            np.testing.assert_allclose(encode(theta, n, sigma), reference(theta, n, sigma), rtol=1e-12, atol=0)
