@@ -39,15 +39,16 @@ groups:
   # bend (the route turns > 30 deg), where errors matter more; he reacts after 5-8 ticks
   # (10-16 px of travel); a correction lasts >= 10 ticks and, once the robot is back within 5 px,
   # goes on as a precise demonstration along the route for 20 more ticks (40 px) before he lets
-  # go (without it the robot learns to leave the route again the way it came back); every
-  # 600 ticks (~1.1 laps) of observing he demonstrates for 50 ticks. No first demonstration lap
+  # go (without it the robot learns to leave the route again the way it came back); after each
+  # 550 ticks (~1 lap) of observing he demonstrates for 50 ticks (demo_first false: he starts by
+  # observing, as the first demonstration is left out). No first demonstration lap
   # (first_demo_laps 0): a network first shaped by a demonstration lap learns headings parallel
   # to the route that the later corrections do not undo (a neutral band, like prescriptive).
   teacher:  {type: teacher, device: world, strategy: human_model, size: 36,
              threshold: 20.0, release: 5.0, lookahead: 14.0, correction_lookahead: 10.0,
              bend_threshold: 10.0, bend_angle: 30.0, bend_window: 40.0,
              reaction_ticks: 5, reaction_jitter: 3, min_correction_ticks: 10, settle_ticks: 20,
-             first_demo_laps: 0.0, demo_ticks: 50, observe_ticks: 550}
+             first_demo_laps: 0.0, demo_ticks: 50, observe_ticks: 550, demo_first: false}
   motor:    {type: motor, device: world, size: 36}
   error:    {type: sensorimotor_error}
   # tP+ 0.95 / tP- 0.8 / tEa+ 30 deg: confidence thresholds as in the paper's text (tEa+ 30 deg);

@@ -36,7 +36,8 @@ class Teacher(Group):
 
       1. he first shows the route: a demonstration of ``first_demo_laps`` laps (progress along
          the route, measured from the robot's projections);
-      2. then cycles of observation (``observe_ticks``) and demonstration (``demo_ticks``);
+      2. then cycles of demonstration (``demo_ticks``) and observation (``observe_ticks``), or of
+         observation then demonstration with ``demo_first`` false;
       3. while observing he lets the robot act and reacts ``reaction_ticks`` (+ a uniform
          0..``reaction_jitter`` drawn from the group's rng) after the robot got farther than
          ``human_threshold`` (default ``threshold``) on straight parts, or ``bend_threshold``
@@ -68,6 +69,8 @@ class Teacher(Group):
         first_demo_laps: float = Field(0.0, ge=0, description="human_model: laps of the first demonstration")
         demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each later demonstration phase")
         observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
+        demo_first: bool = Field(True, description="human_model: a cycle starts with its demonstration "
+                                                   "(false: with its observation)")
         reaction_ticks: int = Field(5, ge=0, description="human_model: reaction delay (ticks)")
         reaction_jitter: int = Field(3, ge=0, description="human_model: extra random delay, 0..jitter ticks")
         human_threshold: float | None = Field(None, gt=0, description="human_model: distance threshold on "
@@ -124,15 +127,17 @@ class Teacher(Group):
             self._lap = LapCounter(self._route, s=s)
         else:
             self._lap.advance(s)
-        first = self._lap.laps() < p.first_demo_laps
+        first = (self._lap.laps() < p.first_demo_laps) & (p.first_demo_laps > 0)   # (laps < 0 driving backwards)
         t = np.where(first, 0, self._t)
         self._t = np.where(first, 0, self._t + 1)
-        demo = first | (t % max(p.observe_ticks + p.demo_ticks, 1) >= p.observe_ticks)
+        phase = t % max(p.demo_ticks + p.observe_ticks, 1)
+        demo = first | ((phase < p.demo_ticks) if p.demo_first else (phase >= p.observe_ticks))
+        # a demonstration supersedes whatever was going on; the observation count restarts after it
+        self._mode[demo], self._far[demo] = OBSERVE, 0
         # observing: react to a robot too far for longer than the reaction delay
         thr = p.threshold if p.human_threshold is None else p.human_threshold
         limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, thr)
-        observing = self._mode == OBSERVE
-        self._far = np.where(observing & (dist > limit), self._far + 1, 0)
+        self._far = np.where(~demo & (self._mode == OBSERVE) & (dist > limit), self._far + 1, 0)
         start = self._far > self._delay
         if start.any():
             self._delay[start] = self._draw_delay(int(start.sum()))
@@ -141,12 +146,10 @@ class Teacher(Group):
         self._since[start] = 0
         self._mode[start] = CORRECT
         # a correction ends once back on the route, then goes on as a short demonstration
-        back = (self._mode == CORRECT) & (self._since >= p.min_correction_ticks) & (dist < self._release())
+        back = ~demo & (self._mode == CORRECT) & (self._since >= p.min_correction_ticks) & (dist < self._release())
         self._mode[back], self._since[back] = SETTLE, 0
-        done = (self._mode == SETTLE) & (self._since >= p.settle_ticks)
+        done = ~demo & (self._mode == SETTLE) & (self._since >= p.settle_ticks)
         self._mode[done] = OBSERVE
-        # a demonstration phase supersedes whatever was going on
-        self._mode[demo], self._far[demo] = OBSERVE, 0
         self._correcting = ~demo & (self._mode == CORRECT)
         return demo | (self._mode != OBSERVE)
 

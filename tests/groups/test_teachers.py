@@ -74,14 +74,32 @@ def test_proscriptive_per_robot():
     np.testing.assert_array_equal(active, [[1, 0], [1, 0], [0, 0]])
 
 
+def test_human_model_demo_observe_react_correct():
+    world = StubWorld(STRAIGHT)
+    g = make(world, batch=2, strategy="human_model", demo_ticks=2, observe_ticks=10, reaction_ticks=2,
+             reaction_jitter=0, min_correction_ticks=3, threshold=20.0)
+    far, near, on = [100, 30], [100, 3], [300, 0]
+    pos = [[far, on]] * 8 + [[near, on]] + [[far, on]] * 3
+    active = run(g, world, pos)
+    # robot 0: t0, t1 demonstration (active); t2 observing, too far for 1 tick; t3: 2 ticks;
+    # t4: 3 ticks > reaction 2 -> intervenes; guides t4..t7 (>= 3 ticks, still far at t7);
+    # t8: 4 ticks since the start and distance 3 < release 5 -> lets go; far again from t9, so
+    # intervenes at t11. Robot 1 on the route: only the demonstrations.
+    np.testing.assert_array_equal(active[:, 0], [1, 1, 0, 0, 1, 1, 1, 1, 0, 0, 0, 1])
+    np.testing.assert_array_equal(active[:, 1], [1, 1] + [0] * 10)
+    # t12 = 12 % (2 + 10) = 0: a new demonstration phase
+    assert run(g, world, [[near, on]])[0].tolist() == [1, 1]
+
+
 def test_human_model_observe_react_correct_then_demo():
     world = StubWorld(STRAIGHT)
     g = make(world, batch=2, strategy="human_model", demo_ticks=2, observe_ticks=10, reaction_ticks=2,
-             reaction_jitter=0, min_correction_ticks=3, threshold=20.0)          # release 20 / 4 = 5
+             reaction_jitter=0, min_correction_ticks=3, threshold=20.0, demo_first=False)   # release 5
     far, near, on = [100, 30], [100, 3], [300, 0]
     pos = [[far, on]] * 5 + [[near, on]] + [[far, on]] * 9
     active = run(g, world, pos)
-    # no first demonstration (first_demo_laps = 0): the cycle starts with 10 ticks of observation.
+    # no first demonstration (first_demo_laps = 0) and demo_first false: the cycle starts with 10
+    # ticks of observation.
     # Robot 0: too far at t0 (1 tick), t1 (2); t2: 3 ticks > reaction 2 -> intervenes; guides
     # t2..t4; t5: 3 ticks since the start (>= 3) and distance 3 < release 5 -> lets go (no
     # settling). Far again from t6: t6 (1), t7 (2), t8 (3 > 2) -> intervenes at t8, t9. t10, t11:
@@ -175,7 +193,8 @@ def test_correction_lookahead():
     # human: a demonstration (t0) drives along, a correction (t1, no reaction delay) steers back;
     # once back within release (t2) the settling demonstration drives along again
     g = make(world, strategy="human_model", lookahead=40.0, correction_lookahead=10.0, demo_ticks=1,
-             observe_ticks=100, reaction_ticks=0, reaction_jitter=0, min_correction_ticks=0, settle_ticks=5)
+             observe_ticks=100, demo_first=False, reaction_ticks=0, reaction_jitter=0, min_correction_ticks=0,
+             settle_ticks=5)
     g._t[:] = 100                                            # the next tick is the demonstration one
     headings = []
     for xy in ([100.0, 30.0], [100.0, 30.0], [100.0, 3.0]):
@@ -184,3 +203,13 @@ def test_correction_lookahead():
     np.testing.assert_array_equal(np.array(run(g, world, [[100.0, 3.0]]))[:, 0], [1])
     assert headings[0] == pytest.approx(along) and headings[1] == pytest.approx(back)
     assert headings[2] == pytest.approx(360.0 - np.degrees(np.arctan2(3.0, 40.0)))
+
+
+def test_human_model_no_first_demonstration_when_driving_backwards():
+    # first_demo_laps = 0: no first demonstration, even while the progress along the route is
+    # negative (the robot drives it backwards: laps < 0)
+    world = StubWorld(STRAIGHT)
+    g = make(world, strategy="human_model", first_demo_laps=0.0, demo_ticks=0, observe_ticks=100,
+             reaction_ticks=0, reaction_jitter=0)
+    np.testing.assert_array_equal(run(g, world, [[500, 1], [490, 1], [480, 1]])[:, 0], [0, 0, 0])
+    assert g._lap.laps()[0] < 0
