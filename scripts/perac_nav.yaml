@@ -48,6 +48,7 @@ groups:
     bend_window: 0.6         # m
     demo_ticks: 300          # 30 s of demonstration ...
     observe_ticks: 300       # ... then 30 s of observing and correcting
+    demo_first: false        # tuned with cycles that start by observing (the figures in the README)
     min_correction_ticks: 10
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}

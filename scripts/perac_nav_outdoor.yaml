@@ -41,6 +41,7 @@ groups:
     bend_window: 4.0         # m
     demo_ticks: 400          # 100 s (40 m) of demonstration ...
     observe_ticks: 800       # ... then 200 s (80 m) of observing and correcting
+    demo_first: false        # tuned with cycles that start by observing
     min_correction_ticks: 20 # 5 s
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
