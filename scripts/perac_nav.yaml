@@ -52,12 +52,16 @@ groups:
     min_correction_ticks: 10
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
-  # thresholds on the visual P_M distribution (not the 2-D one): tP+ = 0.9 a little above its
-  # median (a place is "recognised with confidence" above it), tP- = 0.75 near its 5% quantile (not
-  # recognised at all below it); tEa+ = 30 degrees as in the paper. With 0.95 / 0.8 nearly every
-  # tick was below tP+, and 0.86-0.88 starves the east bend of places (parasitic loops). A larger
-  # tEa+ saves places (45: 60 places, 60: 53) at the cost of precision (0.45 m, 0.54 m).
-  vigilance: {type: vigilance, tP_plus: 0.9, tP_minus: 0.75, tEa_plus: 30.0}
+  # thresholds on the visual P_M distribution (not the 2-D one). Back at a place's centre on a later
+  # lap P_M is only ~0.86 (median; 4 of the 30 points of interest change or change landmark between
+  # two laps), so tP+ = 0.85 is "recognised with confidence" for about half of the revisits, and
+  # tP- = 0.70 is P_M about 1 m from a place's centre (the lap-1 spacing). tEa+ = 40 degrees: a
+  # 90-degree bend still gets two or three places. Seeds 1-5: 39-52 places (mean 45), max deviation
+  # 0.35-0.55 m (mean 0.44 m). The earlier 0.9 / 0.75 / 30 gave 69-77 places and 0.39-1.31 m on
+  # seeds 1-3: nearly every tick had P_M < tP+, so every teacher correction recruited a place,
+  # often on top of one that already existed. Neighbours of this point (tP+ 0.84-0.86, tP- 0.68-0.72,
+  # tEa+ 35-45) each gave a worse seed-1 run (0.49-0.90 m): the result is sensitive to them.
+  vigilance: {type: vigilance, tP_plus: 0.85, tP_minus: 0.70, tEa_plus: 40.0}
   wheels:   {type: heading_actuator, device: robot}
 
 links:
