@@ -15,13 +15,14 @@ groups:
   camera:   {type: panorama_camera, device: robot, every: 2}
   # 30 points per panorama (was 20): with 20 the constellation hangs on which few points win, and
   # P_M dropped from 1 to 0.86 within 8 cm; 30 points give smoother place fields (max deviation
-  # 0.43 m instead of 0.67 m, all else equal). 40 adds little and fills the landmark capacity.
+  # 0.43 m instead of 0.67 m, all else equal, with the earlier vigilance thresholds). 40 adds little
+  # and fills the landmark capacity; 45 (capacity 1200) gave 73 places with the present thresholds.
   poi:      {type: points_of_interest, n: 30, radius: 10, every: 2}
   views:    {type: log_polar_views, size: 16, radius: 12, every: 2}
   # one-shot landmark recruitment at vigilance 0.7 (was 0.8): broader landmarks, ~300 instead of
   # ~620 with 30 points; a view seen from a little farther stays the same landmark, so stored
-  # constellations are not redrawn by every new landmark: 64 places instead of 109. 0.65 is too
-  # coarse (a parasitic detour near the cupboard).
+  # constellations are not redrawn by every new landmark: 64 places instead of 109 (earlier
+  # thresholds). 0.65 is too coarse (a parasitic detour near the cupboard).
   what:     {type: landmarks, capacity: 800, vigilance: 0.7, every: 2}
   # azimuth code 10 degrees wide (was 20, as in 2-D): at 3-5 m from the walls a 20-degree code
   # barely changes over a metre, P_M stayed compressed high (median 0.92) and places were confused
