@@ -186,9 +186,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--world", help="replace the world file of the run's device")
     p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--grid", type=int, default=None, help="starts per side of the grid")
-    p.add_argument("--headings", type=int, default=None, help="headings per grid point")
-    p.add_argument("--steps", type=int, default=None, help="ticks each start is run")
+    p.add_argument("--grid", type=int, default=None, help="starts per side of the grid (default: run.basin)")
+    p.add_argument("--headings", type=int, default=None, help="headings per grid point (default: run.basin)")
+    p.add_argument("--steps", type=int, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
     p.set_defaults(func=cmd_basin)
 
@@ -204,9 +204,9 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
-    e.add_argument("--basin-grid", type=int, default=10, help="basin starts per side")
-    e.add_argument("--basin-headings", type=int, default=4, help="basin headings per start")
-    e.add_argument("--basin-steps", type=int, default=2000, help="basin ticks per start")
+    e.add_argument("--basin-grid", type=int, help="basin starts per side (default: the file's run.basin)")
+    e.add_argument("--basin-headings", type=int, help="basin headings per start (default: run.basin)")
+    e.add_argument("--basin-steps", type=int, help="basin ticks per start (default: run.basin)")
     e.set_defaults(func=cmd_experiment)
     return ap
 

@@ -56,6 +56,19 @@ class SnapshotParams(Params):
                                                  "image; rows with a negative coordinate are skipped")
 
 
+class BasinParams(Params):
+    """``run.basin``: the grid of starts of ``neurosim basin`` and of the teachers experiment.
+
+    The command line's ``--grid/--headings/--steps`` (``--basin-*`` for the experiment) override
+    it. The defaults suit the 2-D world; a rendered camera costs a panorama per start and tick, so
+    a PyBullet network sets a coarse grid here.
+    """
+
+    grid: int = Field(10, ge=1, description="starts per side of the grid over the world")
+    headings: int = Field(4, ge=1, description="headings per grid point")
+    steps: int = Field(2000, ge=1, description="ticks each start is run")
+
+
 class RunParams(Params):
     """The ``run:`` section: how long a run lasts and in which phases."""
 
@@ -67,6 +80,7 @@ class RunParams(Params):
                                                   "the mean position of each of its winners")
     snapshot: SnapshotParams | None = Field(None, description="the last value of an image output (and points "
                                                               "on it) written to panorama.png")
+    basin: BasinParams = Field(default_factory=BasinParams, description="grid of starts of the basin analysis")
 
 
 @dataclass

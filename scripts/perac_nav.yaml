@@ -100,6 +100,9 @@ run:
   device: robot
   centres: places.winner
   snapshot: {image: camera.image, points: poi.points}   # panorama.png: the last panorama, its points of interest
+  # neurosim basin / experiment teachers: every start renders its own panorama, so a coarse grid of
+  # 12 starts; 1200 ticks are about two laps (600 ticks, half a lap, cannot tell a loop from a part)
+  basin: {grid: 3, headings: 2, steps: 1200}
   phases:
     - {name: train, laps: 3, max_steps: 6000}
     - {name: test, laps: 2, max_steps: 3000, learning: false, evaluate: true,

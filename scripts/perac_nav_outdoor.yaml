@@ -87,6 +87,7 @@ run:
   device: robot
   centres: places.winner
   snapshot: {image: camera.image, points: poi.points}
+  basin: {grid: 2, headings: 2, steps: 2400}   # 8 starts (each renders its panoramas), 1.2 laps each
   phases:
     - {name: train, laps: 2, max_steps: 6000}     # the paper's two laps of proscriptive learning
     - {name: test, laps: 1, max_steps: 4000, learning: false, evaluate: true,

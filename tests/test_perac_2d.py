@@ -57,6 +57,17 @@ def test_basin_of_a_short_run(short_run, capsys):
     assert (short_run / "basin.png").stat().st_size > 0
 
 
+def test_basin_grid_from_the_network_file(short_run, tmp_path, capsys):
+    """Without --grid/--headings/--steps the file's ``run.basin`` gives them; a flag overrides one."""
+    out = tmp_path / "b"
+    status = main(["basin", str(short_run), "--set", "run.basin={grid: 2, headings: 1, steps: 150}",
+                   "--headings", "3", "--out", str(out)])
+    assert status == 0
+    capsys.readouterr()
+    b = json.loads((out / "basin.json").read_text())
+    assert (b["grid"], b["headings"], b["steps"], b["starts"]) == (2, 3, 150, 2 * 2 * 3)
+
+
 def sharp_bends(route, min_turn: float = 90.0) -> np.ndarray:
     """Arc lengths of the route's vertices where it turns by ``min_turn`` degrees or more."""
     pts, n, out = route.points, len(route.points), []
