@@ -67,9 +67,9 @@ def summarise(results: list[dict], strategies: list[str]) -> dict:
 
 
 def markdown(summary: dict, world: str, seeds: int, laps) -> str:
-    def f(e, k, nd=1):
+    def f(e, k, fmt=".1f"):
         v = e[k]
-        return "–" if v["mean"] is None else f"{v['mean']:.{nd}f} ± {v['std']:.{nd}f}"
+        return "–" if v["mean"] is None else f"{v['mean']:{fmt}} ± {v['std']:{fmt}}"
 
     lines = ["# Teachers experiment (paper Fig. 4)", "",
              f"World: `{world}`; {seeds} seeds; training laps: {laps if laps is not None else 'as in the network file'}.",
@@ -80,8 +80,8 @@ def markdown(summary: dict, world: str, seeds: int, laps) -> str:
     for s, e in summary.items():
         paper = e.get("paper")
         p = f"{paper['e_t']} / {paper['e_p']}" if paper else "–"
-        lines.append(f"| {s} | {f(e, 'e_t')} | {f(e, 'e_p')} | {p} | {f(e, 'places', 0)} | "
-                     f"{f(e, 'n_attractors')} | {f(e, 'n_parasitic')} | {f(e, 'basin_fraction', 2)} | "
+        lines.append(f"| {s} | {f(e, 'e_t', '.3g')} | {f(e, 'e_p', '.3g')} | {p} | {f(e, 'places', '.0f')} | "
+                     f"{f(e, 'n_attractors')} | {f(e, 'n_parasitic')} | {f(e, 'basin_fraction', '.2f')} | "
                      f"{len(e['failed'])} |")
     return "\n".join(lines) + "\n"
 
