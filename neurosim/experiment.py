@@ -148,8 +148,7 @@ def teachers_command(args) -> int:
         dev = probe.run.device or next(iter(probe.devices))
         sets.append(f"devices.{dev}.file={json.dumps(str(Path(args.world).resolve()))}")
         load_network(file, sets)
-    b = probe.run.basin
-    grid, headings, steps = args.basin_grid or b.grid, args.basin_headings or b.headings, args.basin_steps or b.steps
+    b = probe.run.basin.given(args.basin_grid, args.basin_headings, args.basin_steps)
     jobs = args.jobs or os.cpu_count() or 1
     tasks = [(s, k) for s in strategies for k in range(args.seeds)]
     t0 = time.perf_counter()
@@ -157,7 +156,7 @@ def teachers_command(args) -> int:
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futures = [pool.submit(one_run, file, sets, s, probe.seed + k, args.laps, str(out / s / f"seed_{k}"),
-                               teacher, grid, headings, steps)
+                               teacher, b.grid, b.headings, b.steps)
                    for s, k in tasks]
         with tqdm(total=len(futures), disable=args.quiet, unit="run", desc="teachers") as bar:
             for fut in as_completed(futures):

@@ -68,6 +68,11 @@ class BasinParams(Params):
     headings: int = Field(4, ge=1, description="headings per grid point")
     steps: int = Field(2000, ge=1, description="ticks each start is run")
 
+    def given(self, grid: int | None, headings: int | None, steps: int | None) -> "BasinParams":
+        """This grid with the command line's values put in where they were given."""
+        flags = {"grid": grid, "headings": headings, "steps": steps}
+        return self.model_copy(update={k: v for k, v in flags.items() if v})
+
 
 class RunParams(Params):
     """The ``run:`` section: how long a run lasts and in which phases."""

@@ -54,8 +54,8 @@ groups:
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
   # thresholds on the visual P_M distribution (not the 2-D one). Back at a place's centre on a later
-  # lap P_M is only ~0.86 (median; 4 of the 30 points of interest change or change landmark between
-  # two laps), so tP+ = 0.85 is "recognised with confidence" for about half of the revisits, and
+  # lap P_M is only ~0.87 (median; after 8 cm of travel about 6 of the 30 points of interest are not
+  # found again within 8 pixels, and one in six of those found changes landmark), so tP+ = 0.85 is "recognised with confidence" for about half of the revisits, and
   # tP- = 0.70 is P_M about 1 m from a place's centre (the lap-1 spacing). tEa+ = 40 degrees: a
   # 90-degree bend still gets two or three places. Seeds 1-5: 39-52 places (mean 45), max deviation
   # 0.35-0.55 m (mean 0.44 m). The earlier 0.9 / 0.75 / 30 gave 69-77 places and 0.39-1.31 m on

@@ -222,10 +222,9 @@ def basin_command(args) -> int:
     if args.world:
         sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
     spec = load_network(net, sets)
-    b = spec.run.basin
-    steps = args.steps or b.steps
-    result = basin_analysis(spec, weights, grid=args.grid or b.grid, headings=args.headings or b.headings,
-                            steps=steps)
+    b = spec.run.basin.given(args.grid, args.headings, args.steps)
+    steps = b.steps
+    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=steps)
     write_basin(result, out, *result["_world"])
     c = result["counts"]
     print(f"{result['starts']} starts x {steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
