@@ -1,0 +1,28 @@
+"""`neurosim experiment teachers` on the 2-D network: one short run per strategy, the summary files,
+and the basin grid taken from the file's ``run.basin`` unless a flag gives it."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from neurosim.cli import main
+
+NET = Path(__file__).resolve().parents[1] / "scripts" / "perac_2d.yaml"
+
+
+def test_teachers_experiment_short(tmp_path, capsys):
+    out = tmp_path / "exp"
+    status = main(["experiment", "teachers", str(NET), "--seeds", "1", "--strategies", "none,proscriptive",
+                   "--laps", "0.2", "--jobs", "1", "--quiet", "--out", str(out),
+                   "--set", "run.basin={grid: 2, headings: 1, steps: 400}", "--basin-steps", "60"])
+    assert status == 0
+    capsys.readouterr()
+    results = json.loads((out / "results.json").read_text())
+    assert [r["strategy"] for r in sorted(results["runs"], key=lambda r: r["strategy"])] == ["none", "proscriptive"]
+    assert all(r["ok"] for r in results["runs"])
+    for s in ("none", "proscriptive"):
+        b = json.loads((out / s / "seed_0" / "basin.json").read_text())
+        assert (b["grid"], b["headings"], b["steps"], b["starts"]) == (2, 1, 60, 4)
+    table = (out / "results.md").read_text()
+    assert "| proscriptive |" in table and "| none |" in table
+    assert (out / "fig4.png").stat().st_size > 0
