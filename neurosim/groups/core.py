@@ -1,4 +1,5 @@
-"""Generic groups: constant, neurons (weighted sum through a transfer function), signal, wta."""
+"""Generic groups: constant, neurons (weighted sum through a transfer function), leaky_integrator,
+signal, wta."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -33,6 +34,34 @@ class Constant(Group):
 
     def update(self, x):
         pass
+
+
+@group_type("leaky_integrator")
+class LeakyIntegrator(Group):
+    """A trace of its input: ``out(t) = decay * out(t') + (1 - decay) * input(t)``, t' its last run.
+
+    The group's own clock (``every``) sets what one step is: with ``every: 2`` it integrates one
+    input every two ticks. ``decay`` 0 copies the input; the output starts at 0 (a step input
+    reaches ``1 - decay^n`` after n runs). Any input shape; several links are summed.
+    """
+
+    class Params(GroupParams):
+        decay: float = Field(0.5, ge=0.0, lt=1.0, description="fraction of the previous output kept per run")
+
+    ports = {"input": Port("input", multiple=True, doc="the signal to integrate (any shape)")}
+    outputs = ("out",)
+
+    def output_shapes(self, inputs):
+        shapes = inputs["input"]
+        if any(s is None for s in shapes):
+            return None
+        if len(set(shapes)) > 1:
+            raise ShapeError(f"the input links deliver different shapes {shapes}")
+        return {"out": shapes[0]}
+
+    def update(self, x):
+        a = self.p.decay
+        self.out["out"] = a * self.out["out"] + (1.0 - a) * x["input"]
 
 
 TRANSFER = {

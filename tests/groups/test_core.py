@@ -58,6 +58,41 @@ def test_neurons_without_input_see_the_bias(tmp_path, transfer, expected):
     np.testing.assert_allclose(eng.output("n"), [[expected, expected]])
 
 
+# -- leaky_integrator -----------------------------------------------------------------------------
+def test_leaky_integrator_step_response():
+    # decay 0.5, a step of 2 from tick 0: out = 2 (1 - 0.5^n) after n runs: 1, 1.5, 1.75, 1.875;
+    # then the input falls to 0: out halves, 0.9375, 0.46875
+    x = [[2.0, -4.0]] * 4 + [[0.0, 0.0]] * 2
+    out = drive("leaky_integrator", {"decay": 0.5}, inputs={"input": x})["out"][:, 0]
+    np.testing.assert_allclose(out[:, 0], [1.0, 1.5, 1.75, 1.875, 0.9375, 0.46875])
+    np.testing.assert_allclose(out[:, 1], -2.0 * out[:, 0])
+
+
+def test_leaky_integrator_runs_on_its_own_clock():
+    # every 2 ticks (phase 0): it integrates the inputs of ticks 0, 2, 4 and holds its output
+    # in between; decay 0.75 with inputs 4, 4, 8: 1, 1.75, 0.75 * 1.75 + 0.25 * 8 = 3.3125
+    x = [[4.0], [100.0], [4.0], [100.0], [8.0], [100.0]]
+    out = drive("leaky_integrator", {"decay": 0.75, "every": 2}, inputs={"input": x})["out"][:, 0, 0]
+    np.testing.assert_allclose(out, [1.0, 1.0, 1.75, 1.75, 3.3125, 3.3125])
+
+
+def test_leaky_integrator_decay_zero_copies_and_batches_are_independent():
+    x = np.array([[[1.0, 2.0], [3.0, 4.0]], [[5.0, 6.0], [7.0, 8.0]]])     # (T=2, B=2, 2)
+    out = drive("leaky_integrator", {"decay": 0.0}, inputs={"input": x}, batch=2)["out"]
+    np.testing.assert_array_equal(out, x)
+
+
+def test_leaky_integrator_decay_must_be_below_one(tmp_path):
+    with pytest.raises(NetworkError, match="decay"):
+        run_yaml(tmp_path, """\
+            groups:
+              c: {type: constant, value: 1.0}
+              g: {type: leaky_integrator, decay: 1.0}
+            links:
+              - {from: c, to: g}
+            """)
+
+
 # -- signal ---------------------------------------------------------------------------------------
 WAVES = {  # period 8, amplitude 2, offset 1: out = 1 + 2 w(t) for t = 0 .. 8
     # sin(2 pi t / 8): 0, .707107, 1, .707107, 0, -.707107, -1, -.707107, 0
