@@ -20,6 +20,9 @@ groups:
   what:     {type: landmarks, capacity: 1200, vigilance: 0.8, every: 2}
   where:    {type: azimuth_code, size: 36, sigma: 10.0, width: 720, every: 2}
   merge:    {type: merge, every: 2}
+  # the constellation's trace, as indoors (scripts/perac_nav.yaml says why): here the last ~3
+  # panoramas are ~60 cm of travel. Without it: max deviation 4.0 m, 121 places
+  trace:    {type: leaky_integrator, decay: 0.5, every: 2}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
   places:   {type: place_cells, capacity: 200}
   eps:      {type: transition}
@@ -45,11 +48,15 @@ groups:
     min_correction_ticks: 20 # 5 s
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
-  # thresholds on the outdoor P_M: one place's P_M measured along the first straight falls to a
-  # plateau of ~0.7 within 0.5 m (which points win changes), ~0.67 at 4 m, 0.6 at 6 m, 0.37 at
-  # 10 m; the indoor 0.9 / 0.75 recruited on every panorama and filled 200 places in 70 m.
-  # tP- = 0.5 gives a place every ~6-8 m on straights, tP+ = 0.65 the confident recognition.
-  vigilance: {type: vigilance, tP_plus: 0.65, tP_minus: 0.5, tEa_plus: 30.0}
+  # thresholds on the outdoor P_M of the traced constellation: during training its median is 0.72
+  # (quartiles 0.66 / 0.79), far below the indoor one (distant buildings fill few columns, so few
+  # points, and which points win changes from panorama to panorama). tP- = 0.55 and tP+ = 0.75 sit
+  # below its first quartile and near its third; tEa+ = 25 degrees (indoors 40) so that the
+  # 45-degree chamfers of the corners get their own places: with 30 the autonomous lap cut the
+  # north-west corner by 2.2 m. Measured (seed 1): 0.75 / 0.55 / 25 -> 1.63 m, 61 places;
+  # 0.75 / 0.60 / 25 -> 2.32 m, 74; 0.75 / 0.55 / 30 -> 2.17 m, 58; 0.75 / 0.60 / 30 -> 2.19 m, 68;
+  # 0.80 / 0.65 / 30 -> 2.39 m, 93; 0.70 / 0.55 / 30 -> 3.74 m, 51.
+  vigilance: {type: vigilance, tP_plus: 0.75, tP_minus: 0.55, tEa_plus: 25.0}
   wheels:   {type: heading_actuator, device: robot}
 
 links:
@@ -63,7 +70,8 @@ links:
   - {from: poi.valid, to: where, port: valid}
   - {from: what.activity, to: merge, port: what}
   - {from: where.where, to: merge, port: where}
-  - {from: merge, to: places}
+  - {from: merge, to: trace}
+  - {from: trace, to: places}
   - {from: vigilance, to: places, port: vigilance, kind: modulation}
   - {from: places.winner, to: eps}
   - {from: motor.performed, to: mean_mvt, delay: 1}
