@@ -36,6 +36,16 @@ class Constant(Group):
         pass
 
 
+def summed_shape(shapes: list) -> tuple | None:
+    """The shape of a port whose links are summed: the one shape they all deliver (None while one
+    is not known yet)."""
+    if any(s is None for s in shapes):
+        return None
+    if len(set(shapes)) > 1:
+        raise ShapeError(f"the input links deliver different shapes {shapes}")
+    return shapes[0]
+
+
 @group_type("leaky_integrator")
 class LeakyIntegrator(Group):
     """A trace of its input: ``out(t) = decay * out(t') + (1 - decay) * input(t)``, t' its last run.
@@ -52,12 +62,8 @@ class LeakyIntegrator(Group):
     outputs = ("out",)
 
     def output_shapes(self, inputs):
-        shapes = inputs["input"]
-        if any(s is None for s in shapes):
-            return None
-        if len(set(shapes)) > 1:
-            raise ShapeError(f"the input links deliver different shapes {shapes}")
-        return {"out": shapes[0]}
+        shape = summed_shape(inputs["input"])
+        return None if shape is None else {"out": shape}
 
     def update(self, x):
         a = self.p.decay
@@ -220,15 +226,13 @@ class WTA(Group):
     outputs = ("out",)
 
     def output_shapes(self, inputs):
-        shapes = inputs["input"]
-        if any(s is None for s in shapes):
+        shape = summed_shape(inputs["input"])
+        if shape is None:
             return None
-        if len(set(shapes)) > 1:
-            raise ShapeError(f"the input links deliver different shapes {shapes}")
-        n = int(np.prod(shapes[0]))
+        n = int(np.prod(shape))
         if self.p.k > n:
             raise ShapeError(f"k = {self.p.k} winners among {n} neurons")
-        return {"out": shapes[0]}
+        return {"out": shape}
 
     def update(self, x):
         u = x["input"]
