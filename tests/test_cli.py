@@ -219,6 +219,17 @@ def test_seed_changes_results_and_same_seed_repeats(cli, write, tmp_path):
     assert (tmp_path / "s1" / "record.npz").read_bytes() == (tmp_path / "s1b" / "record.npz").read_bytes()
 
 
+def test_seed_is_written_in_the_resolved_file(cli, write, tmp_path):
+    # the run directory's network.yaml reruns the seeded run, not the file's own seed (3)
+    assert cli("run", write(NET), "--out", tmp_path / "one", "--quiet", "--seed", 12)[0] == 0
+    resolved = tmp_path / "one" / "network.yaml"
+    assert yaml.safe_load(resolved.read_text())["seed"] == 12
+    assert cli("run", resolved, "--out", tmp_path / "two", "--quiet")[0] == 0
+    assert json.loads((tmp_path / "two" / "metrics.json").read_text())["seed"] == 12
+    one, two = load_npz(tmp_path / "one" / "record.npz"), load_npz(tmp_path / "two" / "record.npz")
+    assert np.array_equal(one["noise.out"], two["noise.out"])
+
+
 def test_interrupted_run_saves_what_it_has(cli, write, tmp_path):
     # a group that raises KeyboardInterrupt in its 5th update, as Ctrl-C would
     net = write(NET.replace("groups:\n", "groups:\n  stop: {type: tst_interrupt, at: 5}\n"))
