@@ -35,9 +35,10 @@ groups:
   # across the background far more: frame-to-frame similarity 0.88 median (0.47 at the 5% quantile
   # in room_8x8); with the trace 0.98 (0.86), and back at a place's centre on a later lap 0.95
   # instead of 0.88, while the similarity 1 m away rises less (0.71 -> 0.78): recognition stands out
-  # of the noise. With the trace and the thresholds below the default room is followed within
-  # 0.30 m instead of 0.46 m (41 places instead of 39); the rooms of robots/worlds/ not used for
-  # tuning, 0.43-0.66 m instead of 0.64-1.07 m (README). decay 0.7 (a longer trace) was not better.
+  # of the noise. With the trace and the thresholds below (and before the trainer's first
+  # demonstration lap) the default room was followed within 0.30 m instead of 0.46 m, the rooms of
+  # robots/worlds/ not used for tuning within 0.43-0.66 m instead of 0.64-1.07 m (seed 1, README).
+  # decay 0.7 (a longer trace) was not better.
   trace:    {type: leaky_integrator, decay: 0.5, every: 2}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
   places:   {type: place_cells, capacity: 120}
@@ -57,9 +58,15 @@ groups:
     release: 0.1             # m
     bend_threshold: 0.15     # m
     bend_window: 0.6         # m
+    # he first shows the whole route once (one lap of demonstration), then alternates observing-
+    # correcting and demonstrating. Without the first lap the robot's first, uninformed laps are
+    # only corrected, and it learned the trainer's late corrections (the staircase on the diagonal
+    # of room_9x7_tri): over the default room and the four unseen rooms, seeds 1-3, 11 of 12
+    # unseen-room runs within 2 widths with it, 8 of 12 without (README)
+    first_demo_laps: 1
     demo_ticks: 300          # 30 s of demonstration ...
     observe_ticks: 300       # ... then 30 s of observing and correcting
-    demo_first: false        # tuned with cycles that start by observing (the figures in the README)
+    demo_first: false        # each cycle starts by observing
     min_correction_ticks: 10
   motor:    {type: motor, device: robot, size: 36}
   error:    {type: sensorimotor_error}
@@ -67,9 +74,9 @@ groups:
   # at a place's centre on a later lap P_M is ~0.95 (median), 0.87 half a metre away, 0.78 at 1 m:
   # tP+ = 0.94 is "recognised with confidence", tP- = 0.80 a place every ~1 m on the first lap.
   # tEa+ = 40 degrees: a 90-degree bend still gets two or three places. Measured on the five
-  # rooms (default + four unseen, seed 1), worst max deviation: 0.94 / 0.80 / 40 -> 0.66 m;
-  # 0.93 / 0.78 -> 0.70 m; 0.94 / 0.78 -> 0.78 m; 0.95 / 0.80 -> 0.70 m; tEa+ 35 -> 1.18 m and 45
-  # -> 0.74 m. Without the trace the best were 0.85 / 0.70 / 40 (default room 0.46 m, unseen
+  # rooms (default + four unseen, seed 1, before the first demonstration lap), worst max
+  # deviation: 0.94 / 0.80 / 40 -> 0.66 m; 0.93 / 0.78 -> 0.70 m; 0.94 / 0.78 -> 0.78 m;
+  # 0.95 / 0.80 -> 0.70 m; tEa+ 35 -> 1.18 m and 45 -> 0.74 m. Without the trace the best were 0.85 / 0.70 / 40 (default room 0.46 m, unseen
   # rooms up to 1.07 m): every panorama's noise counted as "not recognised".
   vigilance: {type: vigilance, tP_plus: 0.94, tP_minus: 0.80, tEa_plus: 40.0}
   wheels:   {type: heading_actuator, device: robot}
