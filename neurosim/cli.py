@@ -26,14 +26,11 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
 
 
 def load(args):
-    """Load the network named on the command line, with --set, --seed, --world and --gui applied
-    (so the run directory's network.yaml is the network that ran)."""
+    """Load the network named on the command line, with --set, --world and --gui applied."""
     from neurosim.network import load_network
     from neurosim.yamlio import load_file
 
     sets = list(args.sets)
-    if getattr(args, "seed", None) is not None:
-        sets.append(f"seed={args.seed}")
     if getattr(args, "world", None) or getattr(args, "gui", False):
         data = load_file(args.file)
         devices = list((data.get("devices") or {}).keys()) if isinstance(data, dict) else []

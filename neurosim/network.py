@@ -10,7 +10,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import importlib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -135,6 +135,10 @@ class NetworkSpec:
 
     def digest(self) -> str:
         return hashlib.sha256(self.resolved_yaml().encode()).hexdigest()[:16]
+
+    def with_seed(self, seed: int) -> "NetworkSpec":
+        """The same network with another seed, in its resolved file too."""
+        return replace(self, seed=int(seed), data={**self.data, "seed": int(seed)})
 
 
 # --------------------------------------------------------------------------------------------

@@ -63,15 +63,19 @@ class Run:
         Laps of the first phase (the training laps).
     load : path-like, optional
         A ``weights.npz`` to start from.
+    seed : int, optional
+        Overrides the network's seed (in the run directory's network.yaml too).
     """
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
                  load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None):
+        if seed is not None:
+            spec = spec.with_seed(seed)      # network.yaml and the hash say the seed that ran
         self.spec = spec
         self.out = Path(out) if out else default_run_dir(spec)
         self.quiet = quiet
         self.realtime = realtime
-        self.engine = Engine(spec, seed=seed)
+        self.engine = Engine(spec)
         if load:
             self.engine.load(load)
         run = spec.run

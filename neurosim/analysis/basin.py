@@ -223,11 +223,10 @@ def basin_command(args) -> int:
         sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
     spec = load_network(net, sets)
     b = spec.run.basin.given(args.grid, args.headings, args.steps)
-    steps = b.steps
-    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=steps)
+    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps)
     write_basin(result, out, *result["_world"])
     c = result["counts"]
-    print(f"{result['starts']} starts x {steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
+    print(f"{result['starts']} starts x {b.steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
           f"attractor, {c['other']} another ({result['n_parasitic']} parasitic attractors), {c['left']} leave; "
           f"basin fraction {result['basin_fraction']:.2f}")
     print(f"wrote {out / 'basin.json'} and {out / 'basin.png'}")
