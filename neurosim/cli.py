@@ -1,4 +1,4 @@
-"""The ``neurosim`` command line (DESIGN.md §6).
+"""The ``neurosim`` command line (docs/architecture.md §6).
 
 A mistake in a file or an argument prints ``file:line:col: error: ...`` and exits with status 2;
 Ctrl-C during a run saves what it has, says where, and exits with status 130.
@@ -27,7 +27,7 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
 
 def load(args):
     """Load the network named on the command line, with --set, --world and --gui applied."""
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
     from neurosim.yamlio import load_file
 
     sets = list(args.sets)

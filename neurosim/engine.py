@@ -1,4 +1,4 @@
-"""The engine: builds a checked network and steps it (DESIGN.md §3).
+"""The engine: builds a checked network and steps it (docs/architecture.md §3).
 
 Each tick: devices are marked stale (each senses at most once, when a group first reads it) →
 groups update in a deterministic topological order over zero-delay links → groups with learning
@@ -19,7 +19,7 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.network import NetworkSpec
+from neurosim.spec import NetworkSpec
 
 
 class _Delay:

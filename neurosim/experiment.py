@@ -30,7 +30,7 @@ def one_run(file: str, sets: list[str], strategy: str, seed: int, laps, out: str
             basin_grid: int, basin_headings: int, basin_steps: int) -> dict:
     """Train and test one (strategy, seed), then its basin analysis; never raises."""
     from neurosim.analysis.basin import basin_analysis, write_basin
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
     from neurosim.run import Run
 
     try:
@@ -138,7 +138,7 @@ def teachers_command(args) -> int:
     strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
     file = str(Path(args.file).resolve())
     sets = list(args.sets)
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
 
     probe = load_network(file, sets)                     # fail early, with the file's line, on a bad file
     teacher = next((n for n, g in probe.groups.items() if g.cls.type_name == "teacher"), None)

@@ -11,7 +11,7 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-from neurosim.network import NetworkSpec
+from neurosim.spec import NetworkSpec
 
 
 def _edges(spec: NetworkSpec):

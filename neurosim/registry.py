@@ -16,7 +16,6 @@ BUILTIN_MODULES = (
     "neurosim.groups.coding",
     "neurosim.groups.learning",
     "neurosim.groups.fields",
-    "neurosim.groups.io",
     "neurosim.groups.perac",
     "neurosim.groups.motor",
     "neurosim.groups.teachers",
@@ -56,14 +55,11 @@ _loaded = False
 
 
 def load_builtins() -> None:
-    """Import the built-in modules (once); a module missing from this checkout is skipped."""
+    """Import the built-in modules (once). A module that cannot be imported is a broken install,
+    not something to skip: its error propagates."""
     global _loaded
     if _loaded:
         return
     for mod in BUILTIN_MODULES:
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as exc:
-            if exc.name != mod:
-                raise
+        importlib.import_module(mod)
     _loaded = True

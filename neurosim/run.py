@@ -20,7 +20,8 @@ from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
 from neurosim.errors import Loc, NetworkError
-from neurosim.network import NetworkSpec, PhaseParams
+from neurosim.runspec import PhaseParams
+from neurosim.spec import NetworkSpec
 
 
 REDUCE = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}

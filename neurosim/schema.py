@@ -6,7 +6,7 @@ complete a network file while it is typed; see the README.
 from __future__ import annotations
 
 from neurosim import registry
-from neurosim.network import RunParams
+from neurosim.runspec import RunParams
 
 
 def _model_schema(model, extra_props: dict | None = None) -> dict:

@@ -21,7 +21,7 @@ import yaml
 
 from neurosim.engine import Engine
 from neurosim.group import Group, GroupParams, Port  # noqa: F401
-from neurosim.network import load_network
+from neurosim.loader import load_network
 from neurosim.params import Field
 from neurosim.registry import group_type
 

@@ -119,3 +119,40 @@ def plain(obj: Any) -> Any:
     if isinstance(obj, list):
         return [plain(v) for v in obj]
     return obj
+
+
+def kind_of(obj) -> str:
+    """What a YAML value is, in the file's terms ('a list', 'a string' ...)."""
+    if isinstance(obj, dict):
+        return "a mapping"
+    if isinstance(obj, list):
+        return "a list"
+    if isinstance(obj, bool):
+        return "a boolean"
+    if isinstance(obj, (int, float)):
+        return "a number"
+    return "a string" if isinstance(obj, str) else type(obj).__name__
+
+
+def require_mapping(obj, what: str, where: Loc) -> dict:
+    """``obj`` if it is a mapping; an empty LocDict at ``where`` if it is absent (None).
+
+    ``what`` names the value in messages, and is the error's key when it is one word (a section)."""
+    if obj is None:
+        obj = LocDict()
+        obj.loc, obj.key_locs = where, {}
+    if not isinstance(obj, dict):
+        raise NetworkError(f"{what} must be a mapping, got {kind_of(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
+    return obj
+
+
+def require_list(obj, what: str, where: Loc) -> list:
+    """``obj`` if it is a list; an empty LocList at ``where`` if it is absent (None); see require_mapping."""
+    if obj is None:
+        obj = LocList()
+        obj.loc, obj.item_locs = where, []
+    if not isinstance(obj, list):
+        raise NetworkError(f"{what} must be a list, got {kind_of(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
+    return obj

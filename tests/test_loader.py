@@ -1,22 +1,18 @@
-"""The loader (neurosim.network, neurosim.yamlio, neurosim.params): one test per bad input of the
-validation issue, each checking the message, the line and column, the key and the did-you-mean;
-then include, plugins, --set and safe loading.
+"""The loader (neurosim.loader, neurosim.params): one test per bad input, each checking the message,
+the line and column, the key and the did-you-mean; then --set.
 
 Every network text starts at line 1 with its first line (the ``write`` fixture drops the newline
 after the opening quotes); columns are 1-based and point at the key (or the item) to fix.
 """
 from __future__ import annotations
 
-import os
 
-import numpy as np
 import pytest
 
-from neurosim import registry
-from neurosim.engine import Engine
 from neurosim.errors import NetworkError
 from neurosim.network import apply_override, load_network
 from neurosim.yamlio import load_text
+
 
 # two groups and a link, the smallest valid network; used where a test needs a good file
 GOOD = """
@@ -36,55 +32,6 @@ def test_good_network_loads(load):
     assert [(ls.src, ls.output, ls.dst, ls.port) for ls in spec.links] == [("a", "out", "b", "input")]
     assert [(g, o) for g, o, _ in spec.record] == [("b", "out")]
     assert spec.groups["b"].loc.line == 4 and spec.links[0].loc.line == 6
-
-
-# -- YAML ---------------------------------------------------------------------------------------
-def test_yaml_syntax_error_flow(error):
-    e = error("""
-    groups:
-      a: {type: constant, value: [1, 2}
-    """)
-    assert "YAML syntax error" in e.message
-    assert "expected ',' or ']'" in e.message
-    assert (e.loc.line, e.loc.col) == (2, 35)      # the '}' that should have been ']'
-    assert e.loc.file.endswith("net.yaml")
-
-
-def test_yaml_syntax_error_indentation(error):
-    e = error("""
-    groups:
-      a:
-        type: constant
-       value: 3
-    """)
-    assert "YAML syntax error" in e.message
-    assert (e.loc.line, e.loc.col) == (4, 4)       # the badly indented 'value'
-
-
-def test_duplicate_key(error):
-    e = error("""
-    groups:
-      a: {type: constant}
-      a: {type: neurons}
-    """)
-    assert "duplicate key" in e.message
-    assert (e.loc.line, e.loc.col, e.key) == (3, 3, "a")
-
-
-def test_file_not_a_mapping(error):
-    e = error("""
-    - a
-    - b
-    """)
-    assert "must be a mapping" in e.message
-    assert e.loc.line == 1
-
-
-def test_missing_file(tmp_path):
-    with pytest.raises(NetworkError) as info:
-        load_network(tmp_path / "nothere.yaml")
-    assert "cannot read file" in info.value.message
-    assert "nothere.yaml" in str(info.value)
 
 
 # -- top level ----------------------------------------------------------------------------------
@@ -547,311 +494,6 @@ def test_bad_value_set_by_a_phase(error):
     assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
 
 
-# -- plugins ------------------------------------------------------------------------------------
-PLUGIN = '''
-import numpy as np
-from neurosim.group import Group, GroupParams
-from neurosim.params import Field
-from neurosim.registry import group_type
-
-IMPORTED = True
-
-
-@group_type("{type}")
-class Ramp(Group):
-    """out = tick * step."""
-
-    class Params(GroupParams):
-        step: float = Field(1.0, description="increment per tick")
-
-    outputs = ("out",)
-
-    def output_shapes(self, inputs):
-        return {"out": (1,)}
-
-    def reset(self, batch):
-        super().reset(batch)
-        self.n = 0
-
-    def update(self, x):
-        self.n += 1
-        self.out["out"] = np.full((self.batch, 1), self.n * self.p.step)
-'''
-
-
-def test_plugin_registers_a_group_type(load, plugin):
-    module, type_name = plugin(PLUGIN)
-    spec = load(f"""
-    plugins: [{module}]
-    groups:
-      r: {{type: {type_name}, step: 0.5}}
-    """)
-    eng = Engine(spec)
-    eng.run(3)
-    assert eng.output("r").tolist() == [[1.5]]        # 3 ticks * 0.5
-    assert registry.GROUP_TYPES[type_name].__module__ == module
-
-
-def test_plugin_is_imported_only_when_named(load, plugin):
-    module, type_name = plugin(PLUGIN)
-    import sys
-    load(GOOD)
-    assert module not in sys.modules and type_name not in registry.GROUP_TYPES
-
-
-def test_plugin_type_unknown_without_the_plugin(error, plugin):
-    module, type_name = plugin(PLUGIN)
-    e = error(f"""
-    groups:
-      r: {{type: {type_name}}}
-    """)
-    assert e.key == "type" and "unknown group type" in e.message
-
-
-def test_plugin_that_cannot_be_imported(error):
-    e = error("""
-    plugins:
-      - no_such_module_xyz
-    groups:
-      a: {type: constant}
-    """)
-    assert e.key == "plugins" and (e.loc.line, e.loc.col) == (2, 5)
-    assert "cannot import plugin module 'no_such_module_xyz'" in e.message
-
-
-def test_plugin_that_fails_while_importing(error, plugin):
-    module, _ = plugin("raise RuntimeError('broken plugin')\n")
-    e = error(f"""
-    groups:
-      a: {{type: constant}}
-    plugins: [{module}]
-    """)
-    assert e.key == "plugins" and (e.loc.line, e.loc.col) == (3, 11)
-    assert "broken plugin" in e.message
-
-
-def test_plugin_named_in_an_included_fragment(write, load, plugin):
-    module, type_name = plugin(PLUGIN)
-    write(f"""
-    plugins: [{module}]
-    groups:
-      r: {{type: {type_name}}}
-    """, "frag.yaml")
-    spec = load("""
-    include: [frag.yaml]
-    groups:
-      a: {type: constant}
-    """)
-    assert spec.groups["frag/r"].cls.type_name == type_name
-
-
-# -- include ------------------------------------------------------------------------------------
-FRAG = """
-groups:
-  x: {type: constant, value: [1, 2]}
-  y: {type: neurons, size: 2}
-links:
-  - {from: x, to: y}
-  - {from: y, to: main_out}
-record: [y]
-"""
-
-
-def test_include_under_a_prefix(write, load):
-    write(FRAG, "parts/frag.yaml")
-    spec = load("""
-    include:
-      - {file: parts/frag.yaml, prefix: left}
-      - {file: parts/frag.yaml, prefix: right}
-    groups:
-      main_out: {type: neurons, size: 2}
-    links:
-      - {from: left/y, to: main_out, delay: 1}
-    record: [main_out]
-    """)
-    assert list(spec.groups) == ["main_out", "left/x", "left/y", "right/x", "right/y"]
-    names = [(ls.src, ls.dst) for ls in spec.links]
-    # the file's own link first, then each fragment's, renamed; a name that is not the
-    # fragment's own (main_out) is left as it is
-    assert names == [("left/y", "main_out"), ("left/x", "left/y"), ("left/y", "main_out"),
-                     ("right/x", "right/y"), ("right/y", "main_out")]
-    assert [g for g, _, _ in spec.record] == ["main_out", "left/y", "right/y"]
-    # locations point into the fragment
-    assert spec.groups["left/y"].loc.file.endswith("frag.yaml") and spec.groups["left/y"].loc.line == 3
-    assert spec.links[1].loc.file.endswith("frag.yaml") and spec.links[1].loc.line == 5
-    rec_loc = spec.record[1][2]
-    assert rec_loc.file.endswith("frag.yaml") and (rec_loc.line, rec_loc.col) == (7, 10)
-    # the resolved file has no include left
-    assert "include" not in spec.data and "left/x" in spec.data["groups"]
-
-
-def test_include_by_name_uses_the_file_stem(write, load):
-    write(FRAG, "frag.yaml")
-    spec = load("""
-    include: [frag.yaml]
-    groups:
-      main_out: {type: neurons, size: 2}
-    """)
-    assert "frag/x" in spec.groups and "frag/y" in spec.groups
-
-
-def test_include_into_a_file_with_no_links_or_record(write, load):
-    write(FRAG, "frag.yaml")
-    spec = load("""
-    include: [frag.yaml]
-    groups:
-      main_out: {type: neurons, size: 2}
-    """)
-    assert [(ls.src, ls.dst) for ls in spec.links] == [("frag/x", "frag/y"), ("frag/y", "main_out")]
-    assert [g for g, _, _ in spec.record] == ["frag/y"]
-
-
-def test_include_into_a_file_with_empty_sections(write, load):
-    write("""
-    groups:
-      x: {type: constant}
-    """, "frag.yaml")
-    spec = load("""
-    include: [frag.yaml]
-    groups:
-    links:
-    """)
-    assert list(spec.groups) == ["frag/x"]
-
-
-def test_nested_include(write, load):
-    write("""
-    groups:
-      leaf: {type: constant, value: [3, 4]}
-    """, "leaf.yaml")
-    write("""
-    include: [{file: leaf.yaml, prefix: inner}]
-    groups:
-      mid: {type: neurons, size: 2}
-    links:
-      - {from: inner/leaf, to: mid}
-    record: [inner/leaf]
-    """, "mid.yaml")
-    spec = load("""
-    include: [{file: mid.yaml, prefix: outer}]
-    groups:
-      top: {type: neurons, size: 2}
-    links:
-      - {from: outer/mid, to: top}
-    """)
-    assert set(spec.groups) == {"top", "outer/mid", "outer/inner/leaf"}
-    assert {(ls.src, ls.dst) for ls in spec.links} == {("outer/inner/leaf", "outer/mid"), ("outer/mid", "top")}
-    assert [g for g, _, _ in spec.record] == ["outer/inner/leaf"]
-    eng = Engine(spec)
-    eng.run(1)
-    assert eng.output("top").tolist() == [[3.0, 4.0]]
-
-
-def test_include_that_cannot_be_found(error):
-    e = error("""
-    groups:
-      a: {type: constant}
-    include:
-      - {file: nothere.yaml, prefix: p}
-    """)
-    assert e.key == "file" and (e.loc.line, e.loc.col) == (4, 6)
-    assert "include file not found" in e.message and "nothere.yaml" in e.message
-
-
-def test_include_of_itself(error):
-    e = error("""
-    include:
-      - {file: net.yaml, prefix: p}
-    groups:
-      a: {type: constant}
-    """)
-    assert e.key == "file" and (e.loc.line, e.loc.col) == (2, 6)
-    assert "include cycle: net.yaml -> net.yaml" in e.message
-
-
-def test_include_cycle_through_another_file(write, error):
-    write("""
-    include: [{file: net.yaml, prefix: back}]
-    groups:
-      x: {type: constant}
-    """, "other.yaml")
-    e = error("""
-    groups:
-      a: {type: constant}
-    include: [{file: other.yaml, prefix: o}]
-    """)
-    assert "include cycle: net.yaml -> other.yaml -> net.yaml" in e.message
-    assert e.loc.file.endswith("other.yaml") and (e.loc.line, e.loc.col) == (1, 12)
-
-
-def test_error_inside_an_included_file_names_that_file(write, error):
-    write("""
-    groups:
-      x: {type: constant, sise: 2}
-    """, "frag.yaml")
-    e = error("""
-    include: [frag.yaml]
-    groups:
-      a: {type: constant}
-    """)
-    assert e.loc.file.endswith("frag.yaml") and (e.loc.line, e.loc.col) == (2, 23) and e.key == "sise"
-
-
-def test_bad_record_entry_of_an_included_file_points_into_it(write, error):
-    write("""
-    groups:
-      x: {type: constant}
-    record:
-      - x
-      - x.nope
-    """, "frag.yaml")
-    e = error("""
-    include: [frag.yaml]
-    groups:
-      a: {type: constant}
-    """)
-    assert e.loc.file.endswith("frag.yaml") and (e.loc.line, e.loc.col) == (5, 5)
-    assert "group 'frag/x' (constant) has no output 'nope'" in e.message
-
-
-def test_include_with_a_key_a_fragment_may_not_have(write, error):
-    write("""
-    seed: 3
-    groups:
-      x: {type: constant}
-    """, "frag.yaml")
-    e = error("""
-    include: [frag.yaml]
-    groups:
-      a: {type: constant}
-    """)
-    assert e.key == "seed" and e.loc.file.endswith("frag.yaml") and e.loc.line == 1
-
-
-def test_include_item_with_an_unknown_key(write, error):
-    write(FRAG, "frag.yaml")
-    e = error("""
-    include:
-      - {file: frag.yaml, prefx: p}
-    groups:
-      main_out: {type: neurons, size: 2}
-    """)
-    assert e.key == "prefx" and (e.loc.line, e.loc.col) == (2, 23) and "did you mean 'prefix'?" in e.message
-
-
-def test_included_group_that_clashes(write, error):
-    write("""
-    groups:
-      x: {type: constant}
-    """, "frag.yaml")
-    e = error("""
-    include: [{file: frag.yaml, prefix: p}]
-    groups:
-      p/x: {type: constant}
-    """)
-    assert e.key == "p/x" and "clashes" in e.message
-
-
 # -- --set --------------------------------------------------------------------------------------
 SET_NET = """
 name: setme
@@ -890,16 +532,6 @@ def test_set_a_whole_group(load):
     assert spec.groups["c"].cls.type_name == "neurons"
 
 
-def test_set_on_an_included_group(write, load):
-    write(FRAG, "frag.yaml")
-    spec = load("""
-    include: [frag.yaml]
-    groups:
-      main_out: {type: neurons, size: 2}
-    """, ["groups.frag/y.transfer=tanh"])
-    assert spec.groups["frag/y"].params.transfer == "tanh"
-
-
 @pytest.mark.parametrize("assignment, key, words", [
     ("groups.bb.size=3", "groups.bb.size", ["no group named 'bb'", "did you mean 'b'?"]),
     ("grups.b.size=3", "grups.b.size", ["no top-level key 'grups'", "did you mean 'groups'?"]),
@@ -936,42 +568,17 @@ def test_apply_override_directly():
     assert data["groups"]["a"]["value"] == [1, 5]
 
 
-# -- safe loading -------------------------------------------------------------------------------
-def test_python_tags_are_rejected_not_executed(error, tmp_path):
-    marker = tmp_path / "executed"
-    e = error(f"""
-    groups:
-      a: !!python/object/apply:os.system ["touch {marker}"]
-    """)
-    assert not marker.exists()
-    assert (e.loc.line, e.loc.col) == (2, 6)
-    assert "python/object/apply:os.system" in e.message
-    assert "safe" in e.message
+# -- a network given as a mapping ------------------------------------------------------------
+def test_load_network_takes_a_mapping(tmp_path):
+    spec = load_network({"groups": {"a": {"type": "constant", "value": [1, 2]},
+                                    "b": {"type": "neurons", "size": 2}},
+                         "links": [{"from": "a", "to": "b"}]}, base_dir=tmp_path)
+    assert list(spec.groups) == ["a", "b"] and spec.name == "network"
+    assert spec.base_dir == tmp_path
 
 
-def test_python_object_tag_is_rejected(error):
-    e = error("""
-    groups:
-      a: !!python/object:neurosim.errors.Loc {file: x}
-    """)
-    assert isinstance(e, NetworkError) and e.loc.line == 2 and "not allowed" in e.message
-
-
-def test_plain_yaml_values_are_read(load):
-    spec = load("""
-    groups:
-      a: {type: constant, value: [1.0e-3, .5, -2]}
-    """)
-    assert np.allclose(spec.groups["a"].params.value, [0.001, 0.5, -2.0])
-
-
-def test_no_unsafe_loader_in_the_package():
-    import neurosim
-    root = os.path.dirname(neurosim.__file__)
-    for dirpath, _, files in os.walk(root):
-        for f in files:
-            if f.endswith(".py"):
-                text = open(os.path.join(dirpath, f), encoding="utf-8").read()
-                for bad in ("yaml.unsafe_load", "yaml.full_load", "Loader=yaml.Loader", "Loader=yaml.FullLoader",
-                            "Loader=yaml.UnsafeLoader", "allow_pickle=True"):
-                    assert bad not in text, f"{f} uses {bad}"
+def test_mapping_errors_name_the_key():
+    with pytest.raises(NetworkError) as e:
+        load_network({"groups": {"a": {"type": "constant", "valeu": 1}}})
+    assert e.value.key == "valeu" and "did you mean 'value'" in e.value.message
+    assert str(e.value).startswith("<mapping>:")

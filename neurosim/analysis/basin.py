@@ -24,7 +24,8 @@ import numpy as np
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError
-from neurosim.network import NetworkSpec, load_network
+from neurosim.loader import load_network
+from neurosim.spec import NetworkSpec
 
 
 def bounds(summary: dict, route) -> tuple[np.ndarray, np.ndarray]:

@@ -1,4 +1,4 @@
-"""Trajectory metrics of the paper's Section IV (DESIGN.md §7).
+"""Trajectory metrics of the paper's Section IV (docs/architecture.md §7).
 
 ``e_t`` (Eq. 6): distance from each point of the reproduced trajectory to the reference route
 (point-to-segment), as a mean over the trajectory and as the integral ``sum * dt``.

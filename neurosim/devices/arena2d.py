@@ -69,7 +69,7 @@ def wrap180(a):
 
 @device_type("arena2d")
 class Arena2D(Device):
-    """A 2-D arena with point landmarks and a batch of unicycle robots (DESIGN.md §5)."""
+    """A 2-D arena with point landmarks and a batch of unicycle robots (docs/architecture.md §5)."""
 
     WorldSchema = World          # the world file's schema, listed by ``neurosim groups arena2d``
 

@@ -288,7 +288,7 @@ class SensorimotorError(Group):
 class Vigilance(Group):
     """The vigilance V that triggers one-shot learning (Sec. III-B).
 
-    The printed equation is garbled (``[t_P^-]^+ - P_M``); it is read (DESIGN.md §4) as
+    The printed equation is garbled (``[t_P^-]^+ - P_M``); it is read (docs/architecture.md §4) as
     ``V = H0((tP+ - P_M) ([E_a - tEa+]^+ + [tP- - P_M]^+))``: learn a new place and place-action
     pair when the best place is not recognised with confidence (P_M < tP+) and either the movement
     error is large (|E_a| > tEa+) or no place is recognised at all (P_M < tP-). H0(y) = 1 if y > 0.

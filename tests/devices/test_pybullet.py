@@ -37,7 +37,7 @@ def small_room():
     """The shipped small room (world files are found in robots/worlds/ by name), a small camera."""
     dev = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml"), ".")
     dev.world.camera.width, dev.world.camera.height = 360, 48
-    from neurosim.devices.panorama import Panorama
+    from neurosim.devices.pybullet_robot.panorama import Panorama
     dev.camera = Panorama(360, 48, 6, 4.0)
     yield dev
     dev.close()
@@ -248,12 +248,12 @@ def test_batch_robots_neither_collide_nor_see_each_other(small_room, monkeypatch
     both = run_ticks(dev, {"heading": [20.0, 20.0]}, 12)
     assert np.array_equal(both[:, 0], alone[:, 0]) and np.array_equal(both[:, 1], alone[:, 0])
     dev.reset(0, 2, poses=np.array([[1.3, 1.5, 0.0], [2.8, 1.5, 0.0]]))
-    dev._set_visible(dev.robots[1], True)                   # even a visible robot is hidden from cameras
+    dev.body.set_visible(dev.robots[1], True)                   # even a visible robot is hidden from cameras
     pano = dev.sense()["panorama"]
     assert np.array_equal(pano[0], alone_pano)
     # control: were robot 1 not hidden, robot 0 would see it straight ahead (columns ~ W/2 = 180)
-    dev._set_visible(dev.robots[1], True)
-    monkeypatch.setattr(dev, "_set_visible", lambda body, visible: None)
+    dev.body.set_visible(dev.robots[1], True)
+    monkeypatch.setattr(dev.body, "set_visible", lambda body, visible: None)
     seen = np.flatnonzero(np.abs(dev.render()[0] - alone_pano).max(axis=0) > 0.05)
     assert len(seen) > 0 and np.all(np.abs(seen - 179.5) < 10)
 

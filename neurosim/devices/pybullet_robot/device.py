@@ -1,0 +1,229 @@
+"""The ``pybullet`` device: the contract of :class:`neurosim.device.Device` on a PyBullet world.
+
+See the package's docstring for the world, the robot and the camera.
+"""
+from __future__ import annotations
+
+import math
+import zlib
+
+import numpy as np
+
+from neurosim.device import Device
+from neurosim.devices.pybullet_robot.body import RobotBody
+from neurosim.devices.pybullet_robot.panorama import Panorama
+from neurosim.devices.pybullet_robot.scene import Scene
+from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR, World, find_robot_file, find_world_file, read_robot, read_world
+from neurosim.errors import Loc, NetworkError
+from neurosim.params import Field, Params
+from neurosim.registry import device_type
+from neurosim.route import LapCounter, Route
+from neurosim.yamlio import load_file
+
+
+def wrap180(a):
+    """Angle difference in [-180, 180)."""
+    return (np.asarray(a) + 180.0) % 360.0 - 180.0
+
+
+@device_type("pybullet")
+class PyBulletRobot(Device):
+    """A differential-drive robot with a panoramic camera and a compass in a PyBullet world.
+
+    ``sense()`` -> ``{"panorama": (B, H, W) float32 grey levels in [0, 1], "heading": (B,) compass deg}``.
+    ``act(commands)`` takes, in order of precedence, ``{"wheels": (B, 2)}`` left/right wheel speeds in
+    rad/s; ``{"linear": (B,) m/s, "angular": (B,) deg/s}``; or ``{"heading": (B,) desired absolute
+    heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed`` times
+    ``max(cos(error), 0)``, so it turns on the spot beyond 90 degrees, or
+    at ``{"speed": (B,)}`` if given). A command is held until the next; after a reset the robot goes
+    straight on at ``speed``.
+    """
+
+    WorldSchema = World          # the world file's schema, listed by ``neurosim groups pybullet``
+
+    class Params(Params):
+        file: str = Field(..., description="the world file (relative to the network file's directory, "
+                                           "else to robots/worlds/)")
+        gui: bool = Field(False, description="open the PyBullet GUI window (default: headless DIRECT)")
+
+    def __init__(self, name: str, params, base_dir: str = "."):
+        super().__init__(name, params, base_dir)
+        self.path = path = find_world_file(base_dir, params.file, name)
+        self.world = w = read_world(path)
+        self.robot_path = find_robot_file(path, w.robot.file)
+        if not self.robot_path.exists():
+            raw = load_file(path)["robot"]
+            raise NetworkError(f"robot file not found: {w.robot.file} (looked in {path.parent.parent}, "
+                               f"{path.parent} and {ROBOTS_DIR})", raw.where("file"), key="robot.file")
+        self.spec = read_robot(self.robot_path)
+        self._route = Route(w.route.points, w.route.closed)
+        if w.start is not None:
+            self.start = np.array(w.start, float)
+        else:
+            d = self._route.dir[0]
+            self.start = np.array([*self._route.points[0], math.degrees(math.atan2(d[1], d[0]))])
+        self.camera = Panorama(w.camera.width, w.camera.height, w.camera.views, w.camera.margin)
+        self.cid: int | None = None          # the physics client, connected at the first reset
+        self.body: RobotBody | None = None   # the robots' builder, made at the first reset
+        self.robots: list[int] = []          # body ids, one per sample
+        self._pose = self.start[None].copy()
+        self._laps = LapCounter(self._route, self._pose[:, :2])
+
+    # -- building (once) ------------------------------------------------------------------------------
+    def _connect(self) -> None:
+        import os
+        import sys
+
+        import pybullet as pb
+        self.pb = pb
+        if self.p.gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            raise NetworkError("gui: true needs a display (DISPLAY is not set); run headless with gui: false",
+                               Loc(str(self.path)), key="gui")
+        self.cid = pb.connect(pb.GUI if self.p.gui else pb.DIRECT)
+        if self.cid < 0:
+            raise NetworkError("cannot connect to PyBullet", Loc(str(self.path)))
+        if self.p.gui:                                   # a clean window looking down on the world
+            sx, sy = self.world.room.size
+            pb.configureDebugVisualizer(pb.COV_ENABLE_GUI, 0, physicsClientId=self.cid)
+            pb.resetDebugVisualizerCamera(max(sx, sy) * 0.9, 0, -60, [sx / 2, sy / 2, 0], physicsClientId=self.cid)
+        ph = self.world.physics
+        pb.setGravity(0, 0, -9.81, physicsClientId=self.cid)
+        pb.setPhysicsEngineParameter(fixedTimeStep=ph.time_step, numSolverIterations=ph.solver_iterations,
+                                     deterministicOverlappingPairs=1, physicsClientId=self.cid)
+        Scene(pb, self.cid, self.world).build()
+        self.body = RobotBody(pb, self.cid, self.spec, self.p.gui)
+        self.world_bodies = pb.getNumBodies(physicsClientId=self.cid)
+
+    def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
+        super().reset(seed, batch, poses)
+        if self.cid is None:
+            self._connect()
+        while len(self.robots) < batch:
+            self.robots.append(self.body.build())
+        while len(self.robots) > batch:                 # a smaller batch: drop the extra robots
+            self.pb.removeBody(self.robots.pop(), physicsClientId=self.cid)
+        poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
+        poses = np.broadcast_to(poses, (batch, 3))
+        for body, (x, y, h) in zip(self.robots, poses):
+            self.body.place(body, x, y, h)
+        self._pose = self.body.read_pose(self.robots)
+        self._command = ("heading", np.full(batch, np.nan), np.full(batch, self.world.robot.speed))
+        self._apply_command()
+        self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
+        self._laps = LapCounter(self._route, self._pose[:, :2])
+        self._tick = 0
+        self._pano: np.ndarray | None = None
+        self._pano_tick = 0
+
+    def act(self, commands: dict) -> None:
+        B = self.batch
+        speed = np.broadcast_to(np.asarray(commands.get("speed", self.world.robot.speed), float), (B,)).copy()
+        if "wheels" in commands:
+            self._command = ("wheels", np.asarray(commands["wheels"], float).reshape(B, 2))
+        elif "linear" in commands or "angular" in commands:
+            lin = np.broadcast_to(np.asarray(commands.get("linear", speed), float), (B,)).copy()
+            ang = np.broadcast_to(np.asarray(commands.get("angular", 0.0), float), (B,)).copy()
+            self._command = ("twist", lin, ang)
+        elif "heading" in commands:
+            self._command = ("heading", np.asarray(commands["heading"], float).reshape(B), speed)
+        self._apply_command()
+
+    def twist_to_wheels(self, linear, angular_deg) -> np.ndarray:
+        """(B, 2) left/right wheel speeds (rad/s) for linear (m/s) and angular (deg/s) velocities."""
+        return self.body.twist_to_wheels(linear, angular_deg)
+
+    def _apply_command(self) -> None:
+        kind = self._command[0]
+        if kind == "wheels":
+            wheels = self._command[1]
+        elif kind == "twist":
+            wheels = self.body.twist_to_wheels(self._command[1], self._command[2])
+        else:                                            # heading: P controller saturated at max_turn
+            rob = self.world.robot
+            err = np.nan_to_num(wrap180(self._command[1] - self._pose[:, 2]))   # NaN -> straight on
+            angular = np.clip(rob.turn_gain * err, -rob.max_turn, rob.max_turn)
+            # slow down while the heading is far off, and turn on the spot beyond 90 degrees (as a
+            # driver would): a robot facing a wall can still turn away from it
+            linear = self._command[2] * np.clip(np.cos(np.radians(err)), 0.0, 1.0)
+            wheels = self.body.twist_to_wheels(linear, angular)
+        self._wheels = np.clip(wheels, -self.spec.max_wheel_speed, self.spec.max_wheel_speed)
+        pb, cid = self.pb, self.cid
+        for body, (wl, wr) in zip(self.robots, self._wheels):
+            pb.setJointMotorControlArray(body, [0, 1], pb.VELOCITY_CONTROL, targetVelocities=[float(wl), float(wr)],
+                                         forces=[self.spec.wheel_torque] * 2, physicsClientId=cid)
+
+    def advance(self, dt: float) -> None:
+        n = max(1, int(round(dt / self.world.physics.time_step)))
+        for _ in range(n):
+            self.pb.stepSimulation(physicsClientId=self.cid)
+        self._tick += 1
+        self._pose = self.body.read_pose(self.robots)
+        if self._command[0] == "heading":               # the heading controller sees the new heading
+            self._apply_command()
+        self._laps.update(self._pose[:, :2])
+
+    def sense(self) -> dict[str, np.ndarray]:
+        if self._pano is None or self._tick - self._pano_tick >= self.world.camera.every:
+            self._pano = self.render()
+            self._pano_tick = self._tick
+        h = self._pose[:, 2].copy()
+        noise = self.world.robot.compass_noise
+        if noise > 0:
+            h = (h + self.rng.normal(0.0, noise, h.shape)) % 360.0
+        return {"panorama": self._pano.copy(), "heading": h}
+
+    def render(self) -> np.ndarray:
+        """(B, H, W) panoramas from the robots' current poses (robots are invisible to cameras)."""
+        pb, cid, cam = self.pb, self.cid, self.camera
+        far = self.world.camera.far or 3.0 * max(self.world.room.size)
+        proj = pb.computeProjectionMatrixFOV(fov=cam.fov_v, aspect=cam.aspect, nearVal=self.world.camera.near,
+                                             farVal=far, physicsClientId=cid)
+        for body in self.robots:                        # no camera sees a robot (its own or another)
+            self.body.set_visible(body, False)
+        out = np.empty((len(self.robots), cam.height, cam.width), np.float32)
+        for i, (x, y, h) in enumerate(self._pose):
+            eye = [x, y, self.spec.camera_height]
+            views = []
+            for centre in cam.centres:
+                a = math.radians(h + centre)
+                view = pb.computeViewMatrix(eye, [x + math.cos(a), y + math.sin(a), eye[2]], [0, 0, 1],
+                                            physicsClientId=cid)
+                img = pb.getCameraImage(cam.view_w, cam.view_h, view, proj, renderer=pb.ER_TINY_RENDERER,
+                                        flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0,
+                                        lightDirection=[0.4, 0.7, 1.0], physicsClientId=cid)
+                views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
+            out[i] = cam.stitch(views)
+        if self.p.gui:
+            for body in self.robots:
+                self.body.set_visible(body, True)
+        return out
+
+    def pose(self) -> np.ndarray:
+        return self._pose.copy()
+
+    def route(self) -> Route:
+        return self._route
+
+    def laps(self) -> np.ndarray:
+        """(B,) progress along the route since the reset, in route lengths (1.0 = one lap)."""
+        return self._laps.laps()
+
+    def summary(self) -> dict:
+        w = self.world
+        return {"size": list(w.room.size),
+                "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size), "yaw": o.yaw}
+                            for o in w.objects],
+                "route_points": self._route.points.tolist(), "closed": self._route.closed,
+                "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor,
+                "camera": {"width": w.camera.width, "height": w.camera.height, "views": w.camera.views,
+                           "every": w.camera.every}}
+
+    def close(self) -> None:
+        if self.cid is not None:
+            try:
+                self.pb.disconnect(physicsClientId=self.cid)
+            except Exception:                            # already disconnected (e.g. the GUI was closed)
+                pass
+            self.cid = None
+            self.robots = []
+            self.body = None

@@ -1,0 +1,220 @@
+"""The files a ``pybullet`` device reads: its world file (:class:`World`) and robot file (:class:`RobotFile`).
+
+Both are checked key by key at any depth (did-you-mean for a misspelt key) and every error names
+the file, line and key.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Literal, Optional, Union, get_args, get_origin
+
+from pydantic import field_validator, model_validator
+
+from neurosim.devices.worldfile import load_world, resolve
+from neurosim.errors import Loc, NetworkError
+from neurosim.params import Field, Params, validate
+from neurosim.yamlio import closest, load_file, loc_of
+
+Point = tuple[float, float]
+Positive = Annotated[float, Field(gt=0)]
+ROBOTS_DIR = Path(__file__).resolve().parents[3] / "robots"
+
+
+# -- world file schema -------------------------------------------------------------------------------
+class RoomSpec(Params):
+    size: tuple[Positive, Positive] = Field(..., description="extent [x, y] in metres; the room (or, outdoors, the "
+                                                             "mapped area) spans [0, x] x [0, y]")
+    wall_height: float = Field(2.5, gt=0, le=100, description="height of the walls, m")
+    wall_thickness: float = Field(0.1, gt=0, le=5, description="thickness of the walls, m (outside the room)")
+    texture_seed: int = Field(0, ge=0, description="seed of the textures: floor (or ground) seed, walls seed * 16 + "
+                                                   "0..3 (south, north, west, east), objects without their own "
+                                                   "seed * 16 + 4 + index")
+
+
+class ObjectSpec(Params):
+    shape: Literal["box", "cylinder", "tree"] = Field(..., description="box; cylinder; tree (a trunk and a "
+                                                                       "spherical crown)")
+    position: Point = Field(..., description="x, y of the object's centre on the ground, m")
+    size: tuple[Positive, Positive, Positive] = Field(
+        ..., description="bounding box, m: box [x, y, height]; cylinder [diameter, diameter, height]; tree "
+                         "[crown diameter, crown diameter, total height] (the trunk is 0.15 crown diameters wide)")
+    yaw: float = Field(0.0, description="rotation about the vertical, degrees counter-clockwise (boxes)")
+    texture_seed: Optional[int] = Field(None, ge=0, description="seed of its texture (default: from the room's "
+                                                                "seed and the object's index)")
+
+    @model_validator(mode="after")
+    def _round(self):
+        if self.shape != "box" and abs(self.size[0] - self.size[1]) > 1e-9:
+            raise ValueError(f"a {self.shape} is round: its size is [diameter, diameter, height], "
+                             f"got different diameters {self.size[0]} and {self.size[1]}")
+        return self
+
+
+class RouteSpec(Params):
+    closed: bool = Field(True, description="a loop (false: an open path from the first to the last point)")
+    points: list[Point] = Field(..., min_length=2, description="waypoints [x, y] in metres")
+
+
+class RobotSection(Params):
+    file: str = Field("koala.yaml", description="robot description, relative to robots/ (the parent of the "
+                                                "worlds folder)")
+    speed: float = Field(0.4, gt=0, le=5, description="forward speed, m/s (the paper's 0.4 m/s)")
+    max_turn: float = Field(60.0, gt=0, le=720, description="maximum turn rate, degrees per second")
+    turn_gain: float = Field(3.0, gt=0, le=50, description="heading controller: turn rate = turn_gain x "
+                                                           "heading error (1/s), saturated at max_turn")
+    compass_noise: float = Field(0.0, ge=0, le=180, description="standard deviation of the sensed heading, deg")
+
+
+class CameraSpec(Params):
+    width: int = Field(720, ge=16, le=4096, description="panorama columns (360 degrees)")
+    height: int = Field(96, ge=4, le=1024, description="panorama rows (square pixels at the horizon)")
+    views: int = Field(6, ge=3, le=16, description="pinhole views stitched into the panorama (6 renders "
+                                                   "faster than 4: less vertical stretch at the view edges)")
+    margin: float = Field(4.0, ge=0, le=60, description="extra horizontal field of each view, degrees")
+    every: int = Field(2, ge=1, description="perception period: render once every this many ticks")
+    near: float = Field(0.05, gt=0, description="near clipping distance, m")
+    far: Optional[float] = Field(None, gt=0, description="far clipping distance, m (default: 3 x the world's "
+                                                         "largest side)")
+
+
+class PhysicsSpec(Params):
+    time_step: float = Field(1.0 / 240.0, gt=0, le=0.05, description="physics substep, s")
+    solver_iterations: int = Field(50, ge=1, le=1000, description="constraint solver iterations")
+
+
+class World(Params):
+    """The schema of a ``pybullet`` world file."""
+
+    type: Literal["pybullet"] = Field("pybullet", description="world type")
+    room: RoomSpec = Field(..., description="the room (outdoors: the area of the route)")
+    objects: list[ObjectSpec] = Field(default_factory=list, description="furniture and landmarks")
+    outdoor: bool = Field(False, description="no walls, a large ground, distant objects")
+    route: RouteSpec = Field(..., description="the reference route")
+    start: Optional[tuple[float, float, float]] = Field(
+        None, description="x, y (m), heading (deg) at reset (default: the first route point, heading along "
+                          "the first segment)")
+    robot: RobotSection = Field(default_factory=RobotSection, description="the robot and its motion")
+    camera: CameraSpec = Field(default_factory=CameraSpec, description="the panoramic camera")
+    physics: PhysicsSpec = Field(default_factory=PhysicsSpec, description="the physics simulation")
+
+    @field_validator("objects", mode="before")
+    @classmethod
+    def _no_objects(cls, v):
+        return [] if v is None else v                # "objects:" with nothing under it
+
+
+class RobotFile(Params):
+    """The schema of a robot description (``robots/koala.yaml``): a differential-drive robot whose
+    origin is the middle of its axle, on the ground, +x forward."""
+
+    type: Literal["differential_drive"] = Field("differential_drive", description="robot type")
+    name: str = Field("robot", description="its name")
+    width: float = Field(..., gt=0, description="overall width, wheels included, m")
+    length: float = Field(..., gt=0, description="chassis length, m")
+    body_height: float = Field(..., gt=0, description="chassis height, m")
+    clearance: float = Field(0.03, ge=0, description="chassis bottom above the ground, m")
+    body_x: float = Field(0.0, description="chassis centre ahead of the axle, m (negative: behind)")
+    wheel_radius: float = Field(..., gt=0, description="m")
+    wheel_width: float = Field(0.03, gt=0, description="m")
+    axle_track: float = Field(..., gt=0, description="distance between the wheel centres, m")
+    caster_radius: float = Field(..., gt=0, description="radius of the spherical caster, m")
+    caster_x: float = Field(..., description="caster centre ahead of the axle, m (negative: behind)")
+    mass: float = Field(..., gt=0, description="chassis mass, kg")
+    wheel_mass: float = Field(0.2, gt=0, description="kg, each")
+    wheel_torque: float = Field(5.0, gt=0, description="maximum torque of each wheel motor, N m")
+    wheel_friction: float = Field(1.0, gt=0, description="wheel-ground friction coefficient")
+    max_wheel_speed: float = Field(25.0, gt=0, description="wheel speed limit, rad/s")
+    camera_height: float = Field(..., gt=0, description="height of the panoramic camera above the ground, m")
+    color: tuple[float, float, float, float] = Field((0.25, 0.25, 0.3, 1.0), description="RGBA of the chassis")
+
+    @model_validator(mode="after")
+    def _fits(self):
+        if self.axle_track + self.wheel_width > self.width + 1e-9:
+            raise ValueError(f"axle_track + wheel_width ({self.axle_track + self.wheel_width:g}) exceeds the "
+                             f"width ({self.width:g})")
+        if self.caster_radius > self.wheel_radius:
+            raise ValueError("the caster must not be larger than the wheels")
+        return self
+
+
+# -- reading files -----------------------------------------------------------------------------------
+def _submodel(annotation):
+    """The Params model inside an annotation (``X``, ``Optional[X]``, ``list[X]``), or None."""
+    if isinstance(annotation, type) and issubclass(annotation, Params):
+        return annotation, False
+    origin, args = get_origin(annotation), get_args(annotation)
+    if origin is list and args:
+        m, _ = _submodel(args[0])
+        return (m, True) if m else (None, False)
+    if origin is Union:
+        for a in args:
+            m, many = _submodel(a)
+            if m:
+                return m, many
+    return None, False
+
+
+def check_keys(model: type[Params], data, what: str, prefix: str = "") -> None:
+    """Unknown keys at any depth, with a did-you-mean (``validate`` checks only the top level)."""
+    if not isinstance(data, dict):
+        return
+    fields = model.model_fields
+    for key, value in data.items():
+        if key not in fields:
+            raise NetworkError(f"unknown key of {what}{closest(key, fields)}", loc_of(data, key),
+                               key=f"{prefix}{key}")
+        sub, many = _submodel(fields[key].annotation)
+        if sub is None:
+            continue
+        if many and isinstance(value, list):
+            for i, item in enumerate(value):
+                check_keys(sub, item, f"{what} ({key}[{i}])", f"{prefix}{key}.{i}.")
+        elif not many:
+            check_keys(sub, value, f"{what} ({key})", f"{prefix}{key}.")
+
+
+def read_world(path) -> World:
+    """Load and check a ``pybullet`` world file (errors name the file, line and key)."""
+    data = load_file(path)
+    check_keys(World, data, "world file (pybullet)")
+    world = load_world(path, World, "pybullet")
+    sx, sy = world.room.size
+    places = [("route", "points", i, p) for i, p in enumerate(world.route.points)]
+    if world.start is not None:
+        places.append((None, "start", None, world.start[:2]))
+    for section, key, i, (x, y) in places:
+        if not (0 <= x <= sx and 0 <= y <= sy):
+            node = data[section] if section else data
+            loc = node[key].where(i) if i is not None else node.where(key)
+            name = ".".join(str(k) for k in (section, key, i) if k is not None)
+            raise NetworkError(f"{name} [{x:g}, {y:g}] is outside the room [0, {sx:g}] x [0, {sy:g}]", loc, key=name)
+    return world
+
+
+def find_world_file(base_dir, file: str, device: str) -> Path:
+    """A world file named in a network file: relative to that file, else in robots/worlds/."""
+    path = resolve(base_dir, file)
+    if path.exists():
+        return path
+    if (ROBOTS_DIR / "worlds" / file).exists():
+        return ROBOTS_DIR / "worlds" / file
+    known = sorted(p.name for p in (ROBOTS_DIR / "worlds").glob("*.yaml"))
+    raise NetworkError(f"device {device!r}: world file not found: {file} (looked in {Path(base_dir)} and "
+                       f"{ROBOTS_DIR / 'worlds'}){closest(Path(file).name, known)}", Loc(str(path)), key="file")
+
+
+def find_robot_file(world_path: Path, name: str) -> Path:
+    """``robot.file`` is relative to robots/: the world file's parent folder, else the package's robots/."""
+    p = Path(name)
+    if p.is_absolute():
+        return p
+    for base in (world_path.parent.parent, world_path.parent, ROBOTS_DIR):
+        if (base / p).exists():
+            return base / p
+    return world_path.parent.parent / p
+
+
+def read_robot(path) -> RobotFile:
+    data = load_file(path)
+    check_keys(RobotFile, data, "robot file")
+    return validate(RobotFile, data, "robot file", loc_of(data, default=Loc(str(path), 1, 1)))

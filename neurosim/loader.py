@@ -1,0 +1,309 @@
+"""Loading and checking a network file (docs/file-format.md).
+
+:func:`load_network` reads a YAML network file (or takes a mapping), applies ``--set`` overrides,
+expands ``include``, imports ``plugins``, and checks every group, link, device and record entry
+against the registry. The result is a :class:`~neurosim.spec.NetworkSpec`;
+:class:`neurosim.engine.Engine` builds it. Every problem is a
+:class:`~neurosim.errors.NetworkError` naming file, line, column and key.
+"""
+from __future__ import annotations
+
+import copy
+import importlib
+from pathlib import Path
+from collections.abc import Mapping
+from typing import Any
+
+import networkx as nx
+import yaml
+
+from neurosim import registry
+from neurosim.errors import Loc, NetworkError
+from neurosim.params import validate
+from neurosim.runspec import check_run
+from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref
+from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
+                             require_list, require_mapping)
+
+TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
+            "include", "plugins", "run")
+MAPPING = "<mapping>"         # the file name of a network given as a mapping
+FRAGMENT_KEYS = ("name", "description", "groups", "links", "record", "include", "plugins")
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply ``a.b.c=value`` (value parsed as YAML) to ``data`` in place."""
+    where = Loc("--set")
+    if "=" not in assignment:
+        raise NetworkError(f"expected KEY=VALUE, got {assignment!r}", where, key=assignment)
+    path, _, text = assignment.partition("=")
+    path = path.strip()
+    try:
+        value = load_text(text, f"--set {path}")
+    except NetworkError as exc:
+        raise NetworkError(exc.message, where, key=path) from None
+    node: Any = data
+    parts = path.split(".")
+    if parts[0] not in TOP_KEYS:
+        raise NetworkError(f"no top-level key {parts[0]!r}{closest(parts[0], TOP_KEYS)}", where, key=path)
+    if parts[0] == "include":
+        raise NetworkError("include cannot be changed with --set (includes are expanded first)", where, key=path)
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(node, list):
+            try:
+                idx = int(part)
+                node[idx]
+            except (ValueError, IndexError):
+                raise NetworkError(f"no item {part!r} in a list of {len(node)}", where, key=path) from None
+            if last:
+                node[idx] = value
+            node = node[idx]
+        elif isinstance(node, dict):
+            if last:
+                node[part] = value
+                if isinstance(node, LocDict):  # errors about this value point at --set, not the file
+                    node.key_locs[part] = where
+            else:
+                if part not in node:
+                    if i == 1 and parts[0] in ("groups", "devices"):
+                        raise NetworkError(f"no {parts[0][:-1]} named {part!r}{closest(part, node)}", where, key=path)
+                    node[part] = LocDict()
+                    node[part].loc, node[part].key_locs = where, {}
+                node = node[part]
+        else:
+            raise NetworkError(f"{'.'.join(parts[:i])} is not a mapping or list", where, key=path)
+
+
+def _import_plugins(plugins, where: Loc) -> None:
+    plugins = require_list(plugins, "plugins", where)
+    for i, mod in enumerate(plugins):
+        if not isinstance(mod, str):
+            raise NetworkError(f"a plugin is a module name, got {kind_of(mod)}",
+                               plugins.where(i) if isinstance(plugins, LocList) else where, key="plugins")
+        try:
+            importlib.import_module(mod)
+        except Exception as exc:  # noqa: BLE001 - any failure to import is the user's to fix
+            raise NetworkError(f"cannot import plugin module {mod!r}: {exc}",
+                               plugins.where(i) if isinstance(plugins, LocList) else where, key="plugins") from None
+
+
+def _prefixed(name: str, prefix: str, local: set) -> str:
+    group = name.split(".", 1)[0]
+    return f"{prefix}/{name}" if group in local else name
+
+
+def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
+    """Replace ``include:`` items by their groups/links/record, renamed ``prefix/name``."""
+    items = require_list(data.get("include"), "include", loc_of(data, "include", data.loc))
+    data.pop("include", None)
+    for i, item in enumerate(items):
+        iloc = items.where(i) if isinstance(items, LocList) else data.loc
+        if isinstance(item, str):
+            item = {"file": item, "prefix": Path(item).stem}
+        item = require_mapping(item, "an include item", iloc)
+        for key in item:
+            if key not in ("file", "prefix"):
+                raise NetworkError(f"unknown key of an include{closest(key, ('file', 'prefix'))}",
+                                   loc_of(item, key, iloc), key=str(key))
+        if "file" not in item:
+            raise NetworkError("an include needs 'file'", iloc, key="include")
+        target = (path.parent / str(item["file"])).resolve()
+        if target in stack:
+            chain = " -> ".join(p.name for p in (*stack, target))
+            raise NetworkError(f"include cycle: {chain}", loc_of(item, "file", iloc), key="file")
+        if not target.exists():
+            raise NetworkError(f"include file not found: {target}", loc_of(item, "file", iloc), key="file")
+        frag = load_file(target)
+        frag = require_mapping(frag, "an included file", Loc(str(target)))
+        for key in frag:
+            if key not in FRAGMENT_KEYS:
+                raise NetworkError(f"key not allowed in an included fragment{closest(key, FRAGMENT_KEYS)}",
+                                   loc_of(frag, key), key=str(key))
+        _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
+        _expand_includes(frag, target, (*stack, target))
+        prefix = str(item.get("prefix", target.stem))
+        fgroups = require_mapping(frag.get("groups"), "groups", loc_of(frag, "groups", frag.loc))
+        local = set(fgroups)
+        groups = data["groups"] = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", data.loc))
+        for gname, g in fgroups.items():
+            new = f"{prefix}/{gname}"
+            if new in groups:
+                raise NetworkError(f"included group {new!r} clashes with a group of the same name",
+                                   loc_of(fgroups, gname), key=new)
+            groups[new] = g
+            groups.key_locs[new] = loc_of(fgroups, gname)
+        links = data["links"] = require_list(data.get("links"), "links", loc_of(data, "links", data.loc))
+        flinks = require_list(frag.get("links"), "links", loc_of(frag, "links", frag.loc))
+        for j, link in enumerate(flinks):
+            link = require_mapping(link, "a link", flinks.where(j) if isinstance(flinks, LocList) else frag.loc)
+            for key in ("from", "to"):
+                if isinstance(link.get(key), str):
+                    link[key] = _prefixed(link[key], prefix, local)
+            links.append(link)
+            if isinstance(links, LocList):
+                links.item_locs.append(link.loc)
+        rec = data["record"] = require_list(data.get("record"), "record", loc_of(data, "record", data.loc))
+        frec = require_list(frag.get("record"), "record", loc_of(frag, "record", frag.loc))
+        for j, r in enumerate(frec):
+            rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
+            if isinstance(rec, LocList):
+                rec.item_locs.append(frec.where(j) if isinstance(frec, LocList) else frag.loc)
+
+
+def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = (),
+                 base_dir: str | Path | None = None) -> NetworkSpec:
+    """Read, resolve and check a network file (or a network given as a mapping).
+
+    Parameters
+    ----------
+    source : path-like or mapping
+        The network file, or its content as a plain mapping (as a test or a script builds it;
+        errors then name ``<mapping>`` and the line of the mapping dumped as YAML).
+    overrides : list of str
+        ``a.b.c=value`` assignments (``--set``), applied after includes are expanded.
+    base_dir : path-like, optional
+        For a mapping: the directory its relative file names (worlds, includes) start from
+        (default: the current directory). Ignored for a file, whose own directory is used.
+    """
+    registry.load_builtins()
+    if isinstance(source, Mapping):
+        path = Path(base_dir or ".") / MAPPING
+        data = load_text(yaml.safe_dump(plain(dict(source)), sort_keys=False), MAPPING)
+    else:
+        path = Path(source)
+        data = load_file(path)
+    if not isinstance(data, dict):
+        raise NetworkError("a network file must be a mapping with 'groups' and 'links'",
+                           loc_of(data, default=Loc(str(path), 1, 1)))
+    top = data.loc
+    for key in data:
+        if key not in TOP_KEYS:
+            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)}",
+                               data.where(key), key=str(key))
+    _expand_includes(data, path, (path.resolve(),))
+    for ov in overrides:
+        apply_override(data, ov)
+    _import_plugins(data.get("plugins"), loc_of(data, "plugins", top))
+
+    name = data.get("name", "network" if path.name == MAPPING else path.stem)
+    dt = data.get("dt", 1.0)
+    seed = data.get("seed", 0)
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or dt <= 0:
+        raise NetworkError(f"dt must be a positive number (got {dt!r})", loc_of(data, "dt", top), key="dt")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise NetworkError(f"seed must be a non-negative integer (got {seed!r})", loc_of(data, "seed", top), key="seed")
+
+    # devices ---------------------------------------------------------------------------------
+    devices: dict[str, tuple[type, Any, Loc]] = {}
+    raw_devices = require_mapping(data.get("devices"), "devices", loc_of(data, "devices", top))
+    for dname, d in raw_devices.items():
+        dloc = loc_of(raw_devices, dname, top)
+        d = require_mapping(d, f"device {dname!r}", dloc)
+        dtype = d.get("type")
+        if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:
+            raise NetworkError(f"unknown device type {dtype!r}{closest(dtype, registry.DEVICE_TYPES)}; "
+                               f"known: {', '.join(sorted(registry.DEVICE_TYPES))}", loc_of(d, "type", dloc), key="type")
+        cls = registry.DEVICE_TYPES[dtype]
+        opts = LocDict({k: v for k, v in d.items() if k != "type"})
+        opts.loc, opts.key_locs = getattr(d, "loc", dloc), getattr(d, "key_locs", {})
+        params = validate(cls.Params, opts, f"device {dname!r} ({dtype})", dloc)
+        if isinstance(getattr(params, "file", None), str) and (path.parent / params.file).exists():
+            # a device's file is relative to the network file; the resolved copy names it absolutely
+            d["file"] = str((path.parent / params.file).resolve())
+        devices[str(dname)] = (cls, params, dloc)
+
+    # groups ----------------------------------------------------------------------------------
+    groups: dict[str, GroupSpec] = {}
+    raw_groups = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", top))
+    if not raw_groups:
+        raise NetworkError("a network needs at least one group", loc_of(data, "groups", top), key="groups")
+    for gname, g in raw_groups.items():
+        gloc = loc_of(raw_groups, gname, top)
+        gname = str(gname)
+        if "." in gname or not gname:
+            raise NetworkError("a group name must be non-empty and contain no '.'", gloc, key=gname)
+        g = require_mapping(g, f"group {gname!r}", gloc)
+        gtype = g.get("type")
+        if gtype is None:
+            raise NetworkError(f"group {gname!r} has no 'type'", gloc, key=gname)
+        if not isinstance(gtype, str) or gtype not in registry.GROUP_TYPES:
+            raise NetworkError(f"unknown group type {gtype!r}{closest(gtype, registry.GROUP_TYPES)} "
+                               "(`neurosim groups` lists them)", loc_of(g, "type", gloc), key="type")
+        cls = registry.GROUP_TYPES[gtype]
+        opts = LocDict({k: v for k, v in g.items() if k != "type"})
+        opts.loc, opts.key_locs = getattr(g, "loc", gloc), getattr(g, "key_locs", {})
+        params = validate(cls.Params, opts, f"group {gname!r} ({gtype})", gloc)
+        if params.device is not None and params.device not in devices:
+            raise NetworkError(f"no device named {params.device!r}{closest(params.device, devices)}",
+                               loc_of(g, "device", gloc), key="device")
+        groups[gname] = GroupSpec(gname, cls, params, gloc)
+
+    # links -----------------------------------------------------------------------------------
+    links: list[LinkSpec] = []
+    raw_links = require_list(data.get("links"), "links", loc_of(data, "links", top))
+    fan_in: dict[tuple[str, str], LinkSpec] = {}
+    for i, link in enumerate(raw_links):
+        lloc = raw_links.where(i) if isinstance(raw_links, LocList) else top
+        link = require_mapping(link, "a link", lloc)
+        kind = link.get("kind", "one_to_one")
+        if not isinstance(kind, str) or kind not in registry.LINK_KINDS:
+            raise NetworkError(f"unknown link kind {kind!r}{closest(kind, registry.LINK_KINDS)}; "
+                               f"known: {', '.join(sorted(registry.LINK_KINDS))}", loc_of(link, "kind", lloc), key="kind")
+        cls = registry.LINK_KINDS[kind]
+        for req in ("from", "to"):
+            if req not in link:
+                raise NetworkError(f"a link needs '{req}'", lloc, key=req)
+        params = validate(cls.Params, link, f"link {i + 1} ({kind})", lloc)
+        src, output = split_ref(params.from_, "'from'", loc_of(link, "from", lloc), groups, "from")
+        dst = params.to
+        if dst not in groups:
+            raise NetworkError(f"no group named {dst!r}{closest(dst, groups)}", loc_of(link, "to", lloc), key="to")
+        dcls = groups[dst].cls
+        if not dcls.ports:
+            raise NetworkError(f"group {dst!r} ({dcls.type_name}) takes no input", loc_of(link, "to", lloc), key="to")
+        port = params.port or next(iter(dcls.ports))
+        if port not in dcls.ports:
+            raise NetworkError(f"group {dst!r} ({dcls.type_name}) has no port {port!r}{closest(port, dcls.ports)}; "
+                               f"ports: {', '.join(dcls.ports)}", loc_of(link, "port", lloc), key="port")
+        if (dst, port) in fan_in and not dcls.ports[port].multiple:
+            first = fan_in[(dst, port)]
+            raise NetworkError(f"port {dst}.{port} takes one link and is given two (the first at line "
+                               f"{first.loc.line})", lloc, key="to")
+        spec = LinkSpec(i, cls, params, src, output, dst, port, lloc)
+        fan_in[(dst, port)] = spec
+        links.append(spec)
+    for gname, gs in groups.items():
+        for port, decl in gs.cls.ports.items():
+            if decl.required and (gname, port) not in fan_in:
+                raise NetworkError(f"required port {gname}.{port} ({decl.role}) is not connected", gs.loc, key=gname)
+
+    # cycles with no delay ----------------------------------------------------------------------
+    graph = nx.DiGraph()
+    graph.add_nodes_from(groups)
+    for ls in links:
+        if ls.params.delay == 0 and groups[ls.dst].cls.ports[ls.port].at == "update":
+            graph.add_edge(ls.src, ls.dst, link=ls)
+    try:
+        cycle = nx.find_cycle(graph)
+    except nx.NetworkXNoCycle:
+        cycle = None
+    if cycle:
+        names = " -> ".join([cycle[0][0], *(e[1] for e in cycle)])
+        first = graph.edges[cycle[0][0], cycle[0][1]]["link"]
+        raise NetworkError(f"cycle with no delay: {names} (give one of its links 'delay: 1')", first.loc, key="links")
+
+    # record ----------------------------------------------------------------------------------
+    record = []
+    raw_rec = require_list(data.get("record"), "record", loc_of(data, "record", top))
+    for i, r in enumerate(raw_rec):
+        rloc = raw_rec.where(i) if isinstance(raw_rec, LocList) else top
+        g, o = split_ref(r, "a record entry", rloc, groups, "record")
+        record.append((g, o, rloc))
+
+    run = check_run(data, groups, devices)
+
+    resolved = plain(data)
+    return NetworkSpec(path=path, name=str(name), description=str(data.get("description", "")), dt=float(dt),
+                       seed=int(seed), devices=devices, groups=groups, links=links, record=record, run=run,
+                       data=copy.deepcopy(resolved))

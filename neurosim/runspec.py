@@ -1,0 +1,110 @@
+"""The ``run:`` section of a network file: phases, reported figures, snapshot and basin grid (docs/file-format.md).
+
+:class:`RunParams` declares the section; :func:`check_run` checks its references to groups and
+devices once the groups are known, so that a bad phase stops the load, not the run.
+"""
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from neurosim.errors import NetworkError
+from neurosim.params import Field, Params, validate
+from neurosim.yamlio import LocDict, closest, loc_of, require_mapping
+
+
+class PhaseParams(Params):
+    """One phase of a run: it lasts ``steps`` ticks or ``laps`` laps of the route, whichever first."""
+
+    name: str = Field("run", description="label of the phase in metrics and figures")
+    steps: int | None = Field(None, ge=0, description="ticks in this phase")
+    laps: float | None = Field(None, ge=0, description="laps of the device's route in this phase")
+    max_steps: int | None = Field(None, ge=1, description="stop after this many ticks even if laps are not done")
+    learning: bool = Field(True, description="false freezes every group's learning in this phase")
+    evaluate: bool = Field(False, description="measure the trajectory against the route in this phase (e_t, e_p ...)")
+    set: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}")
+
+
+class ReportParams(Params):
+    """One entry of ``run.report``: a figure for metrics.json and the progress bar, read from an output."""
+
+    output: str = Field(..., description="'group' or 'group.output' (its first neuron is read)")
+    reduce: Literal["last", "mean", "max", "sum"] = Field("last", description="how ticks are summarised")
+    phases: list[str] | None = Field(None, description="only ticks of these phases (default: all)")
+
+
+class SnapshotParams(Params):
+    """``run.snapshot``: an image output saved as ``panorama.png`` at the end of a run."""
+
+    image: str = Field(..., description="a 2-D image output (e.g. camera.image), drawn in grey")
+    points: str | None = Field(None, description="an (N, 2) row/column output (e.g. poi.points) marked on the "
+                                                 "image; rows with a negative coordinate are skipped")
+
+
+class BasinParams(Params):
+    """``run.basin``: the grid of starts of ``neurosim basin`` and of the teachers experiment.
+
+    The command line's ``--grid/--headings/--steps`` (``--basin-*`` for the experiment) override
+    it. The defaults suit the 2-D world; a rendered camera costs a panorama per start and tick, so
+    a PyBullet network sets a coarse grid here.
+    """
+
+    grid: int = Field(10, ge=1, description="starts per side of the grid over the world")
+    headings: int = Field(4, ge=1, description="headings per grid point")
+    steps: int = Field(2000, ge=1, description="ticks each start is run")
+
+    def given(self, grid: int | None, headings: int | None, steps: int | None) -> "BasinParams":
+        """This grid with the command line's values put in where they were given."""
+        flags = {"grid": grid, "headings": headings, "steps": steps}
+        return self.model_copy(update={k: v for k, v in flags.items() if v})
+
+
+class RunParams(Params):
+    """The ``run:`` section: how long a run lasts and in which phases."""
+
+    steps: int = Field(1000, ge=0, description="ticks of a run that has no phases")
+    device: str | None = Field(None, description="device whose laps and pose are measured (default: the first)")
+    phases: list[PhaseParams] = Field(default_factory=list, description="successive phases")
+    report: dict[str, ReportParams] = Field(default_factory=dict, description="figures to report: name -> entry")
+    centres: str | None = Field(None, description="a one-hot output (e.g. places.winner): trajectory.png marks "
+                                                  "the mean position of each of its winners")
+    snapshot: SnapshotParams | None = Field(None, description="the last value of an image output (and points "
+                                                              "on it) written to panorama.png")
+    basin: BasinParams = Field(default_factory=BasinParams, description="grid of starts of the basin analysis")
+
+
+def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
+    """Validate ``data['run']`` and its references to the network's groups and devices."""
+    from neurosim.spec import split_ref   # spec.py imports RunParams from here
+    top = data.loc
+    run_raw = data.get("run")
+    run = validate(RunParams, require_mapping(run_raw, "run", loc_of(data, "run", top)), "run", loc_of(data, "run", top))
+    if run.device is not None and run.device not in devices:
+        raise NetworkError(f"no device named {run.device!r}{closest(run.device, devices)}",
+                           loc_of(run_raw, "device", top), key="run.device")
+    for rname, rep in run.report.items():
+        split_ref(rep.output, f"run.report.{rname}", loc_of(run_raw, "report", top), groups, f"run.report.{rname}")
+    if run.centres:
+        split_ref(run.centres, "run.centres", loc_of(run_raw, "centres", top), groups, "run.centres")
+    if run.snapshot:
+        snap_raw = run_raw.get("snapshot") if isinstance(run_raw, dict) else None
+        for key in ("image", "points"):
+            if getattr(run.snapshot, key):
+                split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
+                           loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
+    for i, ph in enumerate(run.phases):
+        for gname, changes in ph.set.items():
+            if gname not in groups:
+                raise NetworkError(f"phase {ph.name!r} sets parameters of an unknown group {gname!r}"
+                                   f"{closest(gname, groups)}", loc_of(run_raw, "phases", top), key="run.phases")
+            model = groups[gname].cls.Params
+            bad = [k for k in changes if k not in model.model_fields]
+            if bad:
+                raise NetworkError(f"phase {ph.name!r}: unknown parameter {bad[0]!r} of group {gname!r}"
+                                   f"{closest(bad[0], model.model_fields)}", loc_of(run_raw, "phases", top),
+                                   key="run.phases")
+            # the values too, so that a bad one stops the load rather than the run when the phase starts
+            merged = LocDict({**groups[gname].params.model_dump(by_alias=True), **changes})
+            merged.loc, merged.key_locs = loc_of(run_raw, "phases", top), {}
+            validate(model, merged, f"phase {ph.name!r} sets group {gname!r}", merged.loc)
+    return run
