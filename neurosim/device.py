@@ -10,20 +10,36 @@ usually one of them) and implements:
 
 * ``reset(seed, batch, poses=None)`` — put the robots at the world's start (or at ``poses``,
   an array ``(B, 3)`` of x, y, heading in degrees);
-* ``sense()`` — a dict of named arrays, batch first;
+* ``sensors()`` — what ``sense()`` gives, declared: ``{name: Sensor(shape, every)}``, the
+  per-sample shape of each array and its period in ticks (a camera delivering a new frame every
+  ``every`` ticks). Groups size themselves from it when they are built; the first
+  :meth:`Device.observe` after a reset checks ``sense()`` against it;
+* ``sense()`` — a dict of named arrays, batch first, as ``sensors()`` declares;
 * ``act(commands)`` — a dict of named arrays, batch first;
 * ``advance(dt)`` — move the world on;
 * ``pose()`` — ground truth ``(B, 3)``, for metrics and simulated teachers only;
 * ``route()`` — the reference route as ``(points (P, 2), closed)``, or ``None``;
-* ``close()``.
+* ``close()``;
+* ``summary()`` — facts for plots and metrics only (world size, landmarks, objects); a group
+  never reads it.
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
+from neurosim.errors import ShapeError
 from neurosim.params import Params
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """One array of ``sense()``: its per-sample ``shape`` and its period ``every`` in ticks."""
+
+    shape: tuple
+    every: int = 1
 
 
 class Device:
@@ -38,12 +54,28 @@ class Device:
         self.base_dir = base_dir
         self.batch = 1
         self._obs: dict[str, np.ndarray] | None = None
+        self._checked = False
 
     def observe(self) -> dict[str, np.ndarray]:
         """``sense()`` once per tick, cached for every group that reads this device."""
         if self._obs is None:
             self._obs = self.sense()
+            if not self._checked:
+                self.check_sense(self._obs)
+                self._checked = True
         return self._obs
+
+    def check_sense(self, obs: dict[str, np.ndarray]) -> None:
+        """Raise ShapeError when ``obs`` (a ``sense()``) is not what :meth:`sensors` declares."""
+        declared = self.sensors()
+        if set(obs) != set(declared):
+            raise ShapeError(f"device {self.name!r} ({self.type_name}) senses {sorted(obs)}, "
+                             f"but declares {sorted(declared)}")
+        for key, sensor in declared.items():
+            shape = np.shape(obs[key])[1:]
+            if tuple(shape) != tuple(sensor.shape):
+                raise ShapeError(f"device {self.name!r} ({self.type_name}): sensor {key!r} gives {shape} "
+                                 f"per sample, but declares {tuple(sensor.shape)}")
 
     def invalidate(self) -> None:
         """Called by the engine at the start of each tick (and after a reset)."""
@@ -53,6 +85,11 @@ class Device:
     def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
         self.batch = batch
         self.invalidate()
+        self._checked = False
+
+    def sensors(self) -> dict[str, Sensor]:
+        """The declared sensors (see the module docstring); every device type declares them."""
+        raise NotImplementedError(f"device type {self.type_name!r} does not declare its sensors()")
 
     def sense(self) -> dict[str, np.ndarray]:
         return {}

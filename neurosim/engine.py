@@ -19,6 +19,7 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.group import LearningSwitch
 from neurosim.spec import NetworkSpec
 
 
@@ -72,13 +73,18 @@ class Engine:
         self.dt = spec.dt
         self.t = 0
         self._learning = False
+        self._switch = LearningSwitch(False)         # the learning flag the groups read (learning_on)
+        self._inputs: dict = {}                      # group -> the x of its last update, for its learn()
         self.devices = devices if devices is not None else self._make_devices(spec)
         self.groups = {}
+        self._rng_start = {}                         # group -> its RNG's first state, restored at reset
         for name, gs in spec.groups.items():
             rng = np.random.default_rng(group_seed(self.seed, name))
+            self._rng_start[name] = rng.bit_generator.state
             dev = self.devices[gs.params.device] if gs.params.device else None
-            self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
-            self.groups[name].base_dir = str(spec.base_dir)
+            self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev, base_dir=str(spec.base_dir),
+                                       learning=self._switch)
+        self._resolve_periods()
         self.links = []
         for ls in spec.links:
             rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
@@ -91,6 +97,16 @@ class Engine:
         self.learning = learning
 
     # -- building -------------------------------------------------------------------------------
+    def _resolve_periods(self) -> None:
+        """``every: <group>``: the group runs on that group's ticks (its every and phase; the
+        loader checked the names and that they end at a number)."""
+        def resolve(g):
+            if isinstance(g.p.every, str):
+                g.p.every, g.p.phase = resolve(self.groups[g.p.every])
+            return g.p.every, g.p.phase
+        for g in self.groups.values():
+            resolve(g)
+
     @staticmethod
     def _make_devices(spec: NetworkSpec) -> dict:
         devices = {}
@@ -191,7 +207,7 @@ class Engine:
         for name, dev in self.devices.items():
             dev.reset(self.seed, self.batch, poses)
         for name, g in self.groups.items():
-            g.rng = np.random.default_rng(group_seed(self.seed, name))   # a reset run repeats exactly
+            g.rng.bit_generator.state = self._rng_start[name]           # a reset run repeats exactly
             try:
                 g.reset(self.batch)
             except ShapeError as exc:
@@ -237,8 +253,7 @@ class Engine:
             if g.learn is not None:
                 self._learners.append((g, g.p.every, g.p.phase, *plan(feeds[name]["learn"])))
         self._actuators = [g for g in self.groups.values() if g.actuator]
-        for g in self.groups.values():
-            g._x = {}
+        self._inputs = {g: {} for g in self.groups.values()}
 
     @property
     def learning(self) -> bool:
@@ -249,9 +264,7 @@ class Engine:
         if on and self.batch > 1:
             raise NetworkError("learning runs only with batch 1 (learned state is shared across the batch); "
                                "run with learning off", Loc(str(self.spec.path)))
-        self._learning = bool(on)
-        for g in self.groups.values():
-            g._engine_learning = self._learning
+        self._learning = self._switch.on = bool(on)
 
     @staticmethod
     def _gather_sum(feeds) -> dict:
@@ -266,6 +279,7 @@ class Engine:
         """Advance the network and its devices by one tick."""
         t = self.t
         gather_sum = self._gather_sum
+        inputs = self._inputs
         for dev in self.devices.values():
             dev.invalidate()
         for g, every, phase, feeds, summed in self._plan:
@@ -278,13 +292,13 @@ class Engine:
                 x = {port: fwd(src[key])}
             else:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
-            g._x = x
+            inputs[g] = x
             g.update(x)
         if self._learning:
             for g, every, phase, feeds, summed in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
-                x = g._x
+                x = inputs[g]
                 if feeds:
                     x = {**x, **(gather_sum(feeds) if summed else
                                  {port: fwd(src[key]) for port, fwd, src, key in feeds})}

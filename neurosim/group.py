@@ -20,9 +20,25 @@ and implements
 * ``reset(batch)`` — allocate state and initial outputs for ``batch`` samples;
 * ``update(x)`` — compute outputs from ``x``, a dict ``port -> array (B, *shape)`` (the sum of the
   links into that port; an unconnected optional port is absent), writing ``self.out[name]``;
-* ``learn(x)`` — optional; runs after every group has updated, with the same ``x`` plus the
-  values of ports declared ``at="learn"``. Learnable incoming links are in ``self.links[port]``;
-  each has ``W`` (its weights) and ``pre`` (the presynaptic activity it last read).
+* ``learn(x)`` — optional; runs after every group has updated, on the ticks the group updated
+  and only while :attr:`Group.learning_on`, with the ``x`` its ``update`` got plus the values of
+  the ports declared ``at="learn"``: everything a rule needs is in ``x`` and in its links.
+  Incoming links are in ``self.links[port]``; a learning rule uses only what
+  :mod:`neurosim.links.base` documents for learning (``learnable``, ``matrix``, ``pre``, ``W`` and
+  ``apply_delta(dW)``), never a link's kind name or private attributes.
+
+What a group is given when it is built (constructor arguments; nothing is written on it later):
+
+* ``rng`` — its own ``numpy.random.Generator``, seeded from the network seed and the group's name;
+  the engine rewinds it to its first state at every reset, so a reset run repeats exactly. Draw
+  every random number from it.
+* ``device`` — the device named by its ``device:`` key (or ``None``). A group reads it only
+  through the device contract (:mod:`neurosim.device`): ``observe()``, ``sensors()`` (the declared
+  shapes and periods of the sensors), ``act()``, ``pose()``, ``route()``.
+* ``base_dir`` — the network file's directory, for parameters that name files.
+* ``learning`` — the engine's :class:`LearningSwitch`; read it through :attr:`Group.learning_on`
+  (the group's own ``learning:`` key and the engine's flag), e.g. in a group that learns inside
+  ``update``.
 
 Every output array has a leading batch axis. A group that holds learned state overrides
 ``state_dict``/``load_state_dict`` (arrays only).
@@ -30,7 +46,7 @@ Every output array has a leading batch axis. A group that holds learned state ov
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, Union
 
 import numpy as np
 from pydantic import model_validator
@@ -65,19 +81,38 @@ class Port:
     doc: str = ""
 
 
+#: ``every``: a period in ticks, or the name of the group whose ticks to follow.
+Period = Union[Annotated[int, Field(ge=1)], str]
+
+
 class GroupParams(Params):
     """Keys every group accepts besides its own parameters."""
 
-    every: int = Field(1, ge=1, description="period in ticks: the group runs when tick % every == phase")
+    every: Period = Field(1, description="period in ticks: the group runs when tick % every == phase; or the "
+                                         "name of another group: run on its ticks (its every and phase)")
     phase: int = Field(0, ge=0, description="offset of the ticks the group runs on")
     device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
     learning: bool = Field(True, description="false freezes this group's learning")
 
     @model_validator(mode="after")
     def _phase_within_period(self):
-        if self.phase >= self.every:
+        if isinstance(self.every, str):
+            if "phase" in self.model_fields_set:
+                raise ValueError(f"every: {self.every} runs on that group's ticks, its phase included; "
+                                 "give no phase")
+        elif isinstance(self.every, int) and self.phase >= self.every:
             raise ValueError(f"phase must be smaller than every ({self.every}), or the group never runs")
         return self
+
+
+class LearningSwitch:
+    """The engine's learning flag, shared by all its groups (the engine sets ``on``, groups read it
+    through :attr:`Group.learning_on`). A group built alone gets one that is on."""
+
+    __slots__ = ("on",)
+
+    def __init__(self, on: bool = True):
+        self.on = bool(on)
 
 
 class Group:
@@ -89,14 +124,16 @@ class Group:
     outputs: ClassVar[tuple[str, ...]] = ("out",)
     #: True for groups that send commands to their device (called after learning, each tick).
     actuator: ClassVar[bool] = False
-    #: Directory of the network file (set by the engine), for parameters that name files.
-    base_dir: str = "."
 
-    def __init__(self, name: str, params: GroupParams, rng: np.random.Generator, device: Any = None):
+    def __init__(self, name: str, params: GroupParams, rng: np.random.Generator, device: Any = None,
+                 base_dir: str = ".", learning: LearningSwitch | None = None):
         self.name = name
         self.p = params
         self.rng = rng
         self.device = device
+        #: Directory of the network file, for parameters that name files.
+        self.base_dir = str(base_dir)
+        self._switch = learning if learning is not None else LearningSwitch()
         self.links: dict[str, list] = {port: [] for port in self.ports}
         self.out: dict[str, np.ndarray] = {}
         self.shapes: dict[str, tuple] = {}
@@ -132,7 +169,8 @@ class Group:
     # -- helpers ------------------------------------------------------------------------------
     @property
     def learning_on(self) -> bool:
-        return self.p.learning and getattr(self, "_engine_learning", True)
+        """Whether the group may learn now: its ``learning:`` key and the engine's learning flag."""
+        return self.p.learning and self._switch.on
 
     def zeros(self, shape: tuple) -> np.ndarray:
         return np.zeros((self.batch, *shape))

@@ -131,6 +131,8 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             if new in groups:
                 raise NetworkError(f"included group {new!r} clashes with a group of the same name",
                                    loc_of(fgroups, gname), key=new)
+            if isinstance(g, dict) and isinstance(g.get("every"), str):     # every: <a group of the fragment>
+                g["every"] = _prefixed(g["every"], prefix, local)
             groups[new] = g
             groups.key_locs[new] = loc_of(fgroups, gname)
         links = data["links"] = require_list(data.get("links"), "links", loc_of(data, "links", data.loc))
@@ -149,6 +151,21 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
             if isinstance(rec, LocList):
                 rec.item_locs.append(frec.where(j) if isinstance(frec, LocList) else frag.loc)
+
+
+def _check_periods(groups: dict[str, GroupSpec], raw_groups) -> None:
+    """``every: <group>`` names a group, and following the names ends at a number."""
+    for gname, gs in groups.items():
+        seen = [gname]
+        while isinstance(ref := groups[seen[-1]].params.every, str):
+            raw = raw_groups[seen[-1]]
+            where = loc_of(raw, "every", groups[seen[-1]].loc)
+            if ref not in groups:
+                raise NetworkError(f"every: no group named {ref!r}{closest(ref, groups)}", where, key="every")
+            if ref in seen:
+                raise NetworkError("every: groups follow each other's ticks in a loop: "
+                                   + " -> ".join([*seen, ref]), where, key="every")
+            seen.append(ref)
 
 
 def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = (),
@@ -238,6 +255,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
             raise NetworkError(f"no device named {params.device!r}{closest(params.device, devices)}",
                                loc_of(g, "device", gloc), key="device")
         groups[gname] = GroupSpec(gname, cls, params, gloc)
+    _check_periods(groups, raw_groups)
 
     # links -----------------------------------------------------------------------------------
     links: list[LinkSpec] = []

@@ -11,24 +11,24 @@ devices:
   robot: {type: pybullet, file: ../robots/worlds/room_10x7.yaml}
 
 groups:
-  # -- Fig. 1: vision (every 2 ticks, the camera's period in the world file) -----------------------
-  camera:   {type: panorama_camera, device: robot, every: 2}
+  # -- Fig. 1: vision, at the camera's frame period (camera.every of the world file: 2 ticks) --------
+  camera:   {type: panorama_camera, device: robot}   # every: the world's camera.every (its frame period)
   # 30 points per panorama (was 20): with 20 the constellation hangs on which few points win, and
   # P_M dropped from 1 to 0.86 within 8 cm; 30 points give smoother place fields (max deviation
   # 0.43 m instead of 0.67 m, all else equal, with the earlier vigilance thresholds). 40 adds little
   # and fills the landmark capacity; 45 (capacity 1200) gave 73 places with the present thresholds.
-  poi:      {type: points_of_interest, n: 30, radius: 10, every: 2}
-  views:    {type: log_polar_views, size: 16, radius: 12, every: 2}
+  poi:      {type: points_of_interest, n: 30, radius: 10, every: camera}
+  views:    {type: log_polar_views, size: 16, radius: 12, every: camera}
   # one-shot landmark recruitment at vigilance 0.7 (was 0.8): broader landmarks, ~300 instead of
   # ~620 with 30 points; a view seen from a little farther stays the same landmark, so stored
   # constellations are not redrawn by every new landmark: 64 places instead of 109 (earlier
   # thresholds). 0.65 is too coarse (a parasitic detour near the cupboard).
-  what:     {type: landmarks, capacity: 800, vigilance: 0.7, every: 2}
+  what:     {type: landmarks, capacity: 800, vigilance: 0.7, every: camera}
   # azimuth code 10 degrees wide (was 20, as in 2-D): at 3-5 m from the walls a 20-degree code
   # barely changes over a metre, P_M stayed compressed high (median 0.92) and places were confused
   # along the east side (max deviation 1.16 m); 10 degrees: median ~0.85, 5% quantile ~0.75
-  where:    {type: azimuth_code, size: 36, sigma: 10.0, width: 720, every: 2}
-  merge:    {type: merge, every: 2}
+  where:    {type: azimuth_code, device: robot, size: 36, sigma: 10.0, every: camera}  # W: the panorama's
+  merge:    {type: merge, every: camera}
   # a short trace of the constellation (not in the paper's equations): out = 0.5 out + 0.5 m at
   # each panorama, so the place cells see the last ~3 panoramas (~20 cm of travel). A single
   # panorama loses ~6 of its 30 points from one frame to the next, and near an object that sweeps
@@ -39,7 +39,7 @@ groups:
   # demonstration lap) the default room was followed within 0.30 m instead of 0.46 m, the rooms of
   # robots/worlds/ not used for tuning within 0.43-0.66 m instead of 0.64-1.07 m (seed 1, README).
   # decay 0.7 (a longer trace) was not better.
-  trace:    {type: leaky_integrator, decay: 0.5, every: 2}
+  trace:    {type: leaky_integrator, decay: 0.5, every: camera}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
   places:   {type: place_cells, capacity: 120}
   eps:      {type: transition}

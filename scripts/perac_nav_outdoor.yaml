@@ -14,15 +14,15 @@ devices:
 
 groups:
   # -- Fig. 1: vision, as indoors (every 2 ticks = 0.5 s = 20 cm, the world file's camera period) --
-  camera:   {type: panorama_camera, device: robot, every: 2}
-  poi:      {type: points_of_interest, n: 30, radius: 10, every: 2}
-  views:    {type: log_polar_views, size: 16, radius: 12, every: 2}
-  what:     {type: landmarks, capacity: 1200, vigilance: 0.8, every: 2}
-  where:    {type: azimuth_code, size: 36, sigma: 10.0, width: 720, every: 2}
-  merge:    {type: merge, every: 2}
+  camera:   {type: panorama_camera, device: robot}   # every: the world's camera.every (its frame period)
+  poi:      {type: points_of_interest, n: 30, radius: 10, every: camera}
+  views:    {type: log_polar_views, size: 16, radius: 12, every: camera}
+  what:     {type: landmarks, capacity: 1200, vigilance: 0.8, every: camera}
+  where:    {type: azimuth_code, device: robot, size: 36, sigma: 10.0, every: camera}  # W: the panorama's
+  merge:    {type: merge, every: camera}
   # the constellation's trace, as indoors (scripts/perac_nav.yaml says why): here the last ~3
   # panoramas are ~60 cm of travel. Without it: max deviation 4.0 m, 121 places
-  trace:    {type: leaky_integrator, decay: 0.5, every: 2}
+  trace:    {type: leaky_integrator, decay: 0.5, every: camera}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
   places:   {type: place_cells, capacity: 200}
   eps:      {type: transition}

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neurosim.device import Device
+from neurosim.device import Device, Sensor
 from neurosim.engine import Engine
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
@@ -218,6 +218,9 @@ class Cart(Device):
         super().reset(seed, batch, poses)
         self.x = np.full(batch, self.p.start)
         self.speed = np.zeros(batch)
+
+    def sensors(self):
+        return {"x": Sensor(())}
 
     def sense(self):
         EVENTS.append(("sense", self.name, 0))

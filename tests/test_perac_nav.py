@@ -37,7 +37,6 @@ def short_run(tmp_path: Path, world: Path, out: str) -> Path:
                "set": {"teacher": {"strategy": "none"}}}]
     args = ["run", str(NET), "--quiet", "--out", str(tmp_path / out),
             "--set", f"devices.robot.file={json.dumps(str(world))}",
-            "--set", f"groups.where.width={WIDTH}",
             "--set", "groups.poi.margin=4",
             "--set", f"run.phases={json.dumps(phases)}"]
     assert main(args) == 0

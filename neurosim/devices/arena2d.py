@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Optional
 
 import numpy as np
 
-from neurosim.device import Device
+from neurosim.device import Device, Sensor
 from neurosim.errors import NetworkError
 from neurosim.params import Field, Params
 from neurosim.params import Params as ParamsBase
@@ -106,6 +106,10 @@ class Arena2D(Device):
         self._desired = np.full(batch, np.nan)
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
         self._laps = LapCounter(self._route, self._pose[:, :2])
+
+    def sensors(self) -> dict[str, Sensor]:
+        L = len(self.landmarks)
+        return {"azimuth": Sensor((L,)), "visible": Sensor((L,)), "heading": Sensor(())}
 
     def sense(self) -> dict[str, np.ndarray]:
         per = self.world.perception

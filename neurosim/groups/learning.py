@@ -2,8 +2,9 @@
 
 Both output their input, ``s = sum of the input links`` (a learnable one_to_all link already
 delivers ``W x``), and change the weights ``W`` (n_target, n_source) of their learnable
-one_to_all or random input links in learn(), from the presynaptic activity ``pre`` each link
-last read (batch 1). A change to a random link is multiplied by its ``mask``.
+matrix input links (``Link.matrix``: one_to_all, random) in learn(), from the presynaptic
+activity ``pre`` each link last read (batch 1), through ``Link.apply_delta`` (which keeps a
+random link's sparsity).
 """
 from __future__ import annotations
 
@@ -16,7 +17,6 @@ from neurosim.group import Group, GroupParams, Port
 from neurosim.params import Field
 from neurosim.registry import group_type
 
-MATRIX_KINDS = ("one_to_all", "random")
 
 
 class _Learner(Group):
@@ -38,9 +38,9 @@ class _Learner(Group):
             raise NetworkError(f"{what} learns the weights of its input links, but none is learnable: "
                                "give a one_to_all (or random) input link 'learn: true'")
         for link in self._learned:
-            if link.type_name not in MATRIX_KINDS:
+            if not link.matrix:
                 raise NetworkError(f"{what} cannot learn the {link.type_name} link {link.name}: "
-                                   f"it learns only {' and '.join(MATRIX_KINDS)} links")
+                                   "it learns only links whose weights are a matrix (one_to_all, random)")
 
     def update(self, x):
         self.out["out"] = x["input"]
@@ -48,11 +48,6 @@ class _Learner(Group):
     def _rate(self, x) -> float:
         m = x.get("modulation")
         return self.p.rate if m is None else self.p.rate * float(m[0, 0])
-
-    @staticmethod
-    def _apply(link, dW) -> None:
-        mask = getattr(link, "mask", None)
-        link.W += dW if mask is None else dW * mask
 
 
 @group_type("lms")
@@ -78,7 +73,7 @@ class LMS(_Learner):
         err = x["desired"][0] - self.out["out"][0]
         r = self._rate(x)
         for link in self._learned:
-            self._apply(link, r * np.outer(err, link.pre.reshape(-1)))
+            link.apply_delta(r * np.outer(err, link.pre.reshape(-1)))
 
 
 @group_type("hebb")
@@ -115,4 +110,4 @@ class Hebb(_Learner):
                 dW = r * y[:, None] * (pre[None, :] - y[:, None] * link.W)
             if decay:
                 dW -= decay * link.W
-            self._apply(link, dW)
+            link.apply_delta(dW)

@@ -25,7 +25,8 @@ def in_shape(inputs: dict, port: str) -> tuple | None:
 class LandmarkPercepts(Group):
     """The *what* and *where* of each landmark seen in a 2-D arena (paper Fig. 1, Sec. II).
 
-    Reads ``azimuth`` (B, L) and ``visible`` (B, L) from an ``arena2d`` device. ``what`` (L, L) is
+    Reads ``azimuth`` (B, L) and ``visible`` (B, L) from an ``arena2d`` device (L from its
+    declared ``azimuth`` sensor unless ``landmarks`` is given). ``what`` (L, L) is
     diag(visible): landmark l is identified by its index. ``where`` (L, A) codes the absolute
     azimuth of landmark l on A neurons (neuron j prefers j 360/A degrees) by a circular Gaussian
     ``exp(-d^2 / (2 sigma^2))``; rows of unseen landmarks are zero.
@@ -44,10 +45,11 @@ class LandmarkPercepts(Group):
             raise ShapeError("landmark_percepts reads a device: give it `device: <name>`")
         n = self.p.landmarks
         if n is None:
-            marks = self.device.summary().get("landmarks")
-            if marks is None:
-                raise ShapeError("the device does not say how many landmarks it has; set `landmarks`")
-            n = len(marks)
+            sensors = self.device.sensors()
+            if "azimuth" not in sensors:
+                raise ShapeError(f"device {self.device.name!r} has no 'azimuth' sensor (landmark_percepts "
+                                 "reads an arena2d device)")
+            n = sensors["azimuth"].shape[0]
         return {"what": (n, n), "where": (n, self.p.azimuths)}
 
     def reset(self, batch):
@@ -242,6 +244,10 @@ class LMSVigilance(Group):
     def reset(self, batch):
         super().reset(batch)
         self._gd = 0.0  # G^d(t - dt), per sample (B, N_Ac, N_P) once learning ran
+        for link in self.links["input"]:
+            if link.learnable and not link.matrix:
+                raise ShapeError(f"lms_vigilance learns w_ik of a matrix link (one_to_all), not the "
+                                 f"{link.type_name} link {link.name}")
 
     def update(self, x):
         s, v = x["input"], x["vigilance"]
@@ -259,7 +265,7 @@ class LMSVigilance(Group):
             p = link.pre.reshape(self.batch, -1)                           # P, (B, N_P)
             gi = np.einsum("bk,bi->bki", err * x["vigilance"][:, :1], p)   # Eq. 3
             gd = np.einsum("bk,bi->bki", err * (eps[:, :, 0] <= 0), p)     # Eq. 4
-            link.W = link.W + self.p.rate * ((gi + self._gd) * eps).sum(axis=0)  # Eq. 5
+            link.apply_delta(self.p.rate * ((gi + self._gd) * eps).sum(axis=0))  # Eq. 5
             self._gd = gd
 
 

@@ -19,7 +19,7 @@ import numpy as np
 from pydantic import field_validator, model_validator
 
 from neurosim.errors import ShapeError
-from neurosim.group import Group, GroupParams, Port
+from neurosim.group import Group, GroupParams, Period, Port
 from neurosim.groups.angles import encode
 from neurosim.params import Field
 from neurosim.registry import group_type
@@ -48,31 +48,45 @@ class PanoramaCamera(Group):
 
     Reads ``device.observe()["panorama"]`` ``(B, H, W)`` grey levels in [0, 1] (a colour
     ``(B, H, W, 3)`` image is averaged to grey) and ``["heading"]`` ``(B,)`` compass degrees.
-    The image size comes from ``width``/``height`` or, when they are omitted, from the device's
-    ``summary()["camera"]["width"/"height"]`` (or the flat keys ``camera_width``/``camera_height``).
+    The image size comes from ``width``/``height`` or, when they are omitted, from the shape of
+    the device's declared ``panorama`` sensor (``Device.sensors()``). ``every`` defaults to that
+    sensor's period (the camera's frame period, ``camera.every`` of a pybullet world file): the
+    perception period is written once, in the world file, and the rest of the visual pathway
+    follows the camera with ``every: <this group's name>``.
 
     Outputs ``image`` ``(H, W)`` and ``heading`` ``(1,)`` degrees.
     """
 
     class Params(GroupParams):
-        width: int | None = Field(None, ge=1, description="panorama width W (default: from the device summary)")
-        height: int | None = Field(None, ge=1, description="panorama height H (default: from the device summary)")
+        width: int | None = Field(None, ge=1, description="panorama width W (default: the device's panorama sensor)")
+        height: int | None = Field(None, ge=1, description="panorama height H (default: the device's panorama sensor)")
+        every: Period | None = Field(None, description="period in ticks (default: the period of the device's "
+                                                       "panorama sensor, else 1)")
 
     ports = {}
     outputs = ("image", "heading")
+
+    def __init__(self, name, params, rng, device=None, **kwargs):
+        super().__init__(name, params, rng, device, **kwargs)
+        if self.p.every is None:          # the camera's frame period, declared by the device
+            sensor = self._sensor()
+            self.p.every = sensor.every if sensor is not None else 1
+
+    def _sensor(self):
+        if self.device is None:
+            return None
+        return self.device.sensors().get("panorama")
 
     def _size(self) -> tuple[int, int]:
         w, h = self.p.width, self.p.height
         if w is None or h is None:
             if self.device is None:
                 raise ShapeError("panorama_camera needs a device (device: <name>) or width and height")
-            summary = self.device.summary() or {}
-            cam = summary.get("camera") or {}
-            w = w or cam.get("width") or summary.get("camera_width")
-            h = h or cam.get("height") or summary.get("camera_height")
-            if w is None or h is None:
-                raise ShapeError(f"device {getattr(self.device, 'name', '?')!r} gives no camera size in "
-                                 "summary()['camera']; give panorama_camera width and height")
+            sensor = self._sensor()
+            if sensor is None:
+                raise ShapeError(f"device {self.device.name!r} declares no 'panorama' sensor; "
+                                 "give panorama_camera width and height")
+            h, w = h or sensor.shape[0], w or sensor.shape[1]
         return int(h), int(w)
 
     def output_shapes(self, inputs):
@@ -359,7 +373,8 @@ class Landmarks(Group):
 class AzimuthCode(Group):
     """The *where* of the visual system: the absolute azimuth of each point of interest (Fig. 1).
 
-    Azimuth of a point in column c of a panorama W columns wide, with compass heading h:
+    Azimuth of a point in column c of a panorama W columns wide (``width``, by default the
+    width of the ``panorama`` sensor of the group's ``device``), with compass heading h:
     ``phi = h + (c + 0.5) 360 / W - 180`` degrees (mod 360; the panorama convention of the module
     docstring), coded on ``size`` = A neurons by a circular Gaussian: neuron a prefers
     ``a 360 / A`` and fires ``exp(-d^2 / (2 sigma^2))``, d the wrapped difference
@@ -373,7 +388,8 @@ class AzimuthCode(Group):
     class Params(GroupParams):
         size: int = Field(36, ge=1, description="A: number of azimuth neurons (neuron a prefers a 360/A degrees)")
         sigma: float = Field(20.0, gt=0, description="width of the circular Gaussian (degrees), as landmark_percepts")
-        width: int = Field(720, ge=1, description="W: width of the panorama the columns come from (pixels)")
+        width: int | None = Field(None, ge=1, description="W: width of the panorama the columns come from "
+                                                          "(pixels; default: the width of the device's panorama)")
 
     ports = {"columns": Port("input", doc="(N,) panorama column of each point, -1 when missing"),
              "heading": Port("input", doc="(1,) compass heading (degrees)"),
@@ -389,13 +405,23 @@ class AzimuthCode(Group):
             return None
         if valid and valid != cols:
             raise ShapeError(f"valid must be {cols} like the columns, got {valid}")
+        self._width = self._panorama_width()
         return {"where": (cols[0], self.p.size), "azimuth": cols}
+
+    def _panorama_width(self) -> int:
+        if self.p.width is not None:
+            return self.p.width
+        sensor = self.device.sensors().get("panorama") if self.device is not None else None
+        if sensor is None:
+            raise ShapeError("azimuth_code needs the panorama's width: give it `device: <name>` (the "
+                             "device with the panorama sensor) or `width`")
+        return int(sensor.shape[1])
 
     def update(self, x):
         c = x["columns"]
         ok = c >= 0
         if "valid" in x:
             ok &= x["valid"] > 0.5
-        phi = np.mod(x["heading"][:, :1] + (c + 0.5) * (360.0 / self.p.width) - 180.0, 360.0)
+        phi = np.mod(x["heading"][:, :1] + (c + 0.5) * (360.0 / (self.p.width or self._width)) - 180.0, 360.0)
         self.out["where"] = encode(phi, self.p.size, self.p.sigma) * ok[..., None]
         self.out["azimuth"] = np.where(ok, phi, -1.0)

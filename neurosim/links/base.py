@@ -10,6 +10,17 @@ A subclass declares ``Params`` (its own options, added to the keys every link ha
 implements ``build(src_shape, port_shape)`` — check shapes (raise
 :class:`~neurosim.errors.ShapeError`), create ``W`` with :meth:`init_weights` and return the
 delivered per-sample shape — and ``forward``.
+
+What a learning group may use (and nothing else):
+
+* ``learnable`` — the link was declared ``learn: true``;
+* ``matrix`` — a class attribute: ``W`` is ``(n_target, n_source)`` and the link delivers
+  ``W @ x_flat``, so a rule that computes a ΔW from post- and presynaptic activities (lms, hebb,
+  lms_vigilance) can learn it;
+* ``pre`` — the presynaptic activity ``(B, *src_shape)`` the link read this tick;
+* ``W`` — the weights, to read (a decay term, Oja's rule);
+* :meth:`apply_delta` — the one way to change the weights. A kind whose weights have a structure
+  to keep (the sparsity mask of ``random``) overrides it.
 """
 from __future__ import annotations
 
@@ -52,6 +63,8 @@ class Link:
 
     type_name: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    #: ``W`` is (n_target, n_source) and the link delivers ``W @ x_flat`` (see the module docstring).
+    matrix: ClassVar[bool] = False
 
     def __init__(self, spec: LinkParams, options: Params, rng: np.random.Generator):
         self.spec = spec
@@ -71,6 +84,23 @@ class Link:
 
     def forward(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError
+
+    def apply_delta(self, dW: np.ndarray) -> None:
+        """Change the weights by ``dW`` (the shape of ``W``): ``W <- W + dW``.
+
+        ``W`` is replaced by a new array (a copy taken from :meth:`Engine.state_dict` stays as it
+        was). Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
+        """
+        if self.W is None:
+            raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
+        dW = np.asarray(dW, dtype=float)
+        if dW.shape != self.W.shape:
+            raise ValueError(f"a change of shape {dW.shape} for the weights {self.W.shape} of {self.name}")
+        self.W = self.W + self._masked(dW)
+
+    def _masked(self, dW: np.ndarray) -> np.ndarray:
+        """The part of ``dW`` the link's structure allows (all of it, by default)."""
+        return dW
 
     def init_weights(self, shape: tuple) -> np.ndarray:
         """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG."""

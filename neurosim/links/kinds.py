@@ -47,6 +47,7 @@ class OneToAll(Link):
     ``(n_target, n_source)``, reshaped to the port's shape."""
 
     Params = LinkParams
+    matrix = True
 
     def build(self, src_shape, port_shape):
         port_shape = self.need_port_shape(port_shape, "one_to_all")
@@ -126,9 +127,11 @@ class Random(Link):
 
     ``mask`` (n_target, n_source) is drawn once from the link's RNG: each connection with
     probability ``p``, or exactly ``n`` distinct sources per target neuron; then the weights
-    are drawn as ``init`` says and zeroed outside the mask. A learning rule that changes ``W``
-    must multiply its change by ``mask`` (lms and hebb do) to keep the connectivity.
+    are drawn as ``init`` says and zeroed outside the mask. :meth:`apply_delta` multiplies a
+    change by ``mask``, so learning keeps the connectivity.
     """
+
+    matrix = True
 
     class Params(LinkParams):
         p: float | None = Field(None, ge=0.0, le=1.0, description="probability of each connection")
@@ -159,6 +162,9 @@ class Random(Link):
         self.pre = x
         b = x.shape[0]
         return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
+
+    def _masked(self, dW):
+        return dW * self.mask
 
 
 @link_kind("modulation")

@@ -9,7 +9,7 @@ import zlib
 
 import numpy as np
 
-from neurosim.device import Device
+from neurosim.device import Device, Sensor
 from neurosim.devices.pybullet_robot.body import RobotBody
 from neurosim.devices.pybullet_robot.panorama import Panorama
 from neurosim.devices.pybullet_robot.scene import Scene
@@ -161,6 +161,10 @@ class PyBulletRobot(Device):
         if self._command[0] == "heading":               # the heading controller sees the new heading
             self._apply_command()
         self._laps.update(self._pose[:, :2])
+
+    def sensors(self) -> dict[str, Sensor]:
+        cam = self.world.camera
+        return {"panorama": Sensor((cam.height, cam.width), every=cam.every), "heading": Sensor(())}
 
     def sense(self) -> dict[str, np.ndarray]:
         if self._pano is None or self._tick - self._pano_tick >= self.world.camera.every:
