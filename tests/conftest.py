@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neurosim.device import Device, Sensor
+from neurosim.device import Device, Sensor as SensorDecl
 from neurosim.engine import Engine
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
@@ -220,7 +220,7 @@ class Cart(Device):
         self.speed = np.zeros(batch)
 
     def sensors(self):
-        return {"x": Sensor(())}
+        return {"x": SensorDecl(())}
 
     def sense(self):
         EVENTS.append(("sense", self.name, 0))

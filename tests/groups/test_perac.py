@@ -2,6 +2,7 @@
 import numpy as np
 import pytest
 
+from neurosim.device import Sensor
 from neurosim.errors import ShapeError
 from neurosim.groups.angles import angle_diff, decode, encode
 from neurosim.groups.perac import LandmarkPercepts
@@ -38,8 +39,10 @@ class StubArena:
     def observe(self):
         return self.obs
 
-    def summary(self):
-        return {"landmarks": [[0.0, 0.0]] * self.n}
+    name = "stub"
+
+    def sensors(self):
+        return {"azimuth": Sensor((self.n,)), "visible": Sensor((self.n,)), "heading": Sensor(())}
 
 
 def make(cls, device=None, **params):

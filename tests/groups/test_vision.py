@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import yaml
 
+from neurosim.device import Sensor
 from neurosim.engine import Engine
 from neurosim.errors import ShapeError
 from neurosim.network import load_network
@@ -54,19 +55,22 @@ class StubCamera:
 
     name = "stub"
 
-    def __init__(self, pano, heading, summary):
-        self.pano, self.heading, self._summary = pano, heading, summary
+    def __init__(self, pano, heading, size=None, every=1):
+        self.pano, self.heading, self.size, self.every = pano, heading, size, every
 
     def observe(self):
         return {"panorama": self.pano, "heading": self.heading}
 
-    def summary(self):
-        return self._summary
+    def sensors(self):
+        out = {"heading": Sensor(())}
+        if self.size is not None:
+            out["panorama"] = Sensor(self.size, every=self.every)
+        return out
 
 
 def test_panorama_camera_reads_device_and_its_size():
     pano = np.random.default_rng(1).random((2, 4, 8)).astype(np.float32)
-    dev = StubCamera(pano, np.array([10.0, 200.0]), {"camera": {"width": 8, "height": 4}})
+    dev = StubCamera(pano, np.array([10.0, 200.0]), (4, 8))
     g = make("panorama_camera", {}, device=dev)
     assert g.shapes == {"image": (4, 8), "heading": (1,)}
     g.reset(2)
@@ -77,18 +81,21 @@ def test_panorama_camera_reads_device_and_its_size():
 
 
 def test_panorama_camera_size_sources():
-    flat = StubCamera(None, None, {"camera_width": 16, "camera_height": 3})
-    assert make("panorama_camera", {}, device=flat).shapes["image"] == (3, 16)
+    cam = StubCamera(None, None, (3, 16), every=4)
+    g = make("panorama_camera", {}, device=cam)
+    assert g.shapes["image"] == (3, 16)
+    assert (g.p.every, g.p.phase) == (4, 0)            # the camera's frame period by default
     # explicit parameters win over the device
-    assert make("panorama_camera", {}, device=flat, width=5, height=2).shapes["image"] == (2, 5)
-    with pytest.raises(ShapeError, match="camera size"):
-        make("panorama_camera", {}, device=StubCamera(None, None, {}))
+    g = make("panorama_camera", {}, device=cam, width=5, height=2, every=1)
+    assert g.shapes["image"] == (2, 5) and g.p.every == 1
+    with pytest.raises(ShapeError, match="declares no 'panorama' sensor"):
+        make("panorama_camera", {}, device=StubCamera(None, None))
     with pytest.raises(ShapeError, match="needs a device"):
         make("panorama_camera", {})
 
 
 def test_panorama_camera_rejects_a_panorama_of_the_wrong_size():
-    dev = StubCamera(np.zeros((1, 4, 9), np.float32), np.zeros(1), {"camera": {"width": 8, "height": 4}})
+    dev = StubCamera(np.zeros((1, 4, 9), np.float32), np.zeros(1), (4, 8))
     g = make("panorama_camera", {}, device=dev)
     with pytest.raises(ShapeError, match="expected"):
         g.update({})
@@ -185,7 +192,7 @@ def test_azimuth_code_against_hand_values():
     assert where[0, 10] == pytest.approx(math.exp(-0.5 * 1.025 ** 2))   # 100 deg: d = 10.25
     assert np.all(where[3] == 0) and np.all(where[4] == 0)              # column -1; valid 0
     assert out["azimuth"][0, 0, 3] == -1 and out["azimuth"][0, 0, 4] == -1
-    two = drive("azimuth_code", {"size": 36, "sigma": 10.0},
+    two = drive("azimuth_code", {"size": 36, "sigma": 10.0, "width": 720},
                 inputs={"columns": [[[0.0, 719.0], [0.0, 719.0]]], "heading": [[[0.0], [350.0]]]},
                 batch=2)                                     # one tick, two robots
     np.testing.assert_allclose(two["azimuth"][0, 0], [180.25, 179.75])
