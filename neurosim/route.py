@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from neurosim.wrap import wrap180
+
 
 class Route:
     """The polyline through ``points`` ``(P, 2)``; ``closed`` joins the last point to the first.
@@ -78,7 +80,7 @@ class Route:
         """
         h0 = np.degrees(np.arctan2(*self.tangent_at(np.asarray(s) - window).T[::-1]))
         h1 = np.degrees(np.arctan2(*self.tangent_at(np.asarray(s) + window).T[::-1]))
-        return np.abs((h1 - h0 + 180.0) % 360.0 - 180.0)
+        return np.abs(wrap180(h1 - h0))
 
     def densify(self, step: float) -> np.ndarray:
         """Points every ``step`` along the route (for e_p)."""

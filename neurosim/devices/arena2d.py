@@ -19,6 +19,7 @@ from neurosim.params import Params as ParamsBase
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
 from neurosim.devices.worldfile import load_world, resolve
+from neurosim.wrap import wrap180, wrap360
 from neurosim.yamlio import load_file, loc_of
 
 Point = tuple[float, float]
@@ -62,11 +63,6 @@ def read_world(path) -> World:
     return load_world(path, World, "arena2d")
 
 
-def wrap180(a):
-    """Angle difference in [-180, 180)."""
-    return (np.asarray(a) + 180.0) % 360.0 - 180.0
-
-
 @device_type("arena2d")
 class Arena2D(Device):
     """A 2-D arena with point landmarks and a batch of unicycle robots (docs/architecture.md §5)."""
@@ -102,7 +98,7 @@ class Arena2D(Device):
         super().reset(seed, batch, poses)
         poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
-        self._pose[:, 2] %= 360.0
+        self._pose[:, 2] = wrap360(self._pose[:, 2])
         self._desired = np.full(batch, np.nan)
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
         self._laps = LapCounter(self._route, self._pose[:, :2])
@@ -124,7 +120,7 @@ class Arena2D(Device):
             visible &= np.hypot(dx, dy) <= per.max_range
         if per.azimuth_noise > 0:
             az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
-        return {"azimuth": az % 360.0, "visible": visible.astype(float), "heading": h.copy()}
+        return {"azimuth": wrap360(az), "visible": visible.astype(float), "heading": h.copy()}
 
     def act(self, commands: dict) -> None:
         """``{"heading": (B,) desired absolute heading, deg}``; held until the next command
@@ -136,7 +132,7 @@ class Arena2D(Device):
         rob = self.world.robot
         h = self._pose[:, 2]
         err = np.nan_to_num(wrap180(self._desired - h))                       # NaN -> go straight
-        h = (h + np.clip(err, -rob.max_turn * dt, rob.max_turn * dt)) % 360.0
+        h = wrap360(h + np.clip(err, -rob.max_turn * dt, rob.max_turn * dt))
         rad = np.radians(h)
         self._pose[:, 0] += rob.speed * dt * np.cos(rad)
         self._pose[:, 1] += rob.speed * dt * np.sin(rad)

@@ -10,6 +10,8 @@ import functools
 
 import numpy as np
 
+from neurosim.wrap import wrap180, wrap360  # noqa: F401  (wrap180: re-exported for the groups)
+
 #: Default width (degrees) of the action population code, shared by the teacher and the motor group
 #: so that the trainer's code and the re-coded prediction have the same shape.
 ACTION_SIGMA = 15.0
@@ -32,11 +34,6 @@ def _preferred(n: int) -> np.ndarray:
 _MASKED_WRAP = 4096
 
 
-def wrap180(d) -> np.ndarray:
-    """Wrap an angle difference (degrees) into (-180, 180]."""
-    return 180.0 - np.mod(180.0 - np.asarray(d, dtype=float), 360.0)
-
-
 def angle_diff(a, b) -> np.ndarray:
     """Signed angle from ``a`` to ``b``.
 
@@ -48,7 +45,8 @@ def angle_diff(a, b) -> np.ndarray:
     Returns
     -------
     ndarray
-        ``b - a`` wrapped into (-180, 180]: ``angle_diff(350, 10) == 20``.
+        ``b - a`` wrapped into [-180, 180) (:func:`neurosim.wrap.wrap180`): ``angle_diff(350, 10) == 20``,
+        ``angle_diff(0, 180) == -180``.
     """
     return wrap180(np.asarray(b, dtype=float) - np.asarray(a, dtype=float))
 
@@ -106,6 +104,5 @@ def decode(code) -> tuple[np.ndarray, np.ndarray]:
     code = np.asarray(code, dtype=float)
     phi = np.radians(preferred(code.shape[-1]))
     c, s = code @ np.cos(phi), code @ np.sin(phi)
-    angle = np.mod(np.degrees(np.arctan2(s, c)), 360.0)
-    return np.where(angle >= 360.0, 0.0, angle), np.hypot(c, s)
+    return wrap360(np.degrees(np.arctan2(s, c))), np.hypot(c, s)
 

@@ -7,7 +7,7 @@ import numpy as np
 from pydantic import model_validator
 
 from neurosim.group import Group, GroupParams, Port
-from neurosim.groups.angles import wrap180
+from neurosim.wrap import wrap180, wrap360
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -41,7 +41,7 @@ class PopulationCode(Group):
     """A scalar (or an angle) coded on ``size`` neurons with tuning curves.
 
     ``out_k = g(d_k)`` with ``d_k = v - v_k`` the distance to neuron k's preferred value ``v_k``
-    (for an angle, the signed circular difference in (-180, 180] degrees), and
+    (for an angle, the signed circular difference in [-180, 180) degrees, :func:`neurosim.wrap.wrap180`), and
     ``g(d) = exp(-d^2 / (2 sigma^2))`` (gaussian) or ``max(0, 1 - |d| / sigma)`` (triangular).
     Neuron k prefers ``v_k = k * 360 / size`` (circular) or ``lo + k (hi - lo) / (size - 1)``.
     """
@@ -63,7 +63,7 @@ class PopulationCode(Group):
     def update(self, x):
         d = x["input"] - self._pref                   # (B, 1) - (size,) -> (B, size)
         if self.p.circular:
-            d = wrap180(d)                            # into (-180, 180]
+            d = wrap180(d)                            # into [-180, 180)
         if self.p.tuning == "gaussian":
             self.out["out"] = np.exp(-d * d / (2.0 * self.p.sigma ** 2))
         else:
@@ -108,8 +108,7 @@ class Decode(Group):
             self.out["out"] = self._pref[a.argmax(axis=1)][:, None]
         elif self.p.circular:
             c, s = (a @ self._cs).T
-            angle = np.degrees(np.arctan2(s, c)) % 360.0
-            self.out["out"] = np.where(angle >= 360.0, 0.0, angle)[:, None]  # -1e-20 % 360 == 360.0
+            self.out["out"] = wrap360(np.degrees(np.arctan2(s, c)))[:, None]
         else:
             total = a.sum(axis=1, keepdims=True)
             mid = 0.5 * (self.p.range[0] + self.p.range[1])

@@ -273,8 +273,8 @@ class LMSVigilance(Group):
 class SensorimotorError(Group):
     """E_a (Sec. III-B): the signed angle from the predicted to the performed movement.
 
-    Both codes are decoded by population vector; ``out`` = E_a in (-180, 180] degrees, ``abs`` =
-    |E_a|. With nothing predicted (all-zero prediction) E_a = 180.
+    Both codes are decoded by population vector; ``out`` = E_a in [-180, 180) degrees, ``abs`` =
+    |E_a|. With nothing predicted (all-zero prediction) E_a = -180 (a half turn, |E_a| = 180).
     """
 
     ports = {"input": Port("input", doc="the predicted movement (lms_vigilance.prediction)"),
@@ -286,7 +286,7 @@ class SensorimotorError(Group):
 
     def update(self, x):
         pred, length = decode(x["input"])
-        ea = np.where(length > 1e-12, angle_diff(pred, decode(x["desired"])[0]), 180.0)[:, None]
+        ea = np.where(length > 1e-12, angle_diff(pred, decode(x["desired"])[0]), -180.0)[:, None]
         self.out["out"], self.out["abs"] = ea, np.abs(ea)
 
 

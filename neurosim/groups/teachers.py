@@ -11,6 +11,7 @@ from neurosim.groups.angles import ACTION_SIGMA, encode
 from neurosim.params import Field
 from neurosim.registry import group_type
 from neurosim.route import LapCounter, Route
+from neurosim.wrap import wrap360
 
 OBSERVE, CORRECT, SETTLE = 0, 1, 2
 
@@ -119,7 +120,7 @@ class Teacher(Group):
         d = self._route.point_at(s + ahead) - xy
         tan = self._route.tangent_at(s)
         d = np.where((np.hypot(d[:, 0], d[:, 1]) < 1e-9)[:, None], tan, d)  # at an open route's end
-        return np.mod(np.degrees(np.arctan2(d[:, 1], d[:, 0])), 360.0)
+        return wrap360(np.degrees(np.arctan2(d[:, 1], d[:, 0])))
 
     def _human(self, dist, s):
         p = self.p

@@ -21,6 +21,7 @@ from pydantic import field_validator, model_validator
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Period, Port
 from neurosim.groups.angles import encode
+from neurosim.wrap import wrap360
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -422,6 +423,6 @@ class AzimuthCode(Group):
         ok = c >= 0
         if "valid" in x:
             ok &= x["valid"] > 0.5
-        phi = np.mod(x["heading"][:, :1] + (c + 0.5) * (360.0 / (self.p.width or self._width)) - 180.0, 360.0)
+        phi = wrap360(x["heading"][:, :1] + (c + 0.5) * (360.0 / (self.p.width or self._width)) - 180.0)
         self.out["where"] = encode(phi, self.p.size, self.p.sigma) * ok[..., None]
         self.out["azimuth"] = np.where(ok, phi, -1.0)

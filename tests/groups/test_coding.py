@@ -28,7 +28,7 @@ def test_circular_gaussian_code():
 
 
 def test_circular_code_wraps_around():
-    # v = 350: d = 350 -> -10, 260 -> -100, 170, 80 (wrapped into (-180, 180]);
+    # v = 350: d = 350 -> -10, 260 -> -100, 170, 80 (wrapped into [-180, 180));
     # exp(-100/16200) = 0.993846, exp(-10000/16200) = 0.539408, exp(-28900/16200) = 0.167973,
     # exp(-6400/16200) = 0.673638
     np.testing.assert_allclose(code(CIRC4, [350.0])[0], [0.993846, 0.539408, 0.167973, 0.673638], atol=1e-6)

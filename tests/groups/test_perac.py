@@ -18,7 +18,7 @@ def col(*v):
 
 def test_angle_helpers():
     assert angle_diff(350, 10) == 20 and angle_diff(10, 350) == -20
-    assert angle_diff(0, 180) == 180 and angle_diff(0, -180) == 180      # (-180, 180]
+    assert angle_diff(0, 180) == -180 and angle_diff(0, -180) == -180    # [-180, 180)
     # N=4, sigma=90, theta=45: distances 45, 45, 135, 135 -> exp(-1/8), exp(-1/8), exp(-9/8), exp(-9/8)
     e1, e9 = np.exp(-1 / 8), np.exp(-9 / 8)
     np.testing.assert_allclose(encode(45.0, 4, 90.0), [e1, e1, e9, e9])
@@ -202,8 +202,8 @@ def test_sensorimotor_error_signed_wraparound():
     pred = np.stack([0.5 * encode(350.0, 36, 15.0), encode(10.0, 36, 15.0), np.zeros(36)])
     perf = np.stack([encode(10.0, 36, 15.0), encode(350.0, 36, 15.0), encode(90.0, 36, 15.0)])
     out = drive("sensorimotor_error", inputs={"input": pred, "desired": perf})
-    # 350 -> 10 is +20 degrees; 10 -> 350 is -20; nothing predicted -> 180
-    np.testing.assert_allclose(out["out"][:, 0, 0], [20, -20, 180], atol=1e-9)
+    # 350 -> 10 is +20 degrees; 10 -> 350 is -20; nothing predicted -> -180 (a half turn)
+    np.testing.assert_allclose(out["out"][:, 0, 0], [20, -20, -180], atol=1e-9)
     np.testing.assert_allclose(out["abs"][:, 0, 0], [20, 20, 180], atol=1e-9)
 
 

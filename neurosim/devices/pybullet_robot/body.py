@@ -15,6 +15,7 @@ import numpy as np
 
 from neurosim.devices.pybullet_robot.scene import ROBOT_GROUP, WORLD_GROUP, quat_yaw
 from neurosim.devices.pybullet_robot.schema import RobotFile
+from neurosim.wrap import wrap360
 
 
 def yaw(orn) -> float:
@@ -116,7 +117,7 @@ class RobotBody:
             (px, py, _), orn = pb.getBasePositionAndOrientation(body, physicsClientId=cid)
             h = yaw(orn)
             c, s = math.cos(math.radians(h)), math.sin(math.radians(h))
-            out[i] = (px - (c * ox - s * oy), py - (s * ox + c * oy), h % 360.0)
+            out[i] = (px - (c * ox - s * oy), py - (s * ox + c * oy), float(wrap360(h)))
         return out
 
     # -- the device contract ----------------------------------------------------------------------

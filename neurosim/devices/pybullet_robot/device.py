@@ -18,12 +18,8 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
+from neurosim.wrap import wrap180, wrap360
 from neurosim.yamlio import load_file
-
-
-def wrap180(a):
-    """Angle difference in [-180, 180)."""
-    return (np.asarray(a) + 180.0) % 360.0 - 180.0
 
 
 @device_type("pybullet")
@@ -173,7 +169,7 @@ class PyBulletRobot(Device):
         h = self._pose[:, 2].copy()
         noise = self.world.robot.compass_noise
         if noise > 0:
-            h = (h + self.rng.normal(0.0, noise, h.shape)) % 360.0
+            h = wrap360(h + self.rng.normal(0.0, noise, h.shape))
         return {"panorama": self._pano.copy(), "heading": h}
 
     def render(self) -> np.ndarray:
