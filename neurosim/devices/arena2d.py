@@ -13,23 +13,15 @@ from typing import Annotated, Literal, Optional
 import numpy as np
 
 from neurosim.device import Device, Sensor
-from neurosim.errors import NetworkError
 from neurosim.params import Field, Params
 from neurosim.params import Params as ParamsBase
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
-from neurosim.devices.worldfile import load_world, resolve
+from neurosim.devices.worldfile import START, Pose, RouteSpec, load_world, resolve, route_and_start
 from neurosim.wrap import wrap180, wrap360
-from neurosim.yamlio import load_file, loc_of
 
 Point = tuple[float, float]
 Positive = Annotated[float, Field(gt=0)]
-
-
-class RouteSpec(Params):
-    closed: bool = Field(True, description="a loop (false: an open path from the first to the last point)")
-    points: list[Point] = Field(..., min_length=2, description="waypoints [x, y]; the route is the polyline "
-                                                               "through them")
 
 
 class RobotSpec(Params):
@@ -51,9 +43,7 @@ class World(Params):
     size: tuple[Positive, Positive] = Field(..., description="width, height of the arena (world units)")
     landmarks: list[Point] = Field(..., min_length=1, description="point landmarks [x, y]; identity = index")
     route: RouteSpec = Field(..., description="the reference route")
-    start: Optional[tuple[float, float, float]] = Field(
-        None, description="x, y, heading (deg) of the robots at reset (default: the first route point, "
-                          "heading along the first segment)")
+    start: Pose = START
     robot: RobotSpec = Field(default_factory=RobotSpec, description="the robot's motion")
     perception: PerceptionSpec = Field(default_factory=PerceptionSpec, description="the landmark percepts")
 
@@ -78,19 +68,7 @@ class Arena2D(Device):
         self.world = w = read_world(self.path)
         self.size = np.array(w.size, float)
         self.landmarks = np.array(w.landmarks, float)                     # (L, 2)
-        pts = np.array(w.route.points, float)
-        if w.route.closed and len(pts) > 2 and np.all(pts[0] == pts[-1]):
-            pts = pts[:-1]                                     # a loop written back to its first point
-        try:
-            self._route = Route(pts, w.route.closed)
-        except ValueError as exc:
-            where = loc_of(load_file(self.path)["route"], "points")
-            raise NetworkError(f"world file (arena2d): {exc}", where, key="route.points") from None
-        if w.start is not None:
-            self.start = np.array(w.start, float)
-        else:
-            d = self._route.dir[0]
-            self.start = np.array([*self._route.points[0], np.degrees(np.arctan2(d[1], d[0]))])
+        self._route, self.start = route_and_start(w, self.path)
         self.reset(0, 1)
 
     # -- the device contract ----------------------------------------------------------------------

@@ -14,6 +14,7 @@ from neurosim.devices.pybullet_robot.body import RobotBody
 from neurosim.devices.pybullet_robot.panorama import Panorama
 from neurosim.devices.pybullet_robot.scene import Scene
 from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR, World, find_robot_file, find_world_file, read_robot, read_world
+from neurosim.devices.worldfile import route_and_start
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params
 from neurosim.registry import device_type
@@ -52,12 +53,7 @@ class PyBulletRobot(Device):
             raise NetworkError(f"robot file not found: {w.robot.file} (looked in {path.parent.parent}, "
                                f"{path.parent} and {ROBOTS_DIR})", raw.where("file"), key="robot.file")
         self.spec = read_robot(self.robot_path)
-        self._route = Route(w.route.points, w.route.closed)
-        if w.start is not None:
-            self.start = np.array(w.start, float)
-        else:
-            d = self._route.dir[0]
-            self.start = np.array([*self._route.points[0], math.degrees(math.atan2(d[1], d[0]))])
+        self._route, self.start = route_and_start(w, path)
         self.camera = Panorama(w.camera.width, w.camera.height, w.camera.views, w.camera.margin)
         self.cid: int | None = None          # the physics client, connected at the first reset
         self.body: RobotBody | None = None   # the robots' builder, made at the first reset

@@ -10,7 +10,7 @@ from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
 from pydantic import field_validator, model_validator
 
-from neurosim.devices.worldfile import load_world, resolve
+from neurosim.devices.worldfile import START, Pose, RouteSpec, load_world, resolve
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import closest, load_file, loc_of
@@ -50,11 +50,6 @@ class ObjectSpec(Params):
         return self
 
 
-class RouteSpec(Params):
-    closed: bool = Field(True, description="a loop (false: an open path from the first to the last point)")
-    points: list[Point] = Field(..., min_length=2, description="waypoints [x, y] in metres")
-
-
 class RobotSection(Params):
     file: str = Field("koala.yaml", description="robot description, relative to robots/ (the parent of the "
                                                 "worlds folder)")
@@ -90,9 +85,7 @@ class World(Params):
     objects: list[ObjectSpec] = Field(default_factory=list, description="furniture and landmarks")
     outdoor: bool = Field(False, description="no walls, a large ground, distant objects")
     route: RouteSpec = Field(..., description="the reference route")
-    start: Optional[tuple[float, float, float]] = Field(
-        None, description="x, y (m), heading (deg) at reset (default: the first route point, heading along "
-                          "the first segment)")
+    start: Pose = START
     robot: RobotSection = Field(default_factory=RobotSection, description="the robot and its motion")
     camera: CameraSpec = Field(default_factory=CameraSpec, description="the panoramic camera")
     physics: PhysicsSpec = Field(default_factory=PhysicsSpec, description="the physics simulation")
