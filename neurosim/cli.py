@@ -28,14 +28,10 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
 def load(args):
     """Load the network named on the command line, with --set, --world and --gui applied."""
     from neurosim.loader import load_network
-    from neurosim.yamlio import load_file
 
     sets = list(args.sets)
     if getattr(args, "world", None) or getattr(args, "gui", False):
-        data = load_file(args.file)
-        devices = list((data.get("devices") or {}).keys()) if isinstance(data, dict) else []
-        run = data.get("run") if isinstance(data, dict) else None
-        dev = (run or {}).get("device") or (devices[0] if devices else None)
+        dev = load_network(args.file, sets).run_device()
         if dev is None:
             raise NetworkError("--world/--gui need a network with a device", CLI)
         if args.world:

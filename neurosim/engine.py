@@ -187,12 +187,8 @@ class Engine:
                     g.links[ls.port].append(self.links[i])
 
     def _order(self) -> list[str]:
-        graph = nx.DiGraph()
+        graph = self.spec.update_graph()
         index = {name: i for i, name in enumerate(self.spec.groups)}
-        graph.add_nodes_from(self.spec.groups)
-        for ls in self.spec.links:
-            if ls.params.delay == 0 and self.groups[ls.dst].ports[ls.port].at == "update":
-                graph.add_edge(ls.src, ls.dst)
         return list(nx.lexicographical_topological_sort(graph, key=lambda n: index[n]))
 
     # -- running --------------------------------------------------------------------------------

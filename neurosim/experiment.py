@@ -145,7 +145,9 @@ def teachers_command(args) -> int:
     if teacher is None:
         raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(file))
     if args.world:
-        dev = probe.run.device or next(iter(probe.devices))
+        dev = probe.run_device()
+        if dev is None:
+            raise NetworkError("--world needs a network with a device", Loc(file))
         sets.append(f"devices.{dev}.file={json.dumps(str(Path(args.world).resolve()))}")
         load_network(file, sets)
     b = probe.run.basin.given(args.basin_grid, args.basin_headings, args.basin_steps)

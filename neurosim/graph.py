@@ -26,11 +26,7 @@ def _edges(spec: NetworkSpec):
 
 
 def _layers(spec: NetworkSpec) -> dict[str, int]:
-    g = nx.DiGraph()
-    g.add_nodes_from(spec.groups)
-    for ls in spec.links:
-        if ls.params.delay == 0 and spec.groups[ls.dst].cls.ports[ls.port].at == "update":
-            g.add_edge(ls.src, ls.dst)
+    g = spec.update_graph()
     return {n: i for i, layer in enumerate(nx.topological_generations(g)) for n in layer}
 
 

@@ -21,7 +21,7 @@ from neurosim import registry
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import validate
 from neurosim.runspec import check_run
-from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref
+from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
 from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
                              require_list, require_mapping)
 
@@ -297,11 +297,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
                 raise NetworkError(f"required port {gname}.{port} ({decl.role}) is not connected", gs.loc, key=gname)
 
     # cycles with no delay ----------------------------------------------------------------------
-    graph = nx.DiGraph()
-    graph.add_nodes_from(groups)
-    for ls in links:
-        if ls.params.delay == 0 and groups[ls.dst].cls.ports[ls.port].at == "update":
-            graph.add_edge(ls.src, ls.dst, link=ls)
+    graph = update_graph(groups, links)
     try:
         cycle = nx.find_cycle(graph)
     except nx.NetworkXNoCycle:

@@ -87,7 +87,7 @@ class Run:
         if steps is not None and not run.phases:
             self.phases[0].steps = steps
         self.max_total = steps if (steps is not None and run.phases) else None
-        dev_name = run.device or next(iter(self.engine.devices), None)
+        dev_name = spec.run_device()
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None
         self.logs: list[PhaseLog] = []
@@ -260,7 +260,8 @@ class Run:
         width = summary.get("robot_width")
         if width and "max_deviation" in m:
             extra["max_deviation_widths"] = round(m["max_deviation"] / width, 3)
-        every = (summary.get("camera") or {}).get("every")
+        camera = self.device.sensors().get("panorama")  # declared with its frame period
+        every = camera.every if camera is not None else None
         if every:                                       # the device renders once every `every` ticks
             extra["perception_hz"] = round(1.0 / (every * self.engine.dt), 3)           # per simulated second
             if self.wall > 0:

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+import networkx as nx
 import yaml
 
 from neurosim.errors import Loc, NetworkError
@@ -65,9 +66,37 @@ class NetworkSpec:
     def digest(self) -> str:
         return hashlib.sha256(self.resolved_yaml().encode()).hexdigest()[:16]
 
+    def run_device(self) -> str | None:
+        """The name of the run's device: ``run.device``, else the first device, else None.
+
+        Its laps end the phases, its pose is the trajectory, its route is what the metrics, the
+        basin analysis and ``--world`` refer to.
+        """
+        return self.run.device or next(iter(self.devices), None)
+
+    def update_graph(self) -> nx.DiGraph:
+        """The zero-delay update graph of the network (see :func:`update_graph`)."""
+        return update_graph(self.groups, self.links)
+
     def with_seed(self, seed: int) -> "NetworkSpec":
         """The same network with another seed, in its resolved file too."""
         return replace(self, seed=int(seed), data={**self.data, "seed": int(seed)})
+
+
+def update_graph(groups: dict[str, GroupSpec], links: list[LinkSpec]) -> nx.DiGraph:
+    """The groups, with an edge ``src -> dst`` for each link that orders a tick's updates.
+
+    A link orders them when it has no delay and goes into a port read in ``update`` (not one
+    declared ``at="learn"``). The edge's ``link`` attribute is the (last) such LinkSpec. The
+    loader refuses a cycle of it, the engine updates the groups in a topological order of it,
+    ``neurosim graph`` draws its generations as columns.
+    """
+    graph = nx.DiGraph()
+    graph.add_nodes_from(groups)
+    for ls in links:
+        if ls.params.delay == 0 and groups[ls.dst].cls.ports[ls.port].at == "update":
+            graph.add_edge(ls.src, ls.dst, link=ls)
+    return graph
 
 
 def split_ref(ref: Any, what: str, where: Loc, groups: dict[str, GroupSpec], key: str) -> tuple[str, str]:

@@ -118,7 +118,7 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     for gname, changes in evaluation_settings(spec).items():
         for k, v in changes.items():
             setattr(eng.groups[gname].p, k, v)
-    dev_name = device or spec.run.device or next(iter(eng.devices), None)
+    dev_name = device or spec.run_device()
     if dev_name is None:
         raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
     dev = eng.devices[dev_name]
@@ -221,7 +221,10 @@ def basin_command(args) -> int:
         out = Path(args.out) if args.out else weights.parent
     sets = list(args.sets)
     if args.world:
-        sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
+        dev = load_network(net, sets).run_device()
+        if dev is None:
+            raise NetworkError("--world needs a network with a device", Loc(str(net)))
+        sets.append(f"devices.{dev}.file={json.dumps(str(Path(args.world).resolve()))}")
     spec = load_network(net, sets)
     b = spec.run.basin.given(args.grid, args.headings, args.steps)
     result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps)
@@ -233,12 +236,3 @@ def basin_command(args) -> int:
     print(f"wrote {out / 'basin.json'} and {out / 'basin.png'}")
     return 0
 
-
-def _first_device(net: Path) -> str:
-    from neurosim.yamlio import load_file
-
-    data = load_file(net)
-    devs = list((data.get("devices") or {}).keys())
-    if not devs:
-        raise NetworkError("--world needs a network with a device", Loc(str(net)))
-    return devs[0]

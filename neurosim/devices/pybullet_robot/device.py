@@ -210,9 +210,7 @@ class PyBulletRobot(Device):
                 "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size), "yaw": o.yaw}
                             for o in w.objects],
                 "route_points": self._route.points.tolist(), "closed": self._route.closed,
-                "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor,
-                "camera": {"width": w.camera.width, "height": w.camera.height, "views": w.camera.views,
-                           "every": w.camera.every}}
+                "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor}
 
     def close(self) -> None:
         if self.cid is not None:
