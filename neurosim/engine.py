@@ -102,7 +102,8 @@ class Engine:
         loader checked the names and that they end at a number)."""
         def resolve(g):
             if isinstance(g.p.every, str):
-                g.p.every, g.p.phase = resolve(self.groups[g.p.every])
+                every, phase = resolve(self.groups[g.p.every])
+                g.p = g.p.model_copy(update={"every": every, "phase": phase})
             return g.p.every, g.p.phase
         for g in self.groups.values():
             resolve(g)

@@ -46,10 +46,10 @@ Every output array has a leading batch axis. A group that holds learned state ov
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Annotated, Any, ClassVar, Literal, Union
+from typing import Any, ClassVar, Literal
 
 import numpy as np
-from pydantic import model_validator
+from pydantic import field_validator, model_validator
 
 from neurosim.params import Field, Params
 
@@ -81,18 +81,21 @@ class Port:
     doc: str = ""
 
 
-#: ``every``: a period in ticks, or the name of the group whose ticks to follow.
-Period = Union[Annotated[int, Field(ge=1)], str]
-
-
 class GroupParams(Params):
     """Keys every group accepts besides its own parameters."""
 
-    every: Period = Field(1, description="period in ticks: the group runs when tick % every == phase; or the "
+    every: int | str = Field(1, description="period in ticks: the group runs when tick % every == phase; or the "
                                          "name of another group: run on its ticks (its every and phase)")
     phase: int = Field(0, ge=0, description="offset of the ticks the group runs on")
     device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
     learning: bool = Field(True, description="false freezes this group's learning")
+
+    @field_validator("every")
+    @classmethod
+    def _period(cls, v):
+        if isinstance(v, int) and v < 1:
+            raise ValueError("every must be greater than or equal to 1 (or the name of a group)")
+        return v
 
     @model_validator(mode="after")
     def _phase_within_period(self):

@@ -19,7 +19,7 @@ import numpy as np
 from pydantic import field_validator, model_validator
 
 from neurosim.errors import ShapeError
-from neurosim.group import Group, GroupParams, Period, Port
+from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import encode
 from neurosim.wrap import wrap360
 from neurosim.params import Field
@@ -61,7 +61,7 @@ class PanoramaCamera(Group):
     class Params(GroupParams):
         width: int | None = Field(None, ge=1, description="panorama width W (default: the device's panorama sensor)")
         height: int | None = Field(None, ge=1, description="panorama height H (default: the device's panorama sensor)")
-        every: Period | None = Field(None, description="period in ticks (default: the period of the device's "
+        every: int | str | None = Field(None, description="period in ticks (default: the period of the device's "
                                                        "panorama sensor, else 1)")
 
     ports = {}
@@ -71,7 +71,7 @@ class PanoramaCamera(Group):
         super().__init__(name, params, rng, device, **kwargs)
         if self.p.every is None:          # the camera's frame period, declared by the device
             sensor = self._sensor()
-            self.p.every = sensor.every if sensor is not None else 1
+            self.p = self.p.model_copy(update={"every": sensor.every if sensor is not None else 1})
 
     def _sensor(self):
         if self.device is None:
