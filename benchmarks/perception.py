@@ -64,8 +64,7 @@ def main(argv=None) -> int:
     phases = spec.run.phases
     if phases:                                          # the first phase's settings (training)
         for gname, changes in phases[0].set.items():
-            for k, v in changes.items():
-                setattr(eng.groups[gname].p, k, v)
+            eng.set_params(gname, changes)
         eng.learning = phases[0].learning
     acc, calls = defaultdict(float), defaultdict(int)
     for name, dev in eng.devices.items():

@@ -19,7 +19,9 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.params import validate
 from neurosim.spec import NetworkSpec
+from neurosim.yamlio import LocDict, closest
 
 
 class _Delay:
@@ -105,6 +107,7 @@ class Engine:
 
     def _infer_shapes(self) -> None:
         spec = self.spec
+        self._inputs: dict[str, dict[str, list]] = {}
         built = [False] * len(spec.links)
         pending = list(spec.groups)
         while pending:
@@ -169,6 +172,7 @@ class Engine:
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     g.links[ls.port].append(self.links[i])
+            self._inputs[gname] = ins           # to check that a parameter change keeps the shapes
 
     def _order(self) -> list[str]:
         graph = nx.DiGraph()
@@ -225,6 +229,14 @@ class Engine:
             at = self.groups[ls.dst].ports[ls.port].at
             feeds[ls.dst][at].append((ls.port, link.forward, source, ls.output))
 
+        self._feeds = feeds
+        self._schedule()
+        self._actuators = [g for g in self.groups.values() if g.actuator]
+        for g in self.groups.values():
+            g._x = {}
+
+    def _schedule(self) -> None:
+        """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
         def plan(items):
             ports = [port for port, *_ in items]
             return tuple(items), len(set(ports)) != len(ports)
@@ -233,12 +245,91 @@ class Engine:
         self._learners = []
         for name in self.order:
             g = self.groups[name]
-            self._plan.append((g, g.p.every, g.p.phase, *plan(feeds[name]["update"])))
+            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
             if g.learn is not None:
-                self._learners.append((g, g.p.every, g.p.phase, *plan(feeds[name]["learn"])))
-        self._actuators = [g for g in self.groups.values() if g.actuator]
-        for g in self.groups.values():
-            g._x = {}
+                self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
+
+    # -- changing parameters between ticks -----------------------------------------------------
+    def set_param(self, group: str, key: str, value) -> tuple:
+        """Change one parameter of ``group``; it takes effect from the next tick.
+
+        The value is checked as in a file (type, range, the type's own rules); a parameter that
+        sets a shape (``Group.fixed_params``) is refused, and so is a value that would change the
+        shape of an output or a port. On error nothing changes. Call it between ticks.
+
+        Returns
+        -------
+        (old, new)
+            The previous value and the new one, as validated (``5`` for a float becomes ``5.0``).
+
+        Raises
+        ------
+        NetworkError
+            Unknown group or parameter, a fixed parameter, a bad value.
+        """
+        return self.set_params(group, {key: value})[key]
+
+    def set_params(self, group: str, changes: dict, where: Loc | None = None) -> dict[str, tuple]:
+        """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
+
+        ``where`` is the place errors point at (default: the group in the network file); it may
+        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
+        """
+        g, new = self.check_params(group, changes, where)
+        old = g.p
+        keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
+        if keys:
+            g.p = new
+            g.params_changed(keys, self.t)
+            if keys & {"every", "phase"}:
+                self._schedule()
+        return {k: (getattr(old, k), getattr(new, k)) for k in changes}
+
+    def check_params(self, group: str, changes: dict, where=None):
+        """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
+        locs = where if isinstance(where, dict) else {}
+        base = where if isinstance(where, Loc) else None
+        if group not in self.groups:
+            raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
+                               base or Loc(str(self.spec.path)), key=group)
+        g = self.groups[group]
+        base = base or self.spec.groups[group].loc
+        fields = type(g.p).model_fields
+        fixed = g.fixed_params()
+        for k in changes:
+            at = locs.get(k, base)
+            if k not in fields:
+                raise NetworkError(f"unknown parameter of group {group!r} ({g.type_name}){closest(k, fields)}",
+                                   at, key=k)
+            if k in fixed:
+                raise NetworkError(f"'{k}' of group '{group}' {fixed[k]}; it cannot change while the "
+                                   "network runs", at, key=k)
+        data = {**g.p.model_dump(), **changes}
+        if locs:
+            data = LocDict(data)
+            data.loc, data.key_locs = base, dict(locs)
+        new = validate(type(g.p), data, f"group {group!r} ({g.type_name})", base)
+        old = g.p
+        g.p = new                        # the shapes the group would give with the new values
+        try:
+            shapes = g.output_shapes(self._inputs[group])
+            ports = {port: g.port_shape(port) for port, shs in self._inputs[group].items() if shs}
+        except ShapeError as exc:
+            raise NetworkError(f"group {group!r} ({g.type_name}): {exc}", base, key=next(iter(changes), None)) from None
+        finally:
+            g.p = old
+        was = {port: g.port_shape(port) for port in ports}
+        for name, shape in (shapes or {}).items():
+            if name in g.shapes and tuple(shape) != g.shapes[name]:
+                raise NetworkError(f"group {group!r}: the change would make output {name!r} "
+                                   f"{tuple(shape)} instead of {g.shapes[name]}; shapes are fixed once "
+                                   "the network is built", base, key=next(iter(changes), None))
+        for port, shape in ports.items():
+            if shape != was[port]:
+                raise NetworkError(f"group {group!r}: the change would make port {port!r} take "
+                                   f"{shape} instead of {was[port]}; shapes are fixed once the network "
+                                   "is built", base, key=next(iter(changes), None))
+        return g, new
 
     @property
     def learning(self) -> bool:

@@ -26,6 +26,16 @@ and implements
 
 Every output array has a leading batch axis. A group that holds learned state overrides
 ``state_dict``/``load_state_dict`` (arrays only).
+
+Parameters change between ticks (a phase's ``set:``, :meth:`neurosim.engine.Engine.set_param`):
+every parameter takes effect from the next tick, except those a type lists in ``shape_params``
+(they size an output, a port or the state; the change is refused) and ``device``. A type that
+derives something from its parameters when it is reset (a kernel, a table of preferred values)
+rebuilds it in ``params_changed(keys, tick)``, keeping its state; a type that reads ``self.p``
+when it updates needs nothing. ``inert_params`` lists, with the reason, the parameters whose
+change cannot alter what the group computes (``neurosim groups TYPE`` shows both lists;
+``tests/test_params_live.py`` checks every other parameter of every type has an effect).
+``self.p`` is frozen: parameters change only through the engine.
 """
 from __future__ import annotations
 
@@ -73,11 +83,17 @@ class GroupParams(Params):
     device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
     learning: bool = Field(True, description="false freezes this group's learning")
 
+    model_config = dict(Params.model_config, frozen=True)   # changed only by Engine.set_params
+
     @model_validator(mode="after")
     def _phase_within_period(self):
         if self.phase >= self.every:
             raise ValueError(f"phase must be smaller than every ({self.every}), or the group never runs")
         return self
+
+
+#: The reason ``learning`` cannot matter to a type without a learning rule.
+NO_LEARNING = "the type has no learning rule"
 
 
 class Group:
@@ -91,6 +107,10 @@ class Group:
     actuator: ClassVar[bool] = False
     #: Directory of the network file (set by the engine), for parameters that name files.
     base_dir: str = "."
+    #: Parameters that size an output, a port or the state: fixed once the group is built.
+    shape_params: ClassVar[tuple[str, ...]] = ()
+    #: Parameters whose change cannot alter what the group computes, each with the reason.
+    inert_params: ClassVar[dict[str, str]] = {"learning": NO_LEARNING}
 
     def __init__(self, name: str, params: GroupParams, rng: np.random.Generator, device: Any = None):
         self.name = name
@@ -118,6 +138,20 @@ class Group:
         raise NotImplementedError
 
     learn = None  # a subclass that learns defines learn(self, x)
+
+    def params_changed(self, keys: frozenset[str], tick: int) -> None:
+        """Rebuild what was derived from the parameters ``keys``, just changed in ``self.p``.
+
+        Called between ticks; ``tick`` is the first tick that runs with the new values. State
+        (activities, learned values) is kept. Default: nothing to rebuild.
+        """
+
+    @classmethod
+    def fixed_params(cls) -> dict[str, str]:
+        """Parameters a running network cannot change: name -> why (for messages)."""
+        fixed = {"device": "is the device the group was built with"}
+        fixed.update({k: "sets its shape" for k in cls.shape_params})
+        return fixed
 
     def send(self) -> None:
         """Actuators: give the latest command to ``self.device`` (called after learning)."""

@@ -140,8 +140,7 @@ class Run:
         try:
             for ph in self.phases:
                 for gname, changes in ph.set.items():
-                    for k, v in changes.items():
-                        setattr(eng.groups[gname].p, k, v)
+                    eng.set_params(gname, changes, ph.set_locs.get(gname))
                 eng.learning = ph.learning
                 log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
                 self.logs.append(log)

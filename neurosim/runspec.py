@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
+from pydantic import PrivateAttr
+
 from neurosim.errors import NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import LocDict, closest, loc_of, require_mapping
@@ -22,7 +24,14 @@ class PhaseParams(Params):
     learning: bool = Field(True, description="false freezes every group's learning in this phase")
     evaluate: bool = Field(False, description="measure the trajectory against the route in this phase (e_t, e_p ...)")
     set: dict[str, dict[str, Any]] = Field(
-        default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}")
+        default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}; "
+                                          "any but a group's shape parameters and device (see neurosim groups TYPE)")
+    #: where each value of ``set`` is written: {group: {param: Loc}} (filled by :func:`check_run`)
+    _set_locs: dict = PrivateAttr(default_factory=dict)
+
+    @property
+    def set_locs(self) -> dict:
+        return self._set_locs
 
 
 class ReportParams(Params):
@@ -92,19 +101,34 @@ def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
             if getattr(run.snapshot, key):
                 split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
                            loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
+    phases_raw = run_raw.get("phases") if isinstance(run_raw, dict) else None
+    current = {}                                  # each group's parameters as the phases leave them
     for i, ph in enumerate(run.phases):
+        ph_loc = loc_of(phases_raw, i, loc_of(run_raw, "phases", top))
+        ph_raw = phases_raw[i] if isinstance(phases_raw, list) and isinstance(phases_raw[i], dict) else {}
+        set_raw = ph_raw.get("set") if isinstance(ph_raw.get("set"), dict) else {}
+        set_loc = loc_of(ph_raw, "set", ph_loc)
         for gname, changes in ph.set.items():
+            g_loc = loc_of(set_raw, gname, set_loc)
             if gname not in groups:
                 raise NetworkError(f"phase {ph.name!r} sets parameters of an unknown group {gname!r}"
-                                   f"{closest(gname, groups)}", loc_of(run_raw, "phases", top), key="run.phases")
-            model = groups[gname].cls.Params
-            bad = [k for k in changes if k not in model.model_fields]
-            if bad:
-                raise NetworkError(f"phase {ph.name!r}: unknown parameter {bad[0]!r} of group {gname!r}"
-                                   f"{closest(bad[0], model.model_fields)}", loc_of(run_raw, "phases", top),
-                                   key="run.phases")
+                                   f"{closest(gname, groups)}", g_loc, key=gname)
+            changes_raw = set_raw.get(gname)
+            locs = {k: loc_of(changes_raw, k, g_loc) for k in changes}
+            ph.set_locs[gname] = locs
+            cls = groups[gname].cls
+            model = cls.Params
+            fixed = cls.fixed_params()
+            for k in changes:
+                if k not in model.model_fields:
+                    raise NetworkError(f"phase {ph.name!r}: unknown parameter {k!r} of group {gname!r}"
+                                       f"{closest(k, model.model_fields)}", locs[k], key=k)
+                if k in fixed:
+                    raise NetworkError(f"'{k}' of group '{gname}' {fixed[k]}; a phase cannot change it",
+                                       locs[k], key=k)
             # the values too, so that a bad one stops the load rather than the run when the phase starts
-            merged = LocDict({**groups[gname].params.model_dump(by_alias=True), **changes})
-            merged.loc, merged.key_locs = loc_of(run_raw, "phases", top), {}
-            validate(model, merged, f"phase {ph.name!r} sets group {gname!r}", merged.loc)
+            merged = LocDict({**current.get(gname, groups[gname].params.model_dump(by_alias=True)), **changes})
+            merged.loc, merged.key_locs = g_loc, locs
+            validate(model, merged, f"phase {ph.name!r} sets group {gname!r}", g_loc)
+            current[gname] = dict(merged)
     return run

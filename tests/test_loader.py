@@ -477,7 +477,7 @@ def test_unknown_parameter_in_a_phase(error):
       phases:
         - {name: train, steps: 10, set: {a: {sise: 3}}}
     """)
-    assert e.key == "run.phases" and e.loc.line == 4
+    assert e.key == "sise" and e.loc.line == 5 and e.loc.col == 42     # the phase's own key
     assert "unknown parameter 'sise'" in e.message and "did you mean 'size'?" in e.message
 
 
@@ -490,7 +490,7 @@ def test_bad_value_set_by_a_phase(error):
         - {name: train, steps: 10}
         - {name: test, steps: 10, set: {a: {bias: abc}}}
     """)
-    assert e.key == "bias" and e.loc.line == 4
+    assert e.key == "bias" and e.loc.line == 6 and e.loc.col == 41     # the phase's own key
     assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
 
 

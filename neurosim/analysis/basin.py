@@ -116,8 +116,7 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     eng = Engine(spec, batch=1, learning=False)
     eng.load(weights)
     for gname, changes in evaluation_settings(spec).items():
-        for k, v in changes.items():
-            setattr(eng.groups[gname].p, k, v)
+        eng.set_params(gname, changes)
     dev_name = device or spec.run.device or next(iter(eng.devices), None)
     if dev_name is None:
         raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))

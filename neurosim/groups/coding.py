@@ -6,7 +6,7 @@ from typing import Literal
 import numpy as np
 from pydantic import model_validator
 
-from neurosim.group import Group, GroupParams, Port
+from neurosim.group import NO_LEARNING, Group, GroupParams, Port
 from neurosim.groups.angles import wrap180
 from neurosim.params import Field
 from neurosim.registry import group_type
@@ -49,6 +49,7 @@ class PopulationCode(Group):
     Params = CodeParams
     ports = {"input": Port("input", doc="the value, shape (1,)")}
     outputs = ("out",)
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (1,)
@@ -58,6 +59,9 @@ class PopulationCode(Group):
 
     def reset(self, batch):
         super().reset(batch)
+        self.params_changed(frozenset(), 0)
+
+    def params_changed(self, keys, tick):
         self._pref = preferred(self.p)
 
     def update(self, x):
@@ -88,6 +92,9 @@ class Decode(Group):
 
     ports = {"input": Port("input", multiple=True, doc="the population code, shape (size,)")}
     outputs = ("out",)
+    shape_params = ("size",)
+    inert_params = {"learning": NO_LEARNING, "sigma": "accepted to match the code, not used to decode",
+                    "tuning": "accepted to match the code, not used to decode"}
 
     def port_shape(self, port):
         return (self.p.size,)
@@ -97,6 +104,9 @@ class Decode(Group):
 
     def reset(self, batch):
         super().reset(batch)
+        self.params_changed(frozenset(), 0)
+
+    def params_changed(self, keys, tick):
         v = preferred(self.p)
         self._pref = v
         if self.p.circular:

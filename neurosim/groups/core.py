@@ -9,7 +9,7 @@ import numpy as np
 from pydantic import model_validator
 
 from neurosim.errors import ShapeError
-from neurosim.group import Group, GroupParams, Port
+from neurosim.group import NO_LEARNING, Group, GroupParams, Port
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -23,6 +23,9 @@ class Constant(Group):
         size: int = Field(1, ge=1, description="number of neurons when value is a number")
 
     outputs = ("out",)
+    shape_params = ("size",)
+    inert_params = {"learning": NO_LEARNING, "every": "the output never changes between runs",
+                    "phase": "the output never changes between runs"}
 
     def output_shapes(self, inputs):
         v = self.p.value
@@ -30,7 +33,11 @@ class Constant(Group):
 
     def reset(self, batch):
         super().reset(batch)
-        self.out["out"] = np.broadcast_to(np.asarray(self.p.value, float), (batch, *self.shapes["out"])).copy()
+        self.params_changed(frozenset({"value"}), 0)
+
+    def params_changed(self, keys, tick):
+        if "value" in keys:
+            self.out["out"] = np.broadcast_to(np.asarray(self.p.value, float), (self.batch, *self.shapes["out"])).copy()
 
     def update(self, x):
         pass
@@ -96,6 +103,7 @@ class Neurons(Group):
 
     ports = {"input": Port("input", required=False, multiple=True, doc="summed inputs")}
     outputs = ("out",)
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (self.p.size,)
@@ -105,6 +113,9 @@ class Neurons(Group):
 
     def reset(self, batch):
         super().reset(batch)
+        self.params_changed(frozenset({"transfer"}), 0)
+
+    def params_changed(self, keys, tick):
         self._f = TRANSFER[self.p.transfer]
 
     def update(self, x):
@@ -169,9 +180,17 @@ class Signal(Group):
             return self
 
     outputs = ("out",)
+    shape_params = ("size",)
 
-    def _load(self) -> np.ndarray:
-        path = Path(self.base_dir) / self.p.file  # an absolute file stays as it is
+    def _load(self, file: str) -> np.ndarray:
+        """The rows of ``file`` (read once per file name)."""
+        cache = self.__dict__.setdefault("_files", {})
+        if file not in cache:
+            cache[file] = self._read(file)
+        return cache[file]
+
+    def _read(self, file: str) -> np.ndarray:
+        path = Path(self.base_dir) / file  # an absolute file stays as it is
         try:
             if path.suffix.lower() == ".npy":
                 data = np.load(path, allow_pickle=False)
@@ -192,13 +211,20 @@ class Signal(Group):
     def output_shapes(self, inputs):
         if self.p.file is None:
             return {"out": (self.p.size,)}
-        if getattr(self, "_data", None) is None:
-            self._data = self._load()
-        return {"out": self._data.shape[1:]}
+        return {"out": self._load(self.p.file).shape[1:]}
 
     def reset(self, batch):
         super().reset(batch)
         self._n = 0
+        self._tick = self.p.phase           # the engine tick of the next update
+        self._data = None if self.p.file is None else self._load(self.p.file)
+
+    def params_changed(self, keys, tick):
+        if "file" in keys:
+            self._data = None if self.p.file is None else self._load(self.p.file)
+        if keys & {"every", "phase"}:       # the next tick this group runs on, from now
+            p = self.p
+            self._tick = tick + (p.phase - tick) % p.every
 
     def update(self, x):
         p = self.p
@@ -208,7 +234,8 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
-        w = WAVEFORMS[p.waveform](p.phase % p.every + n * p.every, p.period)  # the engine tick
+        t, self._tick = self._tick, self._tick + p.every    # the engine tick
+        w = WAVEFORMS[p.waveform](t, p.period)
         self.out["out"] = np.full((self.batch, p.size), p.offset + p.amplitude * w)
 
 

@@ -43,6 +43,7 @@ class NeuralField(Group):
 
     ports = {"input": Port("input", required=False, multiple=True, doc="stimulus s, shape (size,)")}
     outputs = ("f", "u")
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (self.p.size,)
@@ -53,11 +54,14 @@ class NeuralField(Group):
     def reset(self, batch):
         super().reset(batch)
         p = self.p
-        self._w_hat = np.fft.rfft(ring_kernel(p))
-        self._k = p.dt / p.tau
+        self.params_changed(frozenset(), 0)
         self.u = np.full((batch, p.size), p.h)
         self.out["u"] = self.u
         self.out["f"] = expit(p.beta * self.u)
+
+    def params_changed(self, keys, tick):
+        self._w_hat = np.fft.rfft(ring_kernel(self.p))
+        self._k = self.p.dt / self.p.tau
 
     def update(self, x):
         p = self.p

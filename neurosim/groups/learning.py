@@ -23,6 +23,8 @@ class _Learner(Group):
     """Shared parts: output = input, and the check that there are weights to learn."""
 
     outputs = ("out",)
+    shape_params = ("size",)
+    inert_params = {}
 
     def port_shape(self, port):
         return (1,) if port == "modulation" else (self.p.size,)

@@ -31,6 +31,7 @@ class Motor(Group):
              "control": Port("modulation", required=False, doc="the teacher holds control while > 0.5"),
              "heading": Port("input", required=False, doc="current compass heading (degrees)")}
     outputs = ("performed", "heading", "predicted_heading")
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (self.p.size,) if port in ("input", "desired") else (1,)

@@ -38,6 +38,7 @@ class LandmarkPercepts(Group):
 
     ports = {}
     outputs = ("what", "where")
+    shape_params = ("azimuths", "landmarks")
 
     def output_shapes(self, inputs):
         if self.device is None:
@@ -106,6 +107,8 @@ class PlaceCells(Group):
     ports = {"input": Port("input", doc="m: the constellation (merge)"),
              "vigilance": Port("modulation", at="learn", doc="V: recruit a place when > 0.5")}
     outputs = ("activity", "winner", "max", "count")
+    shape_params = ("capacity",)
+    inert_params = {}
     _protos = None
 
     def output_shapes(self, inputs):
@@ -232,6 +235,8 @@ class LMSVigilance(Group):
              "vigilance": Port("modulation", doc="V (delay 1)"),
              "epsilon": Port("modulation", doc="eps: the place transition")}
     outputs = ("out", "prediction")
+    shape_params = ("size",)
+    inert_params = {}
 
     def port_shape(self, port):
         return (self.p.size,) if port in ("input", "desired") else (1,)

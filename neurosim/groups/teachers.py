@@ -6,7 +6,7 @@ from typing import Literal
 import numpy as np
 
 from neurosim.errors import ShapeError
-from neurosim.group import Group, GroupParams
+from neurosim.group import NO_LEARNING, Group, GroupParams
 from neurosim.groups.angles import ACTION_SIGMA, encode
 from neurosim.params import Field
 from neurosim.registry import group_type
@@ -84,6 +84,9 @@ class Teacher(Group):
 
     ports = {}
     outputs = ("action", "active", "heading")
+    shape_params = ("size",)
+    inert_params = {"learning": NO_LEARNING,
+                    "reaction_jitter": "read when the next reaction delay is drawn, once the trainer has reacted"}
 
     def output_shapes(self, inputs):
         if self.device is None:
@@ -107,10 +110,10 @@ class Teacher(Group):
         self._since = np.zeros(b, dtype=int)        # ticks in the current correction / settling (human)
         self._t = np.zeros(b, dtype=int)            # ticks since the first demonstration ended (human)
         self._lap: LapCounter | None = None         # progress along the route (human's first demonstration)
-        self._delay = self._draw_delay(b)
+        self._jitter = self._draw_jitter(b)         # the random part of the reaction delay (human)
 
-    def _draw_delay(self, n):
-        return self.p.reaction_ticks + self.rng.integers(0, self.p.reaction_jitter + 1, size=n)
+    def _draw_jitter(self, n):
+        return self.rng.integers(0, self.p.reaction_jitter + 1, size=n)
 
     def _release(self):
         return self.p.threshold / 4.0 if self.p.release is None else self.p.release
@@ -138,9 +141,9 @@ class Teacher(Group):
         thr = p.threshold if p.human_threshold is None else p.human_threshold
         limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, thr)
         self._far = np.where(~demo & (self._mode == OBSERVE) & (dist > limit), self._far + 1, 0)
-        start = self._far > self._delay
+        start = self._far > p.reaction_ticks + self._jitter
         if start.any():
-            self._delay[start] = self._draw_delay(int(start.sum()))
+            self._jitter[start] = self._draw_jitter(int(start.sum()))
             self._far[start] = 0
         self._since += 1
         self._since[start] = 0

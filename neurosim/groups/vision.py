@@ -60,6 +60,7 @@ class PanoramaCamera(Group):
 
     ports = {}
     outputs = ("image", "heading")
+    shape_params = ("width", "height")
 
     def _size(self) -> tuple[int, int]:
         w, h = self.p.width, self.p.height
@@ -122,6 +123,7 @@ class PointsOfInterest(Group):
 
     ports = {"image": Port("input", doc="grey panorama (H, W)")}
     outputs = ("points", "strength", "valid", "columns")
+    shape_params = ("n",)
 
     def output_shapes(self, inputs):
         img = _one(inputs, "image", ndim=2)
@@ -134,8 +136,11 @@ class PointsOfInterest(Group):
 
     def reset(self, batch):
         super().reset(batch)
-        self._pad = int(np.ceil(4 * self.p.sigma2)) + 3  # > the DoG's reach plus the Sobel's and the 3x3
         self._k3 = np.ones((3, 3), np.uint8)
+        self.params_changed(frozenset(), 0)
+
+    def params_changed(self, keys, tick):
+        self._pad = int(np.ceil(4 * self.p.sigma2)) + 3  # > the DoG's reach plus the Sobel's and the 3x3
 
     def response(self, img: np.ndarray) -> np.ndarray:
         """The DoG of the gradient magnitude, R ``(H, W + 2 pad)`` on the wrap-padded image."""
@@ -227,6 +232,7 @@ class LogPolarViews(Group):
     ports = {"image": Port("input", doc="grey panorama (H, W)"),
              "points": Port("input", doc="points of interest (N, 2) row/column, -1 when missing")}
     outputs = ("views",)
+    shape_params = ("size",)
 
     def output_shapes(self, inputs):
         img, pts = _one(inputs, "image", ndim=2), _one(inputs, "points", ndim=2)
@@ -239,6 +245,9 @@ class LogPolarViews(Group):
 
     def reset(self, batch):
         super().reset(batch)
+        self.params_changed(frozenset(), 0)
+
+    def params_changed(self, keys, tick):
         R, T = self.p.rho_theta
         rho = self.p.inner * (self.p.radius / self.p.inner) ** ((np.arange(R) + 0.5) / R)
         theta = np.radians(np.arange(T) * 360.0 / T)
@@ -298,6 +307,8 @@ class Landmarks(Group):
     ports = {"views": Port("input", doc="local views (N, D)"),
              "valid": Port("input", required=False, doc="(N,) 1 for real views, 0 for missing points")}
     outputs = ("activity", "count")
+    shape_params = ("capacity",)
+    inert_params = {}
     _protos: np.ndarray | None = None
     _count = 0
 
@@ -379,6 +390,7 @@ class AzimuthCode(Group):
              "heading": Port("input", doc="(1,) compass heading (degrees)"),
              "valid": Port("input", required=False, doc="(N,) 1 for real points")}
     outputs = ("where", "azimuth")
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (1,) if port == "heading" else None

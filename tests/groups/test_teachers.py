@@ -60,9 +60,9 @@ def test_proscriptive_hysteresis_and_strategies():
     # released), 25 (> 20: takes over again)
     active = run(g, world, [[100.0, d] for d in (30, 10, 4, 10, 25)])
     np.testing.assert_array_equal(active[:, 0], [1, 1, 0, 0, 1])
-    g.p.strategy = "none"                                              # a run phase changes it
+    g.p = g.p.model_copy(update={"strategy": "none"})                  # a run phase changes it
     assert run(g, world, [[100.0, 30.0]])[0, 0] == 0
-    g.p.strategy = "prescriptive"
+    g.p = g.p.model_copy(update={"strategy": "prescriptive"})
     assert run(g, world, [[100.0, 0.0]])[0, 0] == 1
 
 

@@ -287,7 +287,7 @@ def test_views_of_one_tick_are_not_learned_twice_and_capacity_holds():
 def test_all_matches_and_no_learning():
     g = make("landmarks", {"views": (2, D)}, capacity=4, vigilance=0.5, winner_only=False)
     g.update({"views": np.array([[E[0], E[1]]])})
-    g.p.learning = False
+    g.p = g.p.model_copy(update={"learning": False})
     # (E0 + E1 - E2) / sqrt(3): cos with E0 = cos with E1 = 1 / sqrt(3) = 0.57735
     g.update({"views": np.array([[E[0] + E[1] - E[2], -E[0]]])})
     np.testing.assert_allclose(g.out["activity"][0], [[1 / math.sqrt(3), 1 / math.sqrt(3), 0, 0],
@@ -311,7 +311,7 @@ def test_state_dict_round_trip_and_batched_recognition(tmp_path):
     h.update({"views": queries})                              # batch 2: recognition only
     assert h.out["count"][:, 0].tolist() == [3, 3]
     np.testing.assert_allclose(h.out["activity"][0, :, :3], np.fliplr(np.eye(3)), atol=1e-12)
-    g.p.learning = False
+    g.p = g.p.model_copy(update={"learning": False})
     g.update({"views": queries[1:]})
     np.testing.assert_allclose(h.out["activity"][1], g.out["activity"][0])
     bad = make("landmarks", {"views": (3, D)}, capacity=5)
