@@ -73,9 +73,12 @@ def cmd_run(args) -> int:
 def cmd_check(args) -> int:
     from neurosim.engine import Engine
 
+    from neurosim.run import check_phases
+
     spec = load(args)
     eng = Engine(spec)
     try:
+        check_phases(eng, spec.run.phases)
         print(f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
               f"{len(spec.devices)} devices, dt = {spec.dt}, seed = {spec.seed}")
         if eng.devices:

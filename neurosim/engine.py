@@ -308,14 +308,21 @@ class Engine:
         if locs:
             data = LocDict(data)
             data.loc, data.key_locs = base, dict(locs)
-        new = validate(type(g.p), data, f"group {group!r} ({g.type_name})", base)
+        first = next(iter(changes), None)
+        at = locs.get(first, base)           # a problem of the values together: at the first one
+        try:
+            new = validate(type(g.p), data, f"group {group!r} ({g.type_name})", base)
+        except NetworkError as exc:
+            if exc.key is not None:
+                raise
+            raise NetworkError(exc.message, at, key=first) from None
         old = g.p
         g.p = new                        # the shapes the group would give with the new values
         try:
             shapes = g.output_shapes(self._inputs[group])
             ports = {port: g.port_shape(port) for port, shs in self._inputs[group].items() if shs}
         except ShapeError as exc:
-            raise NetworkError(f"group {group!r} ({g.type_name}): {exc}", base, key=next(iter(changes), None)) from None
+            raise NetworkError(f"group {group!r} ({g.type_name}): {exc}", at, key=first) from None
         finally:
             g.p = old
         was = {port: g.port_shape(port) for port in ports}
@@ -323,12 +330,12 @@ class Engine:
             if name in g.shapes and tuple(shape) != g.shapes[name]:
                 raise NetworkError(f"group {group!r}: the change would make output {name!r} "
                                    f"{tuple(shape)} instead of {g.shapes[name]}; shapes are fixed once "
-                                   "the network is built", base, key=next(iter(changes), None))
+                                   "the network is built", at, key=first)
         for port, shape in ports.items():
             if shape != was[port]:
                 raise NetworkError(f"group {group!r}: the change would make port {port!r} take "
                                    f"{shape} instead of {was[port]}; shapes are fixed once the network "
-                                   "is built", base, key=next(iter(changes), None))
+                                   "is built", at, key=first)
         return g, new
 
     @property

@@ -27,6 +27,26 @@ from neurosim.spec import NetworkSpec
 REDUCE = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}
 
 
+def check_phases(engine: Engine, phases) -> None:
+    """Apply every phase's ``set:`` to the built network in turn, then put the parameters back.
+
+    The loader has checked each value; this also catches what only the built network knows (a
+    value that would change a shape, such as a list of another length for ``constant.value``),
+    so that such a phase stops the run before its first tick. Between the two, no tick runs.
+    """
+    saved = {}
+    try:
+        for ph in phases:
+            for gname, changes in ph.set.items():
+                saved.setdefault(gname, {})
+                for k in changes:
+                    saved[gname].setdefault(k, getattr(engine.groups[gname].p, k))
+                engine.set_params(gname, changes, ph.set_locs.get(gname))
+    finally:
+        for gname, values in saved.items():
+            engine.set_params(gname, values)
+
+
 def default_run_dir(spec: NetworkSpec) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     base = Path("runs") / f"{spec.name}-{stamp}"
@@ -87,6 +107,7 @@ class Run:
         if steps is not None and not run.phases:
             self.phases[0].steps = steps
         self.max_total = steps if (steps is not None and run.phases) else None
+        check_phases(self.engine, self.phases)
         dev_name = run.device or next(iter(self.engine.devices), None)
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None

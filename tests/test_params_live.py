@@ -1,0 +1,437 @@
+"""Every parameter of every group type takes effect from the next tick after it changes (issue 9).
+
+For each registered type (``neurosim.*``) and each parameter that is neither fixed (its shape
+parameters and ``device``) nor declared inert (``Group.inert_params``, with a reason), two
+identical engines run a few ticks, the parameter is changed in one of them with
+``Engine.set_param``, and what the group computes (its outputs, and the network's weights and
+learned state) must differ within ``WINDOW`` ticks; a declared-inert parameter must change
+nothing. The table ``CASES`` must cover every such parameter of every type, so a new type or a
+new parameter without a case fails ``test_every_parameter_has_a_case``.
+"""
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from neurosim import registry
+from neurosim.device import Device
+from neurosim.engine import Engine
+from neurosim.errors import NetworkError
+from neurosim.loader import load_network
+from neurosim.params import Field, Params
+from neurosim.registry import device_type
+from neurosim.testing import _DATA
+
+registry.load_builtins()
+T = 16              # ticks of every input sequence
+AT = 3              # the change happens after this many ticks (odd, so that `every: 2` skips the next one)
+WINDOW = 2          # ... and must show within this many ticks (the next one, or its learning step)
+GENERIC = ("every", "phase", "learning")   # changed the same way for every type (see _generic)
+
+
+@device_type("tst_pano")
+class StubPanorama(Device):
+    """A camera that sees a new random (4, 16) panorama each tick."""
+
+    class Params(Params):
+        seed: int = Field(0, description="of the images")
+
+    def reset(self, seed, batch=1, poses=None):
+        super().reset(seed, batch, poses)
+        self.rng = np.random.default_rng(self.p.seed)
+
+    def sense(self):
+        return {"panorama": self.rng.random((self.batch, 4, 16)), "heading": self.rng.uniform(0, 360, self.batch)}
+
+    def act(self, commands):
+        pass
+
+    def advance(self, dt):
+        pass
+
+
+def seq(*shape, lo=0.0, hi=1.0, seed=0):
+    return np.random.default_rng(seed).uniform(lo, hi, size=(T, *shape))
+
+
+def onehot(n, seed=0):
+    return np.eye(n)[np.random.default_rng(seed).integers(0, n, size=T)]
+
+
+def const(value, *shape):
+    return np.full((T, *shape), float(value))
+
+
+WORLD = """
+type: arena2d
+size: [240, 240]
+landmarks: [[20, 20], [220, 30], [120, 220], [30, 200]]
+route: {closed: true, points: [[0, 0], [200, 0], [200, 200], [0, 200]]}
+start: [START]
+robot: {speed: 2.0, max_turn: 15.0}
+"""
+STRAIGHT = "100, 30, 10"         # 30 off the route's straight bottom side, drifting away
+CORNER = "15, 15, 0"             # 15 off the route, near its corner at (0, 0)
+HUMAN = {"strategy": "human_model", "demo_ticks": 0, "observe_ticks": 400, "reaction_ticks": 4,
+         "reaction_jitter": 0, "threshold": 20.0}
+# the trainer drives the robot (through heading_actuator) so that it comes back to the route:
+# from tick 0 it corrects (30 > 20 at once), is back within release = 5 at tick 18 and settles
+# for 6 ticks (observing again at tick 24)
+STEER = {"strategy": "human_model", "demo_ticks": 0, "observe_ticks": 400, "reaction_ticks": 0,
+         "reaction_jitter": 0, "threshold": 20.0, "release": 5.0, "min_correction_ticks": 10,
+         "settle_ticks": 6, "correction_lookahead": 10.0}
+POI_IMAGE = np.kron(seq(5, 15, seed=3) > 0.5, np.ones((1, 4, 4))).astype(float)   # (T, 20, 60) blocks
+VIEW_POINTS = np.tile([[6.0, 10.0], [10.0, 30.0], [12.0, 50.0]], (T, 1, 1))
+
+
+FAR = {"PM": const(0.9, 1), "Ea": const(40, 1)}
+
+
+def case(value, **how):
+    """A change to ``value`` with its own set-up: ``params`` (merged), ``inputs``, ``start``, ``at``."""
+    return {"value": value, **how}
+
+
+#: type -> the network around one group ``g`` and, for each parameter, the value it changes to.
+#: ``inputs`` feed the ports from array sources (one_to_one unless ``links`` says otherwise);
+#: ``world`` gives ``g`` an arena2d device starting at that pose; ``steer`` drives it by g.heading.
+CASES = {
+    "array_source": dict(params={"key": "tst_live:a"}, change={"key": "tst_live:b"}),
+    "constant": dict(params={"value": 1.0, "size": 3}, change={"value": 5.0}),
+    "leaky_integrator": dict(inputs={"input": seq(4)}, change={"decay": 0.9}),
+    "neurons": dict(params={"size": 4, "transfer": "sigmoid"}, inputs={"input": seq(4, lo=-1)},
+                    change={"transfer": "tanh", "threshold": 0.5, "slope": 3.0, "bias": 1.0}),
+    "signal": dict(params={"waveform": "sine", "period": 7.0, "size": 2},
+                   change={"period": 5.0, "amplitude": 2.0, "offset": 1.0, "waveform": "square",
+                           "file": case("SIG2", params={"waveform": None, "file": "SIG1"}),
+                           "loop": case(True, params={"waveform": None, "file": "SIG1"})}),
+    "wta": dict(inputs={"input": seq(5)}, change={"k": 2, "keep_values": True}),
+    "population_code": dict(params={"size": 5, "sigma": 0.2}, inputs={"input": seq(1)},
+                            change={"sigma": 0.5, "tuning": "triangular", "circular": True, "range": (0.0, 2.0)}),
+    "decode": dict(params={"size": 5}, inputs={"input": seq(5)},
+                   change={"method": "argmax", "circular": True, "range": (0.0, 2.0),
+                           "sigma": 3.0, "tuning": "triangular"}),          # the last two: inert
+    "lms": dict(params={"size": 3}, inputs={"input": seq(4), "desired": seq(3, seed=1)},
+                links={"input": {"kind": "one_to_all", "learn": True}}, change={"rate": 0.5}),
+    "hebb": dict(params={"size": 3}, inputs={"input": seq(4)},
+                 links={"input": {"kind": "one_to_all", "learn": True, "init": {"dist": "normal", "std": 0.5}}},
+                 change={"rate": 0.5, "decay": 0.1, "rule": "oja"}),
+    "neural_field": dict(params={"size": 8, "w_inh": 0.5}, inputs={"input": seq(8, hi=3)},
+                         change={"tau": 5.0, "dt": 2.0, "h": -1.0, "beta": 2.0, "w_exc": 9.0, "sigma_exc": 1.0,
+                                 "w_inh": 1.5, "sigma_inh": 3.0, "w_global": 0.5}),
+    "landmark_percepts": dict(world=STRAIGHT, change={"sigma": 40.0}),
+    "merge": dict(inputs={"what": seq(3, 2), "where": seq(3, 4, seed=1)}, change={}),
+    "place_cells": dict(params={"capacity": 10}, inputs={"input": seq(6), "vigilance": const(1, 1)}, change={}),
+    # winners 0, 1, 2, 2 ...: skipping tick 3, or running it instead of tick 2, changes eps there
+    "transition": dict(inputs={"input": np.eye(4)[[0, 1, 2, 2, 2, 3, 3, 0, 0, 1, 1, 2, 2, 3, 3, 0]]}, change={}),
+    "mean_movement": dict(inputs={"input": seq(4), "epsilon": seq(1, seed=1)}, change={}),
+    "lms_vigilance": dict(params={"size": 3},
+                          inputs={"input": onehot(4), "desired": seq(3, seed=1), "vigilance": const(1, 1),
+                                  "epsilon": const(1, 1)},
+                          links={"input": {"kind": "one_to_all", "learn": True}}, change={"rate": 0.5}),
+    "sensorimotor_error": dict(inputs={"input": seq(36), "desired": seq(36, seed=1)}, change={}),
+    # V = H0((tP+ - P_M) ([E_a - tEa+]^+ + [tP- - P_M]^+)): P_M = 0.9, E_a = 40 gives 0.05 * 10 > 0
+    "vigilance": dict(inputs={"PM": const(0.9, 1), "Ea": np.tile([[40.0], [20.0]], (T // 2, 1))},  # V = 1, 0, 1 ...
+                      change={"tP_plus": case(0.5, inputs=FAR), "tEa_plus": case(50.0, inputs=FAR),   # -> V = 0
+                              "tP_minus": case(0.95, inputs={"PM": const(0.9, 1), "Ea": const(20, 1)})}),  # 0 -> 1
+    "motor": dict(inputs={"input": seq(36)}, change={"sigma": 30.0}),
+    "heading_actuator": dict(inputs={"input": seq(1, hi=360)}, world=STRAIGHT, change={}),
+    "teacher": dict(params={"strategy": "proscriptive", "threshold": 20.0}, world=STRAIGHT, change={
+        "strategy": "none", "sigma": 30.0, "lookahead": 80.0,
+        "correction_lookahead": 10.0,                                     # it holds control (30 > 20)
+        "threshold": case(20.0, params={"threshold": 40.0}),              # 30 < 40: takes control at 20
+        "release": 35.0,                                                  # 30 < 35: lets go
+        "first_demo_laps": case(5.0, params=HUMAN),                       # observing -> demonstrating
+        "demo_ticks": case(10, params=HUMAN),
+        "observe_ticks": case(2, params={**HUMAN, "demo_ticks": 200, "demo_first": False}),
+        "demo_first": case(False, params={**HUMAN, "demo_ticks": 200}),
+        "reaction_ticks": case(0, params=HUMAN),                          # reacts at once
+        "reaction_jitter": case(5, params=HUMAN),                         # inert: read at the next reaction
+        "human_threshold": case(50.0, params=HUMAN),                      # 30 < 50: no reaction at tick 4
+        "bend_threshold": case(50.0, params={**HUMAN, "threshold": 20.0}, start=CORNER),
+        "bend_angle": case(100.0, params=HUMAN, start=CORNER),            # the corner's 90 degrees no longer count
+        "bend_window": case(5.0, params=HUMAN, start=CORNER),             # the corner is out of reach
+        "min_correction_ticks": case(30, params=STEER, steer=True, at=17),   # back at 18: still correcting
+        "settle_ticks": case(30, params=STEER, steer=True, at=23),           # at 24: still settling
+    }),
+    "panorama_camera": dict(params={"width": 16, "height": 4}, device="tst_pano", change={}),
+    "points_of_interest": dict(params={"n": 4, "margin": 2}, inputs={"image": POI_IMAGE},
+                               change={"sigma1": 2.0, "sigma2": 5.0, "radius": 30.0, "margin": 6,
+                                       "threshold": 1.0}),
+    "log_polar_views": dict(params={"size": 4, "radius": 5.0}, inputs={"image": POI_IMAGE, "points": VIEW_POINTS},
+                            change={"radius": 3.0, "inner": 0.5, "smooth": 0.0}),
+    "landmarks": dict(params={"capacity": 20, "vigilance": 0.5}, inputs={"views": seq(3, 8, lo=-1)},
+                      change={"vigilance": 0.99, "winner_only": False}),
+    "azimuth_code": dict(inputs={"columns": seq(3, hi=700), "heading": seq(1, hi=360, seed=1)},
+                         change={"sigma": 40.0, "width": 360}),
+}
+
+
+def _types():
+    return sorted(n for n, cls in registry.GROUP_TYPES.items() if cls.__module__.startswith("neurosim."))
+
+
+def _live(cls) -> set[str]:
+    """The parameters of ``cls`` a running network may change."""
+    return set(cls.Params.model_fields) - set(cls.fixed_params())
+
+
+def _case_list():
+    out = []
+    for name in _types():
+        cls = registry.GROUP_TYPES[name]
+        for param in sorted(_live(cls)):
+            if param in GENERIC or param in CASES.get(name, {}).get("change", {}):
+                out.append((name, param))
+    return out
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory):
+    d = tmp_path_factory.mktemp("live")
+    np.save(d / "sig1.npy", np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]))
+    np.save(d / "sig2.npy", np.array([[-1.0, 0.5], [7.0, 8.0], [9.0, 1.0]]))
+    _DATA["tst_live:a"] = seq(1, 3)
+    _DATA["tst_live:b"] = seq(1, 3, seed=1)
+    return d
+
+
+def _resolve(v, files):
+    return {"SIG1": str(files / "sig1.npy"), "SIG2": str(files / "sig2.npy")}.get(v, v) if isinstance(v, str) else v
+
+
+def build(name: str, how: dict, files, params: dict | None = None, inputs=None, start=None, steer=False) -> Engine:
+    """The network around group ``g`` of type ``name`` (see ``CASES``)."""
+    p = {k: _resolve(v, files) for k, v in {**how.get("params", {}), **(params or {})}.items()}
+    groups = {"g": {"type": name, **{k: v for k, v in p.items() if v is not None}}}
+    links, devices = [], {}
+    for port, arr in {**how.get("inputs", {}), **(inputs or {})}.items():
+        key = f"tst_live:{name}:{port}:{id(arr)}"
+        _DATA[key] = np.asarray(arr, float)[:, None]
+        groups[f"src_{port}"] = {"type": "array_source", "key": key}
+        links.append({"from": f"src_{port}", "to": "g", "port": port, **how.get("links", {}).get(port, {})})
+    if "world" in how:
+        world = files / f"world_{abs(hash(start or how['world']))}.yaml"
+        world.write_text(WORLD.replace("START", start or how["world"]))
+        devices["robot"] = {"type": "arena2d", "file": str(world)}
+        groups["g"]["device"] = "robot"
+    if "device" in how:
+        devices["dev"] = {"type": how["device"]}
+        groups["g"]["device"] = "dev"
+    if steer:
+        groups["act"] = {"type": "heading_actuator", "device": "robot"}
+        links.append({"from": "g.heading", "to": "act"})
+    net = {"name": f"live_{name}", "seed": 3, "groups": groups, "links": links, "devices": devices}
+    return Engine(load_network(net))
+
+
+def _generic(param: str, how: dict):
+    """``(value, set-up)`` of the change of a parameter every group has."""
+    if param == "every":
+        return 2, {}                                   # tick AT (odd) is skipped
+    if param == "phase":
+        return 1, {"params": {"every": 2}}             # ticks 0, 2 ... become 1, 3 ...
+    return False, {}                                   # learning
+
+
+def _computed(eng: Engine) -> dict:
+    g = eng.groups["g"]
+    return {**{f"out:{k}": np.array(v) for k, v in g.out.items()}, **eng.state_dict()}
+
+
+def _same(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def _pair(name, param, files):
+    how = CASES[name]
+    if param in how["change"]:
+        change = how["change"][param]
+        value, setup = (change["value"], change) if isinstance(change, dict) and "value" in change else (change, {})
+    else:
+        value, setup = _generic(param, how)
+    kw = dict(params=setup.get("params"), inputs=setup.get("inputs"), start=setup.get("start"),
+              steer=setup.get("steer", False))
+    a, b = build(name, how, files, **kw), build(name, how, files, **kw)
+    return a, b, _resolve(value, files), setup.get("at", AT)
+
+
+def test_every_type_and_parameter_has_a_case():
+    """A new type or parameter must say how to change it, or why it cannot matter."""
+    for name in _types():
+        cls = registry.GROUP_TYPES[name]
+        assert name in CASES, f"group type {name!r} has no case in tests/test_params_live.py"
+        missing = _live(cls) - set(GENERIC) - set(CASES[name]["change"])
+        assert not missing, f"{name}: no case for parameter(s) {sorted(missing)}"
+        for param, reason in cls.inert_params.items():
+            assert param in cls.Params.model_fields and reason, (name, param)
+        assert ("learning" in cls.inert_params) == (cls.learn is None and name != "landmarks"), name
+
+
+@pytest.mark.parametrize("name,param", _case_list())
+def test_a_change_takes_effect_from_the_next_tick(name, param, files):
+    a, b, value, at = _pair(name, param, files)
+    for _ in range(at):
+        a.step()
+        b.step()
+    assert _same(_computed(a), _computed(b))
+    old, new = b.set_param("g", param, value)
+    assert new != old
+    assert getattr(b.groups["g"].p, param) == new
+    inert = param in registry.GROUP_TYPES[name].inert_params
+    changed = []
+    for _ in range(WINDOW):
+        a.step()
+        b.step()
+        changed.append(not _same(_computed(a), _computed(b)))
+    if inert:
+        assert not any(changed), f"{name}.{param} is declared inert but changed what the group computes"
+    else:
+        assert any(changed), f"{name}.{param}: changed from {old!r} to {new!r}, the group computes the same"
+
+
+@pytest.mark.parametrize("name", _types())
+def test_fixed_parameters_are_refused_and_nothing_changes(name, files):
+    cls = registry.GROUP_TYPES[name]
+    eng = build(name, CASES[name], files)
+    eng.step()
+    before = eng.groups["g"].p
+    for param, why in cls.fixed_params().items():
+        with pytest.raises(NetworkError, match=f"'{param}' of group 'g' {why}"):
+            eng.set_param("g", param, getattr(before, param))
+        assert eng.groups["g"].p is before
+
+
+# -- hand values --------------------------------------------------------------------------------
+def _engine(groups, links=(), **extra):
+    return Engine(load_network({"name": "hand", "seed": 1, "groups": groups, "links": list(links), **extra}))
+
+
+def test_set_param_returns_old_and_new_and_checks_as_a_file():
+    eng = _engine({"n": {"type": "neurons", "size": 2, "bias": 0.5}})
+    assert eng.set_param("n", "bias", 1) == (0.5, 1.0)               # validated: an int becomes a float
+    assert eng.set_params("n", {"transfer": "relu", "threshold": 2}) == {"transfer": ("linear", "relu"),
+                                                                         "threshold": (0.0, 2.0)}
+    eng.step()
+    np.testing.assert_array_equal(eng.output("n"), [[0.0, 0.0]])     # relu(1 - 2) = 0
+    p = eng.groups["n"].p
+    for key, value, message in [
+            ("bias", "abc", "valid number"),
+            ("transfer", "cubic", "'linear', 'threshold'"),
+            ("every", 0, "greater than or equal to 1"),
+            ("phase", 1, "phase must be smaller than every"),             # the type's own rule
+            ("bais", 1.0, "unknown parameter of group 'n' (neurons); did you mean 'bias'?"),
+            ("size", 3, "'size' of group 'n' sets its shape; it cannot change while the network runs"),
+            ("device", "robot", "'device' of group 'n' is the device the group was built with")]:
+        with pytest.raises(NetworkError, match=re.escape(message)) as info:
+            eng.set_param("n", key, value)
+        assert info.value.key == key
+        assert eng.groups["n"].p is p                                 # nothing changed
+    with pytest.raises(NetworkError, match="no group named 'nn'; did you mean 'n'"):
+        eng.set_param("nn", "bias", 1.0)
+    with pytest.raises(Exception, match="frozen"):
+        eng.groups["n"].p.bias = 3.0                                  # only through the engine
+
+
+def test_a_value_that_would_change_a_shape_is_refused():
+    eng = _engine({"c": {"type": "constant", "value": [1.0, 2.0]}, "w": {"type": "wta"}}, [{"from": "c", "to": "w"}])
+    assert eng.set_param("c", "value", [3.0, 4.0]) == ([1.0, 2.0], [3.0, 4.0])
+    with pytest.raises(NetworkError, match=r"make output 'out' \(3,\) instead of \(2,\)"):
+        eng.set_param("c", "value", [1.0, 2.0, 3.0])
+    with pytest.raises(NetworkError, match="k = 3 winners among 2 neurons"):
+        eng.set_param("w", "k", 3)
+    eng.step()
+    np.testing.assert_array_equal(eng.output("c"), [[3.0, 4.0]])
+    np.testing.assert_array_equal(eng.output("w"), [[0.0, 1.0]])
+
+
+def test_neural_field_kernel_changes_and_the_state_is_kept():
+    # size 4, dt / tau = 0.5, f = sigmoid(beta u); w_exc 9 with sigma_exc 1 on ring distances
+    # 0, 1, 2, 1: w = 9 * exp(-d^2 / 2) = [9, 5.4588, 1.2180, 5.4588]
+    eng = _engine({"s": {"type": "constant", "value": [1.0, 0.0, 0.0, 0.0]},
+                   "f": {"type": "neural_field", "size": 4, "tau": 2.0, "dt": 1.0, "h": -2.0, "beta": 1.0,
+                         "w_exc": 1.0, "sigma_exc": 1.0}}, [{"from": "s", "to": "f"}])
+    eng.run(3)
+    u = eng.groups["f"].u.copy()
+    eng.set_param("f", "w_exc", 9.0)
+    np.testing.assert_array_equal(eng.groups["f"].u, u)               # the activity is kept
+    eng.step()
+    w = 9.0 * np.exp(-np.array([0.0, 1.0, 4.0, 1.0]) / 2.0)
+    fu = 1.0 / (1.0 + np.exp(-u[0]))
+    lateral = np.array([sum(w[(i - j) % 4] * fu[j] for j in range(4)) for i in range(4)])
+    expected = u[0] + 0.5 * (-u[0] - 2.0 + np.array([1.0, 0, 0, 0]) + lateral)
+    np.testing.assert_allclose(eng.groups["f"].u[0], expected, rtol=1e-12)
+
+
+def test_signal_keeps_the_engine_tick_when_its_period_changes():
+    # ramp with period 1: out = the engine tick of the update
+    eng = _engine({"s": {"type": "signal", "waveform": "ramp", "period": 1.0}})
+    seen = []
+    for t in range(10):
+        if t == 4:
+            eng.set_param("s", "every", 2)                              # runs at 4, 6
+        if t == 7:
+            eng.set_params("s", {"every": 3, "phase": 2})                # runs at 8
+        eng.step()
+        seen.append(eng.output("s")[0, 0])
+    assert seen == [0, 1, 2, 3, 4, 4, 6, 6, 8, 8]
+
+
+def test_a_phase_set_takes_effect_when_it_starts(tmp_path):
+    from neurosim.run import Run
+    net = {"name": "phases", "seed": 1,
+           "groups": {"c": {"type": "constant", "value": 1.0},
+                      "n": {"type": "neurons", "size": 1, "transfer": "threshold", "threshold": 0.5}},
+           "links": [{"from": "c", "to": "n"}], "record": ["c", "n"],
+           "run": {"phases": [{"name": "a", "steps": 2},
+                              {"name": "b", "steps": 2, "set": {"c": {"value": 5}, "n": {"threshold": 9}}},
+                              {"name": "c", "steps": 1, "set": {"n": {"transfer": "linear"}}}]}}
+    Run(load_network(net), out=tmp_path / "run", quiet=True).execute()
+    with np.load(tmp_path / "run" / "record.npz") as rec:
+        assert rec["c.out"][:, 0, 0].tolist() == [1, 1, 5, 5, 5]
+        assert rec["n.out"][:, 0, 0].tolist() == [1, 1, 0, 0, 5]         # 1 > 0.5; 5 < 9; linear
+
+
+PHASE_NET = """name: shapes
+groups:
+  c: {type: constant, value: [1, 2]}
+  f: {type: neural_field, size: 4}
+links:
+  - {from: c, to: f, kind: one_to_all}
+run:
+  phases:
+    - {name: a, steps: 2}
+    - name: b
+      steps: 2
+      set:
+        f: {w_exc: 2.0, SETTING}
+"""
+
+
+@pytest.mark.parametrize("setting,where,message", [
+    ("size: 8", (13, 25), "'size' of group 'f' sets its shape; a phase cannot change it"),
+    ("device: robot", (13, 25), "'device' of group 'f' is the device the group was built with; a phase cannot"),
+    ("tau: -1", (13, 25), "phase 'b' sets group 'f': input should be greater than 0 (got -1)"),
+    ("tua: 3", (13, 25), "phase 'b': unknown parameter 'tua' of group 'f'; did you mean 'tau'?"),
+])
+def test_check_refuses_a_phase_changing_a_shape(tmp_path, capsys, setting, where, message):
+    from neurosim.cli import main
+    path = tmp_path / "net.yaml"
+    path.write_text(PHASE_NET.replace("SETTING", setting))
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{path}:{where[0]}:{where[1]}: error: '{setting.split(':')[0]}': ")
+    assert message in err
+
+
+def test_check_refuses_a_phase_value_of_another_shape(tmp_path, capsys):
+    from neurosim.cli import main
+    path = tmp_path / "net.yaml"
+    path.write_text(PHASE_NET.replace("f: {w_exc: 2.0, SETTING}", "c: {value: [1, 2, 3]}"))
+    assert main(["check", str(path)]) == 2                       # found only once the network is built
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"{path}:13:13: error: 'value': ") and "(3,) instead of (2,)" in err
+    path.write_text(PHASE_NET.replace("SETTING", "tau: 3"))
+    assert main(["check", str(path)]) == 0
