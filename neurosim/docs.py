@@ -44,6 +44,14 @@ def describe_type(cls, full: bool = True) -> str:
         default = "required" if row["required"] else f"default {row['default']!r}"
         rng = f", {row['range']}" if row["range"] else ""
         lines.append(f"    {row['name']} ({row['type']}, {default}{rng}): {row['doc']}")
+    if hasattr(cls, "fixed_params"):       # a group type: what a phase (or set_param) may change
+        lines.append("  fixed once built (a phase cannot change them): "
+                     + ", ".join(f"{k} ({why})" for k, why in cls.fixed_params().items()))
+        if cls.inert_params:
+            lines.append("  changing these has no effect: "
+                         + "; ".join(f"{k} ({why})" for k, why in cls.inert_params.items()))
+        lines.append("  every other parameter may change between ticks (a phase's set:) and takes effect "
+                     "from the next tick")
     if getattr(cls, "ports", None):
         lines.append("  ports:")
         for name, port in cls.ports.items():

@@ -82,10 +82,16 @@ class Engine:
             self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
             self.groups[name].base_dir = str(spec.base_dir)
         self.links = []
+        count = {}
         for ls in spec.links:
-            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
+            count[ls.name] = count.get(ls.name, 0) + 1
+        seen = {}
+        for ls in spec.links:
+            # its ends, and which of the links with those ends it is: a link added elsewhere changes nothing
+            k = seen[ls.name] = seen.get(ls.name, -1) + 1
+            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.name}#{k}"))
             link = ls.cls(ls.params, ls.params, rng)
-            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            link.name = ls.name if count[ls.name] == 1 else f"{ls.name}#{k}"
             self.links.append(link)
         self._infer_shapes()
         self.order = self._order()
