@@ -44,6 +44,10 @@ class _Delay:
         self.view[self.output] = self.buf[0]
 
 
+#: How the engine gathers a group's inputs: no link, one link, several ports, a port fed by several.
+_NONE, _ONE, _MANY, _SUMMED = range(4)
+
+
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
     """Each group's and link's RNG: from the network seed and its own name (stable under edits)."""
     return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
@@ -243,9 +247,9 @@ class Engine:
 
     def _schedule(self) -> None:
         """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
-        def plan(items):
+        def plan(items):                 # the feeds, and how to gather them (see step)
             ports = [port for port, *_ in items]
-            return tuple(items), len(set(ports)) != len(ports)
+            return tuple(items), _SUMMED if len(set(ports)) != len(ports) else min(len(items), _MANY)
 
         self._plan = []
         self._learners = []
@@ -372,25 +376,27 @@ class Engine:
         gather_sum = self._gather_sum
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, summed in self._plan:
+        for g, every, phase, feeds, gather in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            if summed:
-                x = gather_sum(feeds)
-            elif len(feeds) == 1:                      # the common case, without a comprehension's frame
+            if gather == _ONE:                         # the common case, without a comprehension's frame
                 port, fwd, src, key = feeds[0]
                 x = {port: fwd(src[key])}
-            else:
+            elif gather == _NONE:
+                x = {}
+            elif gather == _MANY:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
+            else:
+                x = gather_sum(feeds)
             g._x = x
             g.update(x)
         if self._learning:
-            for g, every, phase, feeds, summed in self._learners:
+            for g, every, phase, feeds, gather in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
                 x = g._x
                 if feeds:
-                    x = {**x, **(gather_sum(feeds) if summed else
+                    x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
                                  {port: fwd(src[key]) for port, fwd, src, key in feeds})}
                 g.learn(x)
         for g in self._actuators:

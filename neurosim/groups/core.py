@@ -2,6 +2,7 @@
 signal, wta."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Literal
 
@@ -116,15 +117,22 @@ class Neurons(Group):
         self.params_changed(frozenset({"transfer"}), 0)
 
     def params_changed(self, keys, tick):
-        self._f = TRANSFER[self.p.transfer]
+        p = self.p
+        if p.transfer == "linear":
+            f = None
+        elif p.transfer == "tanh" and p.slope == 1.0:
+            f = np.tanh
+        else:
+            f = functools.partial(TRANSFER[p.transfer], p=p)
+        bias = p.bias
+        if not bias:
+            self._f = f or (lambda u: u)
+        else:
+            self._f = (lambda u: u + bias) if f is None else (lambda u: f(u + bias))
 
     def update(self, x):
         u = x.get("input")
-        if u is None:
-            u = np.full((self.batch, self.p.size), self.p.bias)
-        elif self.p.bias:
-            u = u + self.p.bias
-        self.out["out"] = self._f(u, self.p)
+        self.out["out"] = self._f(self.zeros((self.p.size,)) if u is None else u)
 
 
 def _phi(t, period):

@@ -48,18 +48,28 @@ class OneToAll(Link):
 
     Params = LinkParams
 
+    @property
+    def W(self):
+        return self._W
+
+    @W.setter
+    def W(self, value):
+        # W.T kept as a view, made once per new W rather than each tick (a change in place shows in it)
+        self._W, self._WT = value, None if value is None else value.T
+
     def build(self, src_shape, port_shape):
         port_shape = self.need_port_shape(port_shape, "one_to_all")
         self._shape = port_shape
+        self._vectors = len(port_shape) == 1 and len(src_shape) == 1   # the common case
         self.W = self.init_weights((int(np.prod(port_shape)), int(np.prod(src_shape))))
         return port_shape
 
     def forward(self, x):
         self.pre = x
-        if x.ndim == 2 and len(self._shape) == 1:      # the common case: vectors in, a vector out
-            return x @ self.W.T
+        if self._vectors:
+            return x @ self._WT
         b = x.shape[0]
-        return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
+        return (x.reshape(b, -1) @ self._WT).reshape(b, *self._shape)
 
 
 @link_kind("one_to_neighborhood")
