@@ -19,9 +19,9 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.params import validate
+from neurosim.liveparams import checked_params
 from neurosim.spec import NetworkSpec
-from neurosim.yamlio import LocDict, closest
+from neurosim.yamlio import closest
 
 
 class _Delay:
@@ -297,56 +297,13 @@ class Engine:
 
     def check_params(self, group: str, changes: dict, where=None):
         """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
-        locs = where if isinstance(where, dict) else {}
-        base = where if isinstance(where, Loc) else None
-        if group not in self.groups:
+        g = self.groups.get(group)
+        if g is None:
             raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
-                               base or Loc(str(self.spec.path)), key=group)
-        g = self.groups[group]
-        base = base or self.spec.groups[group].loc
-        fields = type(g.p).model_fields
-        fixed = g.fixed_params()
-        for k in changes:
-            at = locs.get(k, base)
-            if k not in fields:
-                raise NetworkError(f"unknown parameter of group {group!r} ({g.type_name}){closest(k, fields)}",
-                                   at, key=k)
-            if k in fixed:
-                raise NetworkError(f"'{k}' of group '{group}' {fixed[k]}; it cannot change while the "
-                                   "network runs", at, key=k)
-        data = {**g.p.model_dump(), **changes}
-        if locs:
-            data = LocDict(data)
-            data.loc, data.key_locs = base, dict(locs)
-        first = next(iter(changes), None)
-        at = locs.get(first, base)           # a problem of the values together: at the first one
-        try:
-            new = validate(type(g.p), data, f"group {group!r} ({g.type_name})", base)
-        except NetworkError as exc:
-            if exc.key is not None:
-                raise
-            raise NetworkError(exc.message, at, key=first) from None
-        old = g.p
-        g.p = new                        # the shapes the group would give with the new values
-        try:
-            shapes = g.output_shapes(self._inputs[group])
-            ports = {port: g.port_shape(port) for port, shs in self._inputs[group].items() if shs}
-        except ShapeError as exc:
-            raise NetworkError(f"group {group!r} ({g.type_name}): {exc}", at, key=first) from None
-        finally:
-            g.p = old
-        was = {port: g.port_shape(port) for port in ports}
-        for name, shape in (shapes or {}).items():
-            if name in g.shapes and tuple(shape) != g.shapes[name]:
-                raise NetworkError(f"group {group!r}: the change would make output {name!r} "
-                                   f"{tuple(shape)} instead of {g.shapes[name]}; shapes are fixed once "
-                                   "the network is built", at, key=first)
-        for port, shape in ports.items():
-            if shape != was[port]:
-                raise NetworkError(f"group {group!r}: the change would make port {port!r} take "
-                                   f"{shape} instead of {was[port]}; shapes are fixed once the network "
-                                   "is built", at, key=first)
-        return g, new
+                               where if isinstance(where, Loc) else Loc(str(self.spec.path)), key=group)
+        if not isinstance(where, Loc):
+            where = {**(where or {}), None: self.spec.groups[group].loc}
+        return g, checked_params(g, changes, self._inputs[group], where)
 
     @property
     def learning(self) -> bool:

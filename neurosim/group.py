@@ -35,7 +35,7 @@ rebuilds it in ``params_changed(keys, tick)``, keeping its state; a type that re
 when it updates needs nothing. ``inert_params`` lists, with the reason, the parameters whose
 change cannot alter what the group computes (``neurosim groups TYPE`` shows both lists;
 ``tests/test_params_live.py`` checks every other parameter of every type has an effect).
-``self.p`` is frozen: parameters change only through the engine.
+``self.p`` is frozen: parameters change only through the engine (docs/live-parameters.md).
 """
 from __future__ import annotations
 
