@@ -84,6 +84,7 @@ class Engine:
             rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
             link = ls.cls(ls.params, ls.params, rng)
             link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            link.base_dir = str(spec.base_dir)
             self.links.append(link)
         self._infer_shapes()
         self.order = self._order()

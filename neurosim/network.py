@@ -23,8 +23,33 @@ from neurosim.params import Field, Params, validate
 from neurosim.yamlio import LocDict, LocList, closest, load_file, load_text, loc_of, plain
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
-            "include", "plugins", "run")
-FRAGMENT_KEYS = ("name", "description", "groups", "links", "record", "include", "plugins")
+            "include", "plugins", "run", "templates")
+FRAGMENT_KEYS = ("name", "description", "groups", "links", "record", "include", "plugins", "templates")
+
+
+def _unshared(obj: Any) -> Any:
+    """A copy in which no mapping or list appears twice (a YAML alias ``*name`` gives the anchored
+    object itself: without this, ``--set`` of one group would change every group sharing it)."""
+    if isinstance(obj, dict):
+        out = type(obj)((k, _unshared(v)) for k, v in obj.items())
+        if isinstance(obj, LocDict):
+            out.loc, out.key_locs = obj.loc, dict(obj.key_locs)
+        return out
+    if isinstance(obj, list):
+        out = type(obj)(_unshared(v) for v in obj)
+        if isinstance(obj, LocList):
+            out.loc, out.item_locs = obj.loc, list(obj.item_locs)
+        return out
+    return obj
+
+
+def _without_templates(data: dict) -> dict:
+    """``data`` without its ``templates:`` and ``x-...`` keys, blocks that exist to be referred to by
+    YAML anchors (``&name``, ``*name``, ``<<: *name``), which the YAML reader has already expanded
+    (docs/groups.md, "Templates"); what refers to them is copied, so nothing is shared."""
+    for key in [k for k in data if k == "templates" or str(k).startswith("x-")]:
+        del data[key]
+    return _unshared(data)
 
 
 class PhaseParams(Params):
@@ -196,6 +221,9 @@ def apply_override(data: dict, assignment: str) -> None:
         raise NetworkError(f"no top-level key {parts[0]!r}{closest(parts[0], TOP_KEYS)}", where, key=path)
     if parts[0] == "include":
         raise NetworkError("include cannot be changed with --set (includes are expanded first)", where, key=path)
+    if parts[0] == "templates" or parts[0].startswith("x-"):
+        raise NetworkError("templates cannot be changed with --set (their anchors are expanded when the file "
+                           "is read): set the groups or links that use them", where, key=path)
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):
@@ -265,9 +293,10 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
         frag = load_file(target)
         frag = _require_mapping(frag, "an included file", Loc(str(target)))
         for key in frag:
-            if key not in FRAGMENT_KEYS:
+            if key not in FRAGMENT_KEYS and not str(key).startswith("x-"):
                 raise NetworkError(f"key not allowed in an included fragment{closest(key, FRAGMENT_KEYS)}",
                                    loc_of(frag, key), key=str(key))
+        frag = _without_templates(frag)
         _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
         _expand_includes(frag, target, (*stack, target))
         prefix = str(item.get("prefix", target.stem))
@@ -331,9 +360,10 @@ def load_network(path: str | Path, overrides: list[str] | tuple = ()) -> Network
                            loc_of(data, default=Loc(str(path), 1, 1)))
     top = data.loc
     for key in data:
-        if key not in TOP_KEYS:
-            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)}",
-                               data.where(key), key=str(key))
+        if key not in TOP_KEYS and not str(key).startswith("x-"):
+            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)} "
+                               "(and x-... keys for anchors)", data.where(key), key=str(key))
+    data = _without_templates(data)
     _expand_includes(data, path, (path.resolve(),))
     for ov in overrides:
         apply_override(data, ov)

@@ -16,6 +16,7 @@ BUILTIN_MODULES = (
     "neurosim.groups.coding",
     "neurosim.groups.learning",
     "neurosim.groups.fields",
+    "neurosim.groups.ops",
     "neurosim.groups.io",
     "neurosim.groups.perac",
     "neurosim.groups.motor",

@@ -2,8 +2,8 @@
 
 A rectangular arena with point landmarks (a landmark's identity is its index), a reference route,
 and a batch of unicycle robots moving at constant speed with a maximum turn per tick. The percept
-of a robot is, for each landmark, its absolute azimuth (optionally noisy) and whether it is visible
-(within range and field of view). Everything is numpy over the batch and the landmarks.
+of a robot is, for each landmark, its absolute azimuth (optionally noisy), the same relative to the
+robot's heading (``azimuth_ego``) and whether it is visible (within range and field of view). Everything is numpy over the batch and the landmarks.
 """
 from __future__ import annotations
 
@@ -34,6 +34,7 @@ class RouteSpec(Params):
 class RobotSpec(Params):
     speed: float = Field(2.0, gt=0, description="forward speed, world units per tick")
     max_turn: float = Field(15.0, gt=0, le=180, description="maximum turn, degrees per tick")
+    axle: float = Field(20.0, gt=0, description="distance between the wheels, world units (wheel commands)")
 
 
 class PerceptionSpec(Params):
@@ -103,7 +104,7 @@ class Arena2D(Device):
         poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
         self._pose[:, 2] %= 360.0
-        self._desired = np.full(batch, np.nan)
+        self._command = ("heading", np.full(batch, np.nan))
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
         self._laps = LapCounter(self._route, self._pose[:, :2])
 
@@ -120,22 +121,44 @@ class Arena2D(Device):
             visible &= np.hypot(dx, dy) <= per.max_range
         if per.azimuth_noise > 0:
             az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
-        return {"azimuth": az % 360.0, "visible": visible.astype(float), "heading": h.copy()}
+        ego = 180.0 - np.mod(180.0 - (az - h[:, None]), 360.0)               # (-180, 180], left > 0
+        return {"azimuth": az % 360.0, "azimuth_ego": ego, "visible": visible.astype(float),
+                "heading": h.copy()}
 
     def act(self, commands: dict) -> None:
-        """``{"heading": (B,) desired absolute heading, deg}``; held until the next command
-        (NaN, or no command since the reset: keep the current heading)."""
-        if "heading" in commands:
-            self._desired = np.asarray(commands["heading"], float).reshape(self.batch)
+        """One command, held until the next: ``{"heading": (B,)}`` desired absolute heading, deg
+        (NaN, or no command since the reset: keep the current heading); ``{"angular": (B,),
+        "linear": (B,)}`` turn rate (deg per unit of dt, counter-clockwise > 0; default 0) and
+        forward speed (default ``robot.speed``); ``{"wheels": (B, 2)}`` left and right wheel
+        speeds, so ``linear = (l + r) / 2`` and ``angular = (r - l) / robot.axle`` radians. Every
+        turn is bounded by ``robot.max_turn``."""
+        B = self.batch
+        if "wheels" in commands:
+            self._command = ("wheels", np.asarray(commands["wheels"], float).reshape(B, 2))
+        elif "angular" in commands or "linear" in commands:
+            lin = np.broadcast_to(np.asarray(commands.get("linear", self.world.robot.speed), float), (B,))
+            ang = np.broadcast_to(np.asarray(commands.get("angular", 0.0), float), (B,))
+            self._command = ("twist", lin.copy(), ang.copy())
+        elif "heading" in commands:
+            self._command = ("heading", np.asarray(commands["heading"], float).reshape(B))
+
+    def _turn_and_speed(self, dt: float):
+        """The turn (deg, before the max_turn bound) and forward speed the held command asks for."""
+        rob, cmd = self.world.robot, self._command
+        if cmd[0] == "heading":
+            return np.nan_to_num(wrap180(cmd[1] - self._pose[:, 2])), rob.speed   # NaN -> go straight
+        if cmd[0] == "twist":
+            return cmd[2] * dt, cmd[1]
+        left, right = cmd[1][:, 0], cmd[1][:, 1]
+        return np.degrees((right - left) / rob.axle) * dt, (left + right) / 2.0
 
     def advance(self, dt: float) -> None:
         rob = self.world.robot
-        h = self._pose[:, 2]
-        err = np.nan_to_num(wrap180(self._desired - h))                       # NaN -> go straight
-        h = (h + np.clip(err, -rob.max_turn * dt, rob.max_turn * dt)) % 360.0
+        turn, speed = self._turn_and_speed(dt)
+        h = (self._pose[:, 2] + np.clip(turn, -rob.max_turn * dt, rob.max_turn * dt)) % 360.0
         rad = np.radians(h)
-        self._pose[:, 0] += rob.speed * dt * np.cos(rad)
-        self._pose[:, 1] += rob.speed * dt * np.sin(rad)
+        self._pose[:, 0] += speed * dt * np.cos(rad)
+        self._pose[:, 1] += speed * dt * np.sin(rad)
         self._pose[:, 2] = h
         self._laps.update(self._pose[:, :2])
 

@@ -267,7 +267,8 @@ def _quat_yaw(deg: float):
 class PyBulletRobot(Device):
     """A differential-drive robot with a panoramic camera and a compass in a PyBullet world (DESIGN.md §5).
 
-    ``sense()`` -> ``{"panorama": (B, H, W) float32 grey levels in [0, 1], "heading": (B,) compass deg}``.
+    ``sense()`` -> ``{"panorama": (B, H, W) float32 grey levels in [0, 1], "heading": (B,) compass deg,
+    "azimuth_ego": (B, N) each object's azimuth from the heading, deg in (-180, 180]}``.
     ``act(commands)`` takes, in order of precedence, ``{"wheels": (B, 2)}`` left/right wheel speeds in
     rad/s; ``{"linear": (B,) m/s, "angular": (B,) deg/s}``; or ``{"heading": (B,) desired absolute
     heading, deg}`` (turn rate ``clip(turn_gain * error, +-max_turn)`` deg/s, forward at ``speed`` times
@@ -569,7 +570,15 @@ class PyBulletRobot(Device):
         noise = self.world.robot.compass_noise
         if noise > 0:
             h = (h + self.rng.normal(0.0, noise, h.shape)) % 360.0
-        return {"panorama": self._pano.copy(), "heading": h}
+        return {"panorama": self._pano.copy(), "heading": h, "azimuth_ego": self.object_azimuths()}
+
+    def object_azimuths(self) -> np.ndarray:
+        """(B, N) azimuth of each object's centre relative to the robot's true heading, degrees in
+        (-180, 180], counter-clockwise (left) positive."""
+        obj = np.array([o.position for o in self.world.objects], float).reshape(-1, 2)
+        d = obj[None] - self._pose[:, None, :2]
+        az = np.degrees(np.arctan2(d[..., 1], d[..., 0])) - self._pose[:, 2:3]
+        return 180.0 - np.mod(180.0 - az, 360.0)
 
     def render(self) -> np.ndarray:
         """(B, H, W) panoramas from the robots' current poses (robots are invisible to cameras)."""

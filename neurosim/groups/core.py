@@ -126,6 +126,8 @@ WAVEFORMS = {  # w(t, period); out = offset + amplitude * w
     "triangle": lambda t, T: 1.0 - abs(2.0 - 4.0 * _phi(t + T / 4, T)),  # in phase with the sine
     "sawtooth": lambda t, T: _phi(t, T),
     "ramp": lambda t, T: t / T,
+    "step": lambda t, T: 1.0,
+    "pulse": lambda t, T: 1.0,
 }
 
 
@@ -139,13 +141,20 @@ def _is_numbers(row: str) -> bool:
 
 @group_type("signal")
 class Signal(Group):
-    """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform``, one per tick.
+    """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform`` (periodic, a step or
+    a pulse), one per tick.
 
     For a waveform, with t the tick (``phase % every + n * every`` on the n-th update) and
     ``phi = (t mod period) / period``, ``out = offset + amplitude * w`` where w is
     ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
     phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
-    ``phi`` (sawtooth, from 0 up to 1 then back to 0); ``t / period`` (ramp, never wraps).
+    ``phi`` (sawtooth, from 0 up to 1 then back to 0); ``t / period`` (ramp, never wraps);
+    ``1`` (step and pulse). A waveform is on from tick ``start`` for ``duration`` ticks (default:
+    for ever; a pulse lasts 1 tick unless ``duration`` says otherwise): inside that window t counts
+    from ``start`` (``t - start``), outside it ``w = 0`` (``out = offset``). So ``waveform: step,
+    start: 50, amplitude: 2`` is 0 before tick 50 and 2 from tick 50 on, ``waveform: pulse, start:
+    50, duration: 10`` is 1 on ticks 50 .. 59 only, and a sine with ``start: 100`` begins at phase 0
+    on tick 100.
     The value is repeated on ``size`` neurons. A file gives row n on the n-th update: a CSV
     (comma-separated, ``#`` comments, an optional header line) or an NPY array ``(T,)`` or
     ``(T, *shape)``; after the last row it starts again (``loop``) or holds the last row.
@@ -155,8 +164,11 @@ class Signal(Group):
     class Params(GroupParams):
         file: str | None = Field(None, description="CSV or NPY file, one row per tick")
         loop: bool = Field(False, description="file: start again after the last row (else hold it)")
-        waveform: Literal["sine", "square", "triangle", "sawtooth", "ramp"] | None = Field(
+        waveform: Literal["sine", "square", "triangle", "sawtooth", "ramp", "step", "pulse"] | None = Field(
             None, description="a generated waveform instead of a file")
+        start: int = Field(0, ge=0, description="waveform: the tick it starts on (offset alone before)")
+        duration: int | None = Field(None, ge=1, description="waveform: ticks it lasts from start (default: for "
+                                                              "ever; pulse: 1)")
         period: float = Field(100.0, gt=0.0, description="waveform period in ticks")
         amplitude: float = Field(1.0, description="waveform amplitude")
         offset: float = Field(0.0, description="added to the waveform")
@@ -166,6 +178,8 @@ class Signal(Group):
         def _one_source(self):
             if (self.file is None) == (self.waveform is None):
                 raise ValueError("a signal needs exactly one of 'file' and 'waveform'")
+            if self.file is not None and (self.start or self.duration is not None):
+                raise ValueError("start and duration apply to a waveform, not to a file")
             return self
 
     outputs = ("out",)
@@ -208,7 +222,10 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
-        w = WAVEFORMS[p.waveform](p.phase % p.every + n * p.every, p.period)  # the engine tick
+        t = p.phase % p.every + n * p.every - p.start               # the engine tick, from start
+        duration = 1 if p.duration is None and p.waveform == "pulse" else p.duration
+        on = t >= 0 and (duration is None or t < duration)
+        w = WAVEFORMS[p.waveform](t, p.period) if on else 0.0
         self.out["out"] = np.full((self.batch, p.size), p.offset + p.amplitude * w)
 
 

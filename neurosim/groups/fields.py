@@ -27,6 +27,11 @@ class NeuralField(Group):
     ring distance in neurons, is the difference of Gaussians with global inhibition
     ``w(d) = w_exc exp(-d^2 / (2 sigma_exc^2)) - w_inh exp(-d^2 / (2 sigma_inh^2)) - w_global``.
     u starts at the resting level h. Outputs ``f`` (the default) and ``u``.
+
+    ``noise`` q adds ``q sqrt(dt / tau) xi`` to each update, xi standard normal drawn from the
+    group's RNG (Euler-Maruyama of ``tau du = (...) dt + q sqrt(tau) dW``): without lateral
+    interaction and input, u then fluctuates about h with a standard deviation close to
+    ``q / sqrt(2)`` whatever dt.
     """
 
     class Params(GroupParams):
@@ -40,6 +45,7 @@ class NeuralField(Group):
         w_inh: float = Field(0.0, ge=0.0, description="lateral inhibition strength")
         sigma_inh: float = Field(6.0, gt=0.0, description="lateral inhibition width (neurons)")
         w_global: float = Field(0.0, ge=0.0, description="global inhibition (subtracted for every active neuron)")
+        noise: float = Field(0.0, ge=0.0, description="q: strength of the Gaussian noise on u (0: none)")
 
     ports = {"input": Port("input", required=False, multiple=True, doc="stimulus s, shape (size,)")}
     outputs = ("f", "u")
@@ -67,5 +73,7 @@ class NeuralField(Group):
         if s is not None:
             drive = drive + s
         self.u = self.u + self._k * (drive - self.u)
+        if p.noise > 0:
+            self.u = self.u + p.noise * np.sqrt(self._k) * self.rng.standard_normal(self.u.shape)
         self.out["u"] = self.u
         self.out["f"] = expit(p.beta * self.u)

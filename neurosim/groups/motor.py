@@ -1,4 +1,5 @@
-"""Motor groups: the performed action (the teacher's or the prediction) and the heading actuator."""
+"""Motor groups: the performed action (the teacher's or the prediction) and the actuators: heading,
+turn rate and wheel speeds."""
 from __future__ import annotations
 
 import numpy as np
@@ -79,3 +80,62 @@ class HeadingActuator(Group):
 
     def send(self):
         self.device.act({"heading": self.out["out"][:, 0].copy()})
+
+
+class _Actuator(Group):
+    """An actuator: copies its ``input`` (per-sample shape ``width``) and sends it to its device."""
+
+    outputs = ("out",)
+    actuator = True
+    width = 1
+
+    def port_shape(self, port):
+        return (self.width,) if port == "input" else (1,)
+
+    def output_shapes(self, inputs):
+        if self.device is None:
+            raise ShapeError(f"{self.type_name} drives a device: give it `device: <name>`")
+        return {"out": (self.width,)}
+
+    def reset(self, batch):
+        super().reset(batch)
+        self._speed = None
+
+    def update(self, x):
+        self.out["out"] = np.array(x["input"], dtype=float)
+        self._speed = np.array(x["speed"][:, 0], dtype=float) if "speed" in x else None
+
+
+@group_type("turn_actuator")
+class TurnActuator(_Actuator):
+    """Sends a turn rate (degrees per unit of ``dt``, counter-clockwise positive) to the device:
+    ``act({"angular": (B,)})``, plus ``"linear": (B,)`` (forward speed, the device's units per unit
+    of ``dt``) when the ``speed`` port is connected; else the device keeps its world's speed.
+
+    The rate is the device's to bound (arena2d: ``robot.max_turn``). Beside heading_actuator, the
+    command a reactive (Braitenberg) controller gives."""
+
+    ports = {"input": Port("input", doc="(1,) turn rate, degrees per unit of dt (counter-clockwise > 0)"),
+             "speed": Port("input", required=False, doc="(1,) forward speed (default: the world's)")}
+
+    def send(self):
+        cmd = {"angular": self.out["out"][:, 0].copy()}
+        if self._speed is not None:
+            cmd["linear"] = self._speed
+        self.device.act(cmd)
+
+
+@group_type("wheel_actuator")
+class WheelActuator(_Actuator):
+    """Sends left and right wheel speeds to a differential-drive device: ``act({"wheels": (B, 2)})``,
+    input ``[left, right]`` (Braitenberg's vehicles).
+
+    Units are the device's: arena2d, the speed of each wheel's contact point in world units per
+    unit of dt (the robot moves at ``(l + r) / 2`` and turns by ``(r - l) / robot.axle`` radians);
+    pybullet, the wheel joints' angular velocities in rad/s."""
+
+    ports = {"input": Port("input", doc="(2,) left and right wheel speeds")}
+    width = 2
+
+    def send(self):
+        self.device.act({"wheels": self.out["out"].copy()})

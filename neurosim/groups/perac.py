@@ -28,13 +28,16 @@ class LandmarkPercepts(Group):
     Reads ``azimuth`` (B, L) and ``visible`` (B, L) from an ``arena2d`` device. ``what`` (L, L) is
     diag(visible): landmark l is identified by its index. ``where`` (L, A) codes the absolute
     azimuth of landmark l on A neurons (neuron j prefers j 360/A degrees) by a circular Gaussian
-    ``exp(-d^2 / (2 sigma^2))``; rows of unseen landmarks are zero.
+    ``exp(-d^2 / (2 sigma^2))``; rows of unseen landmarks are zero. With ``egocentric: true``
+    the azimuth coded is the device's ``azimuth_ego``, relative to the robot's heading
+    (counter-clockwise, so neuron j prefers ``j 360/A`` degrees to the left of straight ahead).
     """
 
     class Params(GroupParams):
         azimuths: int = Field(36, ge=1, description="A: number of azimuth neurons covering 360 degrees")
         sigma: float = Field(20.0, gt=0, description="width of the azimuth code (degrees)")
         landmarks: int | None = Field(None, ge=1, description="L: number of landmarks (default: the device's)")
+        egocentric: bool = Field(False, description="code the azimuth relative to the heading (azimuth_ego)")
 
     ports = {}
     outputs = ("what", "where")
@@ -60,7 +63,7 @@ class LandmarkPercepts(Group):
         if vis.shape[1:] != self._eye.shape[:1]:
             raise ShapeError(f"the device sees {vis.shape[1]} landmarks, this group codes {len(self._eye)}")
         self.out["what"] = vis[:, :, None] * self._eye
-        where = encode(obs["azimuth"], self.p.azimuths, self.p.sigma)
+        where = encode(obs["azimuth_ego" if self.p.egocentric else "azimuth"], self.p.azimuths, self.p.sigma)
         where *= vis[:, :, None]
         self.out["where"] = where
 

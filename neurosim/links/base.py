@@ -13,16 +13,21 @@ delivered per-sample shape — and ``forward``.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import ClassVar, Literal
 
 import numpy as np
+from pydantic import model_validator
 
 from neurosim.errors import ShapeError
 from neurosim.params import Field, Params
 
 
 class InitSpec(Params):
-    """How a link's weights start: ``init: zeros`` or ``init: {dist: normal, std: 0.1}``."""
+    """How a link's weights start: ``init: zeros``, ``init: {dist: normal, std: 0.1}``, or given
+    explicitly: ``init: {matrix: [[1, 0], [0, 1]]}`` or ``init: {file: w.npy}`` (a NumPy array,
+    relative to the network file's directory). An explicit matrix has exactly the shape of the
+    link's weights (one_to_all: ``(n_target, n_source)``)."""
 
     dist: Literal["zeros", "constant", "uniform", "normal"] = Field("constant", description="distribution")
     value: float = Field(1.0, description="constant: the value")
@@ -30,6 +35,16 @@ class InitSpec(Params):
     high: float = Field(1.0, description="uniform: upper bound")
     mean: float = Field(0.0, description="normal: mean")
     std: float = Field(0.1, ge=0.0, description="normal: standard deviation")
+    matrix: list[float] | list[list[float]] | None = Field(None, description="the weights themselves (rows)")
+    file: str | None = Field(None, description="an .npy file holding the weights")
+
+    @model_validator(mode="after")
+    def _explicit(self):
+        if self.matrix is not None and self.file is not None:
+            raise ValueError("init takes a matrix or a file, not both")
+        if (self.matrix is not None or self.file is not None) and "dist" in self.model_fields_set:
+            raise ValueError("init takes a dist or explicit weights (matrix, file), not both")
+        return self
 
 
 class LinkParams(Params):
@@ -52,6 +67,8 @@ class Link:
 
     type_name: ClassVar[str] = ""
     Params: ClassVar[type[Params]] = Params
+    #: Directory of the network file (set by the engine), for ``init: {file: ...}``.
+    base_dir: str = "."
 
     def __init__(self, spec: LinkParams, options: Params, rng: np.random.Generator):
         self.spec = spec
@@ -79,6 +96,8 @@ class Link:
             init = InitSpec(dist="zeros" if self.spec.learn else "constant")
         elif isinstance(init, str):
             init = InitSpec(dist=init)
+        if init.matrix is not None or init.file is not None:
+            return self._explicit_weights(init, shape)
         if init.dist == "zeros":
             return np.zeros(shape)
         if init.dist == "constant":
@@ -86,6 +105,20 @@ class Link:
         if init.dist == "uniform":
             return self.rng.uniform(init.low, init.high, size=shape)
         return self.rng.normal(init.mean, init.std, size=shape)
+
+    def _explicit_weights(self, init: InitSpec, shape: tuple) -> np.ndarray:
+        if init.matrix is not None:
+            what, w = "init matrix", np.array(init.matrix, dtype=float)
+        else:
+            path = Path(self.base_dir) / init.file          # an absolute path stays as it is
+            what = f"init file {str(path)!r}"
+            try:
+                w = np.array(np.load(path, allow_pickle=False), dtype=float)
+            except (OSError, ValueError) as exc:
+                raise ShapeError(f"cannot read {what}: {exc}") from None
+        if w.shape != tuple(shape):
+            raise ShapeError(f"{what} has shape {w.shape}; the weights of this link have shape {tuple(shape)}")
+        return w
 
     @staticmethod
     def need_port_shape(port_shape, kind: str) -> tuple:

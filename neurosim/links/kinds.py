@@ -163,12 +163,17 @@ class Random(Link):
 
 @link_kind("modulation")
 class Modulation(Link):
-    """One number per sample from the whole source: its ``max``, ``mean``, ``sum``, or the
-    ``value`` of neuron ``index`` (flat index). Delivers shape ``(1,)``; no weights."""
+    """One number per sample from the whole source: ``gain`` times its ``max``, ``mean``, ``sum``,
+    or the ``value`` of neuron ``index`` (flat index). Delivers shape ``(1,)``; no weights.
+
+    ``gain`` plays the part of the norm of a Promethe link (``norme``): ``out = gain * max(x)``
+    for ``reduce: max``; a negative gain inverts the modulation.
+    """
 
     class Params(LinkParams):
         reduce: Literal["max", "mean", "sum", "value"] = Field("max", description="how the source becomes one number")
         index: int = Field(0, ge=0, description="value: which source neuron (flat index)")
+        gain: float = Field(1.0, description="multiplies the number (Promethe's link norm)")
 
     def build(self, src_shape, port_shape):
         if port_shape is not None and tuple(port_shape) != (1,):
@@ -187,9 +192,11 @@ class Modulation(Link):
         flat = x.reshape(x.shape[0], -1)
         r = self._reduce
         if r == "value":
-            return flat[:, self._i:self._i + 1].copy()
-        if r == "max":
-            return flat.max(axis=1, keepdims=True)
-        if r == "mean":
-            return flat.mean(axis=1, keepdims=True)
-        return flat.sum(axis=1, keepdims=True)
+            out = flat[:, self._i:self._i + 1].copy()
+        elif r == "max":
+            out = flat.max(axis=1, keepdims=True)
+        elif r == "mean":
+            out = flat.mean(axis=1, keepdims=True)
+        else:
+            out = flat.sum(axis=1, keepdims=True)
+        return out if self.p.gain == 1.0 else out * self.p.gain

@@ -130,6 +130,42 @@ def test_signal_follows_the_engine_tick_when_it_runs_every_other_tick():
     np.testing.assert_allclose(out, [0, 1, 1, 3, 3, 5, 5, 7, 7, 1])
 
 
+def test_signal_step_and_pulse():
+    # step from tick 3, amplitude 2, offset 0.5: 0.5 before, 2.5 from tick 3 on
+    out = drive("signal", {"waveform": "step", "start": 3, "amplitude": 2.0, "offset": 0.5}, steps=6)["out"]
+    np.testing.assert_array_equal(out[:, 0, 0], [0.5, 0.5, 0.5, 2.5, 2.5, 2.5])
+    # a pulse lasts one tick unless told otherwise; duration 3 from tick 2: ticks 2, 3, 4
+    out = drive("signal", {"waveform": "pulse", "start": 1}, steps=4)["out"]
+    np.testing.assert_array_equal(out[:, 0, 0], [0, 1, 0, 0])
+    out = drive("signal", {"waveform": "pulse", "start": 2, "duration": 3, "amplitude": -1.0}, steps=7)["out"]
+    np.testing.assert_array_equal(out[:, 0, 0], [0, 0, -1, -1, -1, 0, 0])
+
+
+def test_signal_window_on_a_periodic_waveform():
+    # a sawtooth of period 4 and amplitude 4 (value = t mod 4) from tick 2 for 5 ticks: it counts
+    # from its start, 0 1 2 3 0, and is offset (0) outside; default start 0 and no duration keep
+    # the old behaviour
+    out = drive("signal", {"waveform": "sawtooth", "period": 4, "amplitude": 4.0, "start": 2, "duration": 5},
+                steps=9)["out"][:, 0, 0]
+    np.testing.assert_allclose(out, [0, 0, 0, 1, 2, 3, 0, 0, 0])
+    out = drive("signal", {"waveform": "sawtooth", "period": 4, "amplitude": 4.0}, steps=5)["out"][:, 0, 0]
+    np.testing.assert_allclose(out, [0, 1, 2, 3, 0])
+
+
+def test_signal_pulse_on_its_own_clock():
+    # every 2, phase 1: runs on ticks 1, 3, 5; a pulse at tick 3 is seen on tick 3 and held on 4
+    out = drive("signal", {"waveform": "pulse", "start": 3, "every": 2, "phase": 1}, steps=7)["out"][:, 0, 0]
+    np.testing.assert_array_equal(out, [0, 0, 0, 1, 1, 0, 0])
+
+
+def test_signal_window_is_for_waveforms(tmp_path):
+    (tmp_path / "s.csv").write_text("1\n")
+    with pytest.raises(NetworkError, match="start and duration apply to a waveform"):
+        drive("signal", {"file": str(tmp_path / "s.csv"), "start": 2})
+    with pytest.raises(NetworkError, match="duration"):
+        drive("signal", {"waveform": "pulse", "duration": 0})
+
+
 def test_signal_csv_file_with_header_hold_and_loop(tmp_path):
     (tmp_path / "sig.csv").write_text("# two channels\nx,y\n1,2\n3,4\n5,6\n")
     for loop, expected in ((False, [[1, 2], [3, 4], [5, 6], [5, 6], [5, 6]]),   # holds the last row
