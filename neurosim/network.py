@@ -217,13 +217,13 @@ def apply_override(data: dict, assignment: str) -> None:
         raise NetworkError(exc.message, where, key=path) from None
     node: Any = data
     parts = path.split(".")
+    if parts[0] == "templates" or parts[0].startswith("x-"):
+        raise NetworkError("templates cannot be changed with --set (their anchors are expanded when the file "
+                           "is read): set the groups or links that use them", where, key=path)
     if parts[0] not in TOP_KEYS:
         raise NetworkError(f"no top-level key {parts[0]!r}{closest(parts[0], TOP_KEYS)}", where, key=path)
     if parts[0] == "include":
         raise NetworkError("include cannot be changed with --set (includes are expanded first)", where, key=path)
-    if parts[0] == "templates" or parts[0].startswith("x-"):
-        raise NetworkError("templates cannot be changed with --set (their anchors are expanded when the file "
-                           "is read): set the groups or links that use them", where, key=path)
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):

@@ -45,16 +45,21 @@ class _LocLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:
-    loader.flatten_mapping(node)
+    own = sum(k.tag != "tag:yaml.org,2002:merge" for k, _ in node.value)
+    loader.flatten_mapping(node)          # ``<<: *anchor``: the merged keys come first, then its own
+    merged = len(node.value) - own        # a key of its own overrides a merged one, as YAML says
     out = LocDict()
     out.loc = _loc(loader.filename, node)
     out.key_locs = {}
-    for key_node, value_node in node.value:
+    own_keys = set()
+    for i, (key_node, value_node) in enumerate(node.value):
         key = loader.construct_object(key_node, deep=True)
         if not isinstance(key, (str, int, float, bool)) or key is None:
             raise NetworkError("a mapping key must be a plain scalar", _loc(loader.filename, key_node))
-        if key in out:
-            raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
+        if i >= merged:
+            if key in own_keys:
+                raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
+            own_keys.add(key)
         out[key] = loader.construct_object(value_node, deep=True)
         out.key_locs[key] = _loc(loader.filename, key_node)
     return out

@@ -115,7 +115,8 @@ class Link:
             try:
                 w = np.array(np.load(path, allow_pickle=False), dtype=float)
             except (OSError, ValueError) as exc:
-                raise ShapeError(f"cannot read {what}: {exc}") from None
+                reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+                raise ShapeError(f"cannot read {what}: {reason}") from None
         if w.shape != tuple(shape):
             raise ShapeError(f"{what} has shape {w.shape}; the weights of this link have shape {tuple(shape)}")
         return w

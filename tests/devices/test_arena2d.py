@@ -232,3 +232,47 @@ def test_default_worlds_load_and_are_fast():
         dev.act({"heading": np.array([45.0])})
         dev.advance(1.0)
     assert time.perf_counter() - t0 < 2.0      # thousands of ticks per second (typically ~20k)
+
+
+def test_egocentric_azimuths_by_hand(tmp_path):
+    # at (100, 100) heading 30 the absolute azimuths are 0, 90, 225, 30 (test_azimuths_by_hand);
+    # relative to the heading, in (-180, 180] with left positive: -30, 60, 195 - 360 = -165, 0
+    dev = make(tmp_path)
+    assert dev.sense()["azimuth_ego"][0] == pytest.approx([-30, 60, -165, 0])
+    dev.reset(0, 2, poses=np.array([[100, 100, 30], [100, 100, 270]]))
+    # heading 270: 0 - 270 = -270 -> 90; 90 - 270 = -180 -> 180 (the (-180, 180] end); 225 - 270 = -45
+    assert dev.sense()["azimuth_ego"][1, :3] == pytest.approx([90, 180, -45])
+
+
+def test_twist_command(tmp_path):
+    # turn rate 5 deg/tick at 3 px/tick: heading 5 then (3 cos 5, 3 sin 5); a rate of 20 is bounded
+    # by max_turn 15; linear alone turns by 0; angular alone moves at robot.speed 2
+    dev = make(tmp_path)
+    dev.reset(0, 3, poses=np.zeros((3, 3)))
+    dev.act({"angular": np.array([5.0, 20.0, 0.0]), "linear": np.array([3.0, 1.0, 2.0])})
+    dev.advance(1.0)
+    c5, s5 = np.cos(np.radians(5)), np.sin(np.radians(5))
+    c15, s15 = np.cos(np.radians(15)), np.sin(np.radians(15))
+    assert dev.pose() == pytest.approx(np.array([[3 * c5, 3 * s5, 5], [c15, s15, 15], [2, 0, 0]]), abs=1e-9)
+    dev.reset(0, 1, poses=np.zeros((1, 3)))
+    dev.act({"angular": np.array([-10.0])})         # dt 0.5: -5 degrees, then 0.5 * 2 = 1 px
+    dev.advance(0.5)
+    assert dev.pose()[0] == pytest.approx([np.cos(np.radians(5)), -np.sin(np.radians(5)), 355])
+
+
+def test_wheel_command(tmp_path):
+    # axle 20 (the default): wheels [1, 3] -> forward (1 + 3) / 2 = 2, turn (3 - 1) / 20 = 0.1 rad
+    # = 5.72958 deg; [-1, 1] turns on the spot; [0, 10] asks 0.5 rad = 28.6 deg, bounded to 15, at 5
+    dev = make(tmp_path)
+    dev.reset(0, 3, poses=np.zeros((3, 3)))
+    dev.act({"wheels": np.array([[1.0, 3.0], [-1.0, 1.0], [0.0, 10.0]])})
+    dev.advance(1.0)
+    t = np.degrees(0.1)
+    expected = [[2 * np.cos(np.radians(t)), 2 * np.sin(np.radians(t)), t], [0, 0, t],
+                [5 * np.cos(np.radians(15)), 5 * np.sin(np.radians(15)), 15]]
+    assert dev.pose() == pytest.approx(np.array(expected), abs=1e-9)
+    dev.advance(1.0)                                  # held: robot 1 has turned 2 x 5.72958
+    assert dev.pose()[1] == pytest.approx([0, 0, 2 * t])
+    dev.act({"heading": np.array([0.0, 0.0, 0.0])})   # a heading command replaces the wheels
+    dev.advance(1.0)
+    assert dev.pose()[1, 2] == pytest.approx(0.0)

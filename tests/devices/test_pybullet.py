@@ -303,3 +303,17 @@ def test_missing_world_and_bad_robot_files(tmp_path):
     with pytest.raises(NetworkError) as e:
         PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
     assert e.value.loc.line == 8 and e.value.key == "robot.file"
+
+
+def test_egocentric_azimuths_of_the_objects(tmp_path):
+    # the marker at (10, 12) from (10, 10) facing +x: +90 (left); a second object at (8, 10) is
+    # behind (180, the (-180, 180] end); turned to heading 90 they are at 0 and +90
+    dev = make(tmp_path, MARKER_WORLD % (MARKER + "  - {shape: box, position: [8.0, 10.0], size: [0.3, 0.3, 1.0]}\n"))
+    try:
+        dev.reset(0, 2, poses=np.array([[10.0, 10.0, 0.0], [10.0, 10.0, 90.0]]))
+        ego = dev.object_azimuths()
+        assert ego.shape == (2, 2)
+        assert ego == pytest.approx(np.array([[90.0, 180.0], [0.0, 90.0]]), abs=0.05)  # the pose settles on the ground
+        assert dev.sense()["azimuth_ego"] == pytest.approx(ego)
+    finally:
+        dev.close()

@@ -130,3 +130,32 @@ def test_the_field_runs_a_batch():
     s = np.stack([stimulus(np.full(150, 100.0)), stimulus(np.full(150, 250.0))], axis=1)  # (T, B, N)
     f = drive("neural_field", TRACKING, inputs={"input": s}, batch=2, learning=False)["f"][-1]
     assert list(f.argmax(axis=1)) == [10, 25]
+
+
+# -- noise ------------------------------------------------------------------------------------------
+def test_noise_term_by_hand():
+    # dt = tau (k = 1), no lateral interaction, no input: u = h + noise * sqrt(1) * xi each update,
+    # xi the group's own standard normal draws (seeded from the network seed and the group's name)
+    from neurosim.engine import group_seed
+
+    params = {"size": 5, "tau": 2.0, "dt": 2.0, "h": -1.0, "w_exc": 0.0, "noise": 0.3}
+    u = drive("neural_field", params, steps=3, seed=4)["u"][:, 0]
+    rng = np.random.default_rng(group_seed(4, "g"))
+    np.testing.assert_array_equal(u, -1.0 + 0.3 * rng.standard_normal((3, 5)))
+
+
+def test_noise_term_spread_does_not_depend_on_dt():
+    # u <- u + k (h - u) + q sqrt(k) xi: stationary variance q^2 k / (1 - (1 - k)^2) = q^2 / (2 - k),
+    # so std 0.5 / sqrt(1.9) = 0.363 (k = 0.1) and 0.5 / sqrt(1.5) = 0.408 (k = 0.5); 2000 neurons
+    # after 100 updates (settled: (1 - k)^200 is negligible): se of the std about 0.009
+    for dt, expected in ((1.0, 0.5 / math.sqrt(1.9)), (5.0, 0.5 / math.sqrt(1.5))):
+        params = {"size": 2000, "tau": 10.0, "dt": dt, "h": 0.0, "w_exc": 0.0, "noise": 0.5}
+        u = drive("neural_field", params, steps=100)["u"][-1, 0]
+        assert abs(u.std() - expected) < 0.03 and abs(u.mean()) < 0.03
+
+
+def test_no_noise_by_default_and_noise_changes_the_field():
+    a = drive("neural_field", TRACKING, inputs={"input": stimulus([90.0] * 5)})["u"]
+    b = drive("neural_field", {**TRACKING, "noise": 0.0}, inputs={"input": stimulus([90.0] * 5)})["u"]
+    c = drive("neural_field", {**TRACKING, "noise": 0.1}, inputs={"input": stimulus([90.0] * 5)})["u"]
+    assert np.array_equal(a, b) and not np.array_equal(a, c)

@@ -81,3 +81,38 @@ def test_heading_actuator_sends():
     np.testing.assert_array_equal(dev.sent[-1]["heading"], [30.0, 250.0])
     with pytest.raises(ShapeError):
         make(HeadingActuator, None)
+
+
+def test_turn_actuator_sends_the_rate_and_the_speed_when_connected():
+    from neurosim.groups.motor import TurnActuator
+
+    dev = StubRobot([0.0, 0.0])
+    g = make(TurnActuator, dev)
+    assert TurnActuator.actuator and g.shapes == {"out": (1,)}
+    g.reset(2)
+    g.send()                                          # before any update: a zero turn, no speed
+    assert dev.sent[-1].keys() == {"angular"} and np.array_equal(dev.sent[-1]["angular"], [0.0, 0.0])
+    g.update({"input": np.array([[5.0], [-3.0]])})
+    g.send()
+    assert dev.sent[-1].keys() == {"angular"}
+    np.testing.assert_array_equal(dev.sent[-1]["angular"], [5.0, -3.0])
+    g.update({"input": np.array([[1.0], [2.0]]), "speed": np.array([[0.5], [0.25]])})
+    g.send()
+    np.testing.assert_array_equal(dev.sent[-1]["angular"], [1.0, 2.0])
+    np.testing.assert_array_equal(dev.sent[-1]["linear"], [0.5, 0.25])
+    with pytest.raises(ShapeError, match="turn_actuator drives a device"):
+        make(TurnActuator, None)
+
+
+def test_wheel_actuator_sends_left_and_right():
+    from neurosim.groups.motor import WheelActuator
+
+    dev = StubRobot([0.0])
+    g = make(WheelActuator, dev)
+    assert g.port_shape("input") == (2,)
+    g.reset(1)
+    g.update({"input": np.array([[1.5, 2.5]])})
+    g.send()
+    np.testing.assert_array_equal(dev.sent[-1]["wheels"], [[1.5, 2.5]])
+    with pytest.raises(ShapeError, match="wheel_actuator drives a device"):
+        make(WheelActuator, None)

@@ -137,6 +137,69 @@ def test_init_seeded_by_the_network(tmp_path):
     assert not np.array_equal(w1, w3)
 
 
+def test_init_explicit_matrix():
+    # one_to_all W is (n_target, n_source): [[1, 2, 3], [4, 5, 6]] maps [1, 0, -1] to [1 - 3, 4 - 6]
+    link = make("one_to_all", (3,), (2,), init={"matrix": [[1, 2, 3], [4, 5, 6]]})
+    np.testing.assert_array_equal(link.W, [[1, 2, 3], [4, 5, 6]])
+    np.testing.assert_array_equal(link.forward(np.array([[1.0, 0.0, -1.0]])), [[-2.0, -2.0]])
+    # a learnable one_to_one: one weight per neuron, a 1-D matrix
+    np.testing.assert_array_equal(make("one_to_one", (3,), (3,), learn=True, init={"matrix": [1, 2, 3]}).W, [1, 2, 3])
+    # random: the given weights outside the mask are zeroed (p = 1: all kept)
+    np.testing.assert_array_equal(make("random", (2,), (2,), p=1.0, init={"matrix": [[1, 2], [3, 4]]}).W,
+                                  [[1, 2], [3, 4]])
+
+
+def test_init_explicit_matrix_wrong_shape():
+    with pytest.raises(ShapeError, match=r"init matrix has shape \(3, 2\); the weights of this link have shape \(2, 3\)"):
+        make("one_to_all", (3,), (2,), init={"matrix": [[1, 2], [3, 4], [5, 6]]})
+
+
+@pytest.mark.parametrize("init, match", [
+    ({"matrix": [[1.0]], "file": "w.npy"}, "a matrix or a file, not both"),
+    ({"dist": "normal", "matrix": [[1.0]]}, "a dist or explicit weights"),
+])
+def test_init_explicit_conflicts(init, match):
+    with pytest.raises(NetworkError, match=match):
+        make("one_to_all", (1,), (1,), init=init)
+
+
+NPY_NET = """\
+    name: npy
+    groups:
+      a: {{type: constant, value: [1.0, 2.0]}}
+      b: {{type: neurons, size: 3}}
+    links:
+      - {{from: a, to: b, kind: one_to_all, init: {{file: {file}}}}}
+    """
+
+
+def test_init_from_an_npy_file_relative_to_the_network_file(tmp_path, monkeypatch):
+    (tmp_path / "w").mkdir()
+    w = np.array([[1.0, 0.0], [0.0, 1.0], [0.5, 0.5]])
+    np.save(tmp_path / "w" / "b.npy", w)
+    (tmp_path / "net.yaml").write_text(textwrap.dedent(NPY_NET.format(file="w/b.npy")))
+    monkeypatch.chdir(tmp_path / "w")                  # not the current directory
+    eng = Engine(load_network(tmp_path / "net.yaml"))
+    np.testing.assert_array_equal(eng.links[0].W, w)
+    eng.step()
+    np.testing.assert_array_equal(eng.output("b"), [[1.0, 2.0, 1.5]])   # W @ [1, 2]
+
+
+@pytest.mark.parametrize("content, match", [
+    (np.zeros((2, 3)), r"init file '.*b\.npy' has shape \(2, 3\); the weights of this link have shape \(3, 2\)"),
+    (None, r"cannot read init file '.*b\.npy'"),
+])
+def test_init_file_errors_name_the_link_line(tmp_path, content, match):
+    if content is not None:
+        np.save(tmp_path / "b.npy", content)
+    path = tmp_path / "net.yaml"
+    path.write_text(textwrap.dedent(NPY_NET.format(file="b.npy")))
+    with pytest.raises(NetworkError, match=match) as info:
+        Engine(load_network(path))
+    assert info.value.loc.file == str(path) and info.value.loc.line == 6     # the link's line
+    assert "a.out (2,) -> b.input" in info.value.message
+
+
 # -- one_to_neighborhood --------------------------------------------------------------------------
 def test_neighborhood_explicit_kernel_without_wrap():
     link = make("one_to_neighborhood", (5,), (5,), kernel=[1.0, 2.0, 3.0])
@@ -324,6 +387,17 @@ def test_modulation_through_the_engine():
     out = drive("neurons", {"size": 1}, inputs={"input": [[0.2, 0.9, 0.4], [0.1, 0.0, 0.3]]},
                 links={"input": {"kind": "modulation", "reduce": "max"}})
     np.testing.assert_allclose(out["out"][:, 0, 0], [0.9, 0.3])
+
+
+def test_modulation_gain():
+    # gain 0.5 * max(0.2, 0.9, 0.4) = 0.45; gain -2 * mean(1, 2, 3) = -4
+    link = make("modulation", (3,), (1,), reduce="max", gain=0.5)
+    np.testing.assert_allclose(link.forward(np.array([[0.2, 0.9, 0.4]])), [[0.45]])
+    link = make("modulation", (3,), (1,), reduce="mean", gain=-2.0)
+    np.testing.assert_allclose(link.forward(np.array([[1.0, 2.0, 3.0]])), [[-4.0]])
+    out = drive("neurons", {"size": 1}, inputs={"input": [[0.2, 0.9, 0.4]]},
+                links={"input": {"kind": "modulation", "reduce": "sum", "gain": 10.0}})
+    np.testing.assert_allclose(out["out"][:, 0, 0], [15.0])
 
 
 def test_modulation_errors():
