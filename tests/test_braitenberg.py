@@ -26,8 +26,8 @@ def test_crossed_wires_drive_at_the_light():
     d, ego = distances()
     # the start (40, 60) is 212.6 px from the light, 41 degrees to the left; the vehicle turns
     # towards it (about 0.1 degree per tick and degree of bearing) and drives at 1 + 2 * 0.75 =
-    # 2.5 px/tick when the light is straight ahead: it reaches the light in 212.6 / 2.5 = 85 ticks
-    # plus the turn
+    # 2.5 px/tick when the light is straight ahead: it reaches the light in about 212.6 / 2.5 = 85
+    # ticks (a little faster while the light is to the side: one wheel then turns at up to 3)
     assert d[0] > 205
     assert abs(ego[40]) < 2.0                        # facing the light after the turn
     hit = int(np.argmax(d < 5.0))

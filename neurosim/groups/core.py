@@ -149,16 +149,19 @@ class Signal(Group):
     ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
     phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
     ``phi`` (sawtooth, from 0 up to 1 then back to 0); ``t / period`` (ramp, never wraps);
-    ``1`` (step and pulse). A waveform is on from tick ``start`` for ``duration`` ticks (default:
-    for ever; a pulse lasts 1 tick unless ``duration`` says otherwise): inside that window t counts
-    from ``start`` (``t - start``), outside it ``w = 0`` (``out = offset``). So ``waveform: step,
-    start: 50, amplitude: 2`` is 0 before tick 50 and 2 from tick 50 on, ``waveform: pulse, start:
-    50, duration: 10`` is 1 on ticks 50 .. 59 only, and a sine with ``start: 100`` begins at phase 0
-    on tick 100.
-    The value is repeated on ``size`` neurons. A file gives row n on the n-th update: a CSV
-    (comma-separated, ``#`` comments, an optional header line) or an NPY array ``(T,)`` or
-    ``(T, *shape)``; after the last row it starts again (``loop``) or holds the last row.
-    A relative path is relative to the network file's directory (``base_dir``, set by the engine).
+    ``1`` (step and pulse). The value is repeated on ``size`` neurons.
+
+    A waveform is on from tick ``start`` for ``duration`` ticks (default: for ever; a pulse lasts
+    1 tick unless ``duration`` says otherwise): inside that window t counts from ``start`` (the
+    phase is ``(t - start) mod period``), outside it ``w = 0`` (``out = offset``). So ``waveform:
+    step, start: 50, amplitude: 2`` is 0 before tick 50 and 2 from tick 50 on, ``waveform: pulse,
+    start: 50, duration: 10`` is 1 on ticks 50 .. 59 only, and a sine with ``start: 100`` begins
+    at phase 0 on tick 100.
+
+    A file gives row n on the n-th update: a CSV (comma-separated, ``#`` comments, an optional
+    header line) or an NPY array ``(T,)`` or ``(T, *shape)``; after the last row it starts again
+    (``loop``) or holds the last row. A relative path is relative to the network file's directory
+    (``base_dir``, set by the engine).
     """
 
     class Params(GroupParams):

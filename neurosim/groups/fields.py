@@ -30,8 +30,8 @@ class NeuralField(Group):
 
     ``noise`` q adds ``q sqrt(dt / tau) xi`` to each update, xi standard normal drawn from the
     group's RNG (Euler-Maruyama of ``tau du = (...) dt + q sqrt(tau) dW``): without lateral
-    interaction and input, u then fluctuates about h with a standard deviation close to
-    ``q / sqrt(2)`` whatever dt.
+    interaction and input, u then fluctuates about h with standard deviation
+    ``q / sqrt(2 - dt / tau)``, close to ``q / sqrt(2)`` whatever dt.
     """
 
     class Params(GroupParams):

@@ -108,12 +108,13 @@ class _Actuator(Group):
 
 @group_type("turn_actuator")
 class TurnActuator(_Actuator):
-    """Sends a turn rate (degrees per unit of ``dt``, counter-clockwise positive) to the device:
-    ``act({"angular": (B,)})``, plus ``"linear": (B,)`` (forward speed, the device's units per unit
-    of ``dt``) when the ``speed`` port is connected; else the device keeps its world's speed.
+    """Sends a turn rate (degrees per unit of dt, counter-clockwise > 0) to the device:
+    ``act({"angular": (B,)})``.
 
-    The rate is the device's to bound (arena2d: ``robot.max_turn``). Beside heading_actuator, the
-    command a reactive (Braitenberg) controller gives."""
+    With the ``speed`` port connected it also sends ``"linear": (B,)``, the forward speed in the
+    device's units per unit of dt; otherwise the device keeps its world's speed. The device bounds
+    the rate (arena2d: ``robot.max_turn``). Beside heading_actuator, the command of a reactive
+    (Braitenberg) controller."""
 
     ports = {"input": Port("input", doc="(1,) turn rate, degrees per unit of dt (counter-clockwise > 0)"),
              "speed": Port("input", required=False, doc="(1,) forward speed (default: the world's)")}
@@ -127,10 +128,9 @@ class TurnActuator(_Actuator):
 
 @group_type("wheel_actuator")
 class WheelActuator(_Actuator):
-    """Sends left and right wheel speeds to a differential-drive device: ``act({"wheels": (B, 2)})``,
-    input ``[left, right]`` (Braitenberg's vehicles).
+    """Sends left and right wheel speeds to a differential-drive device: ``act({"wheels": (B, 2)})``.
 
-    Units are the device's: arena2d, the speed of each wheel's contact point in world units per
+    The input is ``[left, right]`` (the two motors of Braitenberg's vehicles). Units are the device's: arena2d, the speed of each wheel's contact point in world units per
     unit of dt (the robot moves at ``(l + r) / 2`` and turns by ``(r - l) / robot.axle`` radians);
     pybullet, the wheel joints' angular velocities in rad/s."""
 

@@ -56,7 +56,8 @@ class LinkParams(Params):
     kind: str = Field("one_to_one", description="link kind")
     learn: bool = Field(False, description="the target's learning rule may change these weights")
     init: InitSpec | Literal["zeros", "constant", "uniform", "normal"] | None = Field(
-        None, description="initial weights (default: zeros when learnable, else constant 1)")
+        None, description="initial weights: a dist name, or {dist, value, low, high, mean, std}, or "
+                          "{matrix: [[...]]} or {file: w.npy} (default: zeros when learnable, else constant 1)")
     delay: int = Field(0, ge=0, description="read the source's output from this many ticks earlier")
 
     model_config = dict(Params.model_config, populate_by_name=True)
