@@ -115,18 +115,25 @@ class Select(Group):
     ports = {"input": Port("input", multiple=True, doc="the activity to select from (any shape)")}
     outputs = ("out",)
 
+    def _key(self):
+        """What to take along ``axis``: a slice, an int or an index array (read from the parameters
+        each time, so a change between ticks takes effect on the next)."""
+        p = self.p
+        if p.range is not None:
+            return slice(*p.range)
+        return p.index if isinstance(p.index, int) else np.array(p.index, dtype=int)
+
     def output_shapes(self, inputs):
         shape = summed_shape(inputs["input"])
         if shape is None:
             return None
-        shape = (int(np.prod(shape)),) if self.p.flatten else tuple(shape)
         p = self.p
+        shape = (int(np.prod(shape)),) if p.flatten else tuple(shape)
         if p.axis >= len(shape):
             raise ShapeError(f"axis {p.axis} of an input of shape {shape}")
         n = shape[p.axis]
         if p.range is not None:
-            self._key = slice(*p.range)
-            m = len(range(*self._key.indices(n)))
+            m = len(range(*self._key().indices(n)))
             if m == 0:
                 raise ShapeError(f"range {p.range} selects nothing out of {n}")
             return {"out": shape[:p.axis] + (m,) + shape[p.axis + 1:]}
@@ -134,7 +141,6 @@ class Select(Group):
         bad = [i for i in idx if not -n <= i < n]
         if bad:
             raise ShapeError(f"index {bad[0]} is outside axis {p.axis} of size {n} (input {shape})")
-        self._key = p.index if isinstance(p.index, int) else np.array(p.index, dtype=int)
         kept = () if isinstance(p.index, int) else (len(idx),)
         return {"out": shape[:p.axis] + kept + shape[p.axis + 1:]}
 
@@ -142,7 +148,7 @@ class Select(Group):
         u = x["input"]
         if self.p.flatten:
             u = u.reshape(len(u), -1)
-        where = (slice(None),) * (self.p.axis + 1) + (self._key,)
+        where = (slice(None),) * (self.p.axis + 1) + (self._key(),)
         self.out["out"] = np.array(u[where], dtype=float)
 
 
