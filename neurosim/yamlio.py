@@ -117,10 +117,63 @@ def closest(name: str, choices) -> str:
     return "; did you mean " + " or ".join(f"'{m}'" for m in match) + "?"
 
 
+def unshared(obj: Any) -> Any:
+    """A copy in which no mapping or list appears twice, locations kept (a YAML alias ``*name``
+    gives the anchored object itself: without this, changing one user would change them all)."""
+    if isinstance(obj, dict):
+        out = type(obj)((k, unshared(v)) for k, v in obj.items())
+        if isinstance(obj, LocDict):
+            out.loc, out.key_locs = obj.loc, dict(obj.key_locs)
+        return out
+    if isinstance(obj, list):
+        out = type(obj)(unshared(v) for v in obj)
+        if isinstance(obj, LocList):
+            out.loc, out.item_locs = obj.loc, list(obj.item_locs)
+        return out
+    return obj
+
+
 def plain(obj: Any) -> Any:
     """Strip location wrappers, giving plain dicts and lists (for dumping)."""
     if isinstance(obj, dict):
         return {k: plain(v) for k, v in obj.items()}
     if isinstance(obj, list):
         return [plain(v) for v in obj]
+    return obj
+
+
+def kind_of(obj) -> str:
+    """What a YAML value is, in the file's terms ('a list', 'a string' ...)."""
+    if isinstance(obj, dict):
+        return "a mapping"
+    if isinstance(obj, list):
+        return "a list"
+    if isinstance(obj, bool):
+        return "a boolean"
+    if isinstance(obj, (int, float)):
+        return "a number"
+    return "a string" if isinstance(obj, str) else type(obj).__name__
+
+
+def require_mapping(obj, what: str, where: Loc) -> dict:
+    """``obj`` if it is a mapping; an empty LocDict at ``where`` if it is absent (None).
+
+    ``what`` names the value in messages, and is the error's key when it is one word (a section)."""
+    if obj is None:
+        obj = LocDict()
+        obj.loc, obj.key_locs = where, {}
+    if not isinstance(obj, dict):
+        raise NetworkError(f"{what} must be a mapping, got {kind_of(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
+    return obj
+
+
+def require_list(obj, what: str, where: Loc) -> list:
+    """``obj`` if it is a list; an empty LocList at ``where`` if it is absent (None); see require_mapping."""
+    if obj is None:
+        obj = LocList()
+        obj.loc, obj.item_locs = where, []
+    if not isinstance(obj, list):
+        raise NetworkError(f"{what} must be a list, got {kind_of(obj)}", loc_of(obj, default=where),
+                           key=None if " " in what else what)
     return obj

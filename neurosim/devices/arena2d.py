@@ -3,7 +3,8 @@
 A rectangular arena with point landmarks (a landmark's identity is its index), a reference route,
 and a batch of unicycle robots moving at constant speed with a maximum turn per tick. The percept
 of a robot is, for each landmark, its absolute azimuth (optionally noisy), the same relative to the
-robot's heading (``azimuth_ego``) and whether it is visible (within range and field of view). Everything is numpy over the batch and the landmarks.
+robot's heading (``azimuth_ego``) and whether it is visible (within range and field of view).
+Everything is numpy over the batch and the landmarks.
 """
 from __future__ import annotations
 
@@ -70,7 +71,7 @@ def wrap180(a):
 
 @device_type("arena2d")
 class Arena2D(Device):
-    """A 2-D arena with point landmarks and a batch of unicycle robots (DESIGN.md §5)."""
+    """A 2-D arena with point landmarks and a batch of unicycle robots (docs/architecture.md §5)."""
 
     WorldSchema = World          # the world file's schema, listed by ``neurosim groups arena2d``
 
