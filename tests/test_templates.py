@@ -98,3 +98,34 @@ def test_a_key_repeated_beside_a_merge_is_still_a_duplicate(error):
       a: {<<: *t, size: 3, size: 4}
     """)
     assert "duplicate key 'size'" in e.message and e.loc.line == 4
+
+
+def test_cli_check_of_templates_and_a_bad_template(write, capsys):
+    from neurosim.cli import main
+
+    assert main(["check", str(write(TEMPLATES))]) == 0
+    out = capsys.readouterr().out
+    assert "f2: neural_field" in out and "templates" not in out
+    net = write("""
+    templates:
+      s: &s {type: select, index: 5}
+    groups:
+      a: {type: constant, size: 3}
+      b: *s
+    links:
+      - {from: a, to: b}
+    """, name="bad.yaml")
+    assert main(["check", str(net)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{net}:5:3: error: ") and "index 5 is outside axis 0 of size 3" in err
+
+
+def test_cli_groups_lists_the_generic_pieces(capsys):
+    from neurosim.cli import main
+
+    assert main(["groups"]) == 0
+    out = capsys.readouterr().out
+    for name in ("product", "concat", "select", "noise", "turn_actuator", "wheel_actuator"):
+        assert f"\n{name}: " in out
+    assert main(["groups", "signal"]) == 0
+    assert "start (int, default 0, >= 0)" in capsys.readouterr().out

@@ -116,3 +116,35 @@ def test_wheel_actuator_sends_left_and_right():
     np.testing.assert_array_equal(dev.sent[-1]["wheels"], [[1.5, 2.5]])
     with pytest.raises(ShapeError, match="wheel_actuator drives a device"):
         make(WheelActuator, None)
+
+
+ARENA = """\
+type: arena2d
+size: [100, 100]
+landmarks: [[50, 50]]
+route: {closed: true, points: [[10, 10], [90, 10], [90, 90]]}
+start: [10, 10, 0]
+robot: {speed: 2.0, max_turn: 15.0, axle: 10.0}
+"""
+
+
+def _arena_drive(tmp_path, type_name, inputs, steps):
+    (tmp_path / "w.yaml").write_text(ARENA)
+    engines = []
+    drive(type_name, {"device": "world"}, inputs=inputs, steps=steps, engine_out=engines,
+          devices={"world": {"type": "arena2d", "file": str(tmp_path / "w.yaml")}})
+    return engines[0].devices["world"].pose()[0]
+
+
+def test_turn_actuator_turns_an_arena_robot(tmp_path):
+    # 5 deg/tick for 3 ticks at the world's speed 2: headings 5, 10, 15; x = 2 (cos 5 + cos 10 + cos 15)
+    pose = _arena_drive(tmp_path, "turn_actuator", {"input": [[5.0]] * 3}, 3)
+    a = np.radians([5, 10, 15])
+    assert pose == pytest.approx([10 + 2 * np.cos(a).sum(), 10 + 2 * np.sin(a).sum(), 15])
+
+
+def test_wheel_actuator_drives_an_arena_robot(tmp_path):
+    # wheels [1, 2], axle 10: forward 1.5, turn 0.1 rad = 5.7296 deg a tick; two ticks
+    pose = _arena_drive(tmp_path, "wheel_actuator", {"input": [[1.0, 2.0]] * 2}, 2)
+    a = np.array([0.1, 0.2])
+    assert pose == pytest.approx([10 + 1.5 * np.cos(a).sum(), 10 + 1.5 * np.sin(a).sum(), np.degrees(0.2)])
