@@ -317,3 +317,14 @@ def test_egocentric_azimuths_of_the_objects(tmp_path):
         assert dev.sense()["azimuth_ego"] == pytest.approx(ego)
     finally:
         dev.close()
+
+
+def test_turn_actuator_command_angular_only(small_room):
+    # what turn_actuator sends without its speed port: {"angular": deg/s}, forward at robot.speed
+    # (0.4 m/s for room_small): 1 s in steady state (ticks 5 -> 15) turns 40 degrees and, on a
+    # circle of radius 0.4 / radians(40) = 0.573 m, advances a chord of 2 r sin(20 deg) = 0.392 m
+    dev = small_room
+    dev.reset(0, 1, poses=np.array([[1.5, 1.2, 0.0]]))
+    p = run_ticks(dev, {"angular": np.array([40.0])}, 15)
+    assert (p[14, 0, 2] - p[4, 0, 2]) == pytest.approx(40.0, abs=1.5)
+    assert np.hypot(*(p[14, 0, :2] - p[4, 0, :2])) == pytest.approx(0.392, abs=0.015)
