@@ -130,9 +130,10 @@ class TurnActuator(_Actuator):
 class WheelActuator(_Actuator):
     """Sends left and right wheel speeds to a differential-drive device: ``act({"wheels": (B, 2)})``.
 
-    The input is ``[left, right]`` (the two motors of Braitenberg's vehicles). Units are the device's: arena2d, the speed of each wheel's contact point in world units per
-    unit of dt (the robot moves at ``(l + r) / 2`` and turns by ``(r - l) / robot.axle`` radians);
-    pybullet, the wheel joints' angular velocities in rad/s."""
+    The input is ``[left, right]`` (the two motors of Braitenberg's vehicles). Units are the
+    device's: arena2d, the speed of each wheel's contact point in world units per unit of dt (the
+    robot moves at ``(l + r) / 2`` and turns by ``(r - l) / robot.axle`` radians); pybullet, the
+    wheel joints' angular velocities in rad/s."""
 
     ports = {"input": Port("input", doc="(2,) left and right wheel speeds")}
     width = 2
