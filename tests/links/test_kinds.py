@@ -150,7 +150,8 @@ def test_init_explicit_matrix():
 
 
 def test_init_explicit_matrix_wrong_shape():
-    with pytest.raises(ShapeError, match=r"init matrix has shape \(3, 2\); the weights of this link have shape \(2, 3\)"):
+    expected = r"init matrix has shape \(3, 2\); the weights of this link have shape \(2, 3\)"
+    with pytest.raises(ShapeError, match=expected):
         make("one_to_all", (3,), (2,), init={"matrix": [[1, 2], [3, 4], [5, 6]]})
 
 
