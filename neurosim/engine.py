@@ -96,6 +96,7 @@ class Engine:
             rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.name}#{k}"))
             link = ls.cls(ls.params, ls.params, rng)
             link.name = ls.name if count[ls.name] == 1 else f"{ls.name}#{k}"
+            link.base_dir = str(spec.base_dir)
             self.links.append(link)
         self._infer_shapes()
         self.order = self._order()

@@ -103,6 +103,7 @@ CASES = {
                     change={"transfer": "tanh", "threshold": 0.5, "slope": 3.0, "bias": 1.0}),
     "signal": dict(params={"waveform": "sine", "period": 7.0, "size": 2},
                    change={"period": 5.0, "amplitude": 2.0, "offset": 1.0, "waveform": "square",
+                           "start": 10, "duration": 2,                      # off from tick 3 on
                            "file": case("SIG2", params={"waveform": None, "file": "SIG1"}),
                            "loop": case(True, params={"waveform": None, "file": "SIG1"})}),
     "wta": dict(inputs={"input": seq(5)}, change={"k": 2, "keep_values": True}),
@@ -118,8 +119,8 @@ CASES = {
                  change={"rate": 0.5, "decay": 0.1, "rule": "oja"}),
     "neural_field": dict(params={"size": 8, "w_inh": 0.5}, inputs={"input": seq(8, hi=3)},
                          change={"tau": 5.0, "dt": 2.0, "h": -1.0, "beta": 2.0, "w_exc": 9.0, "sigma_exc": 1.0,
-                                 "w_inh": 1.5, "sigma_inh": 3.0, "w_global": 0.5}),
-    "landmark_percepts": dict(world=STRAIGHT, change={"sigma": 40.0}),
+                                 "w_inh": 1.5, "sigma_inh": 3.0, "w_global": 0.5, "noise": 0.5}),
+    "landmark_percepts": dict(world=STRAIGHT, change={"sigma": 40.0, "egocentric": True}),
     "merge": dict(inputs={"what": seq(3, 2), "where": seq(3, 4, seed=1)}, change={}),
     "place_cells": dict(params={"capacity": 10}, inputs={"input": seq(6), "vigilance": const(1, 1)}, change={}),
     # winners 0, 1, 2, 2 ...: skipping tick 3, or running it instead of tick 2, changes eps there
@@ -154,6 +155,15 @@ CASES = {
         "min_correction_ticks": case(30, params=STEER, steer=True, at=17),   # back at 18: still correcting
         "settle_ticks": case(30, params=STEER, steer=True, at=23),           # at 24: still settling
     }),
+    "product": dict(inputs={"a": seq(3), "b": seq(3, seed=1)}, change={}),
+    "concat": dict(inputs={"a": seq(2), "b": seq(3, seed=1)}, change={}),
+    "select": dict(params={"index": 1}, inputs={"input": seq(3, 3)},
+                   change={"index": 2, "axis": 1, "range": case([1, 3], params={"index": None, "range": [0, 2]})}),
+    "noise": dict(params={"size": 3}, change={"mean": 1.0, "std": 2.0, "dist": "uniform",
+                                                "low": case(0.5, params={"dist": "uniform"}),
+                                                "high": case(3.0, params={"dist": "uniform"})}),
+    "turn_actuator": dict(inputs={"input": seq(1, lo=-10, hi=10)}, world=STRAIGHT, change={}),
+    "wheel_actuator": dict(inputs={"input": seq(2, hi=3)}, world=STRAIGHT, change={}),
     "panorama_camera": dict(params={"width": 16, "height": 4}, device="tst_pano", change={}),
     "points_of_interest": dict(params={"n": 4, "margin": 2}, inputs={"image": POI_IMAGE},
                                change={"sigma1": 2.0, "sigma2": 5.0, "radius": 30.0, "margin": 6,
