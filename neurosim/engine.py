@@ -20,7 +20,9 @@ import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.group import LearningSwitch
+from neurosim.liveparams import checked_params
 from neurosim.spec import NetworkSpec
+from neurosim.yamlio import closest
 
 
 class _Delay:
@@ -41,6 +43,10 @@ class _Delay:
     def push(self):
         self.buf.append(np.array(self.src.out[self.output], copy=True))
         self.view[self.output] = self.buf[0]
+
+
+#: How the engine gathers a group's inputs: no link, one link, several ports, a port fed by several.
+_NONE, _ONE, _MANY, _SUMMED = range(4)
 
 
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
@@ -74,7 +80,7 @@ class Engine:
         self.t = 0
         self._learning = False
         self._switch = LearningSwitch(False)         # the learning flag the groups read (learning_on)
-        self._inputs: dict = {}                      # group -> the x of its last update, for its learn()
+        self._last_x: dict = {}                      # group -> the x of its last update, for its learn()
         self.devices = devices if devices is not None else self._make_devices(spec)
         self.groups = {}
         self._rng_start = {}                         # group -> its RNG's first state, restored at reset
@@ -86,10 +92,16 @@ class Engine:
                                        learning=self._switch)
         self._resolve_periods()
         self.links = []
+        count = {}
         for ls in spec.links:
-            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
-            link = ls.cls(ls.params, ls.params, rng)
-            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            count[ls.name] = count.get(ls.name, 0) + 1
+        seen = {}
+        for ls in spec.links:
+            # its ends, and which of the links with those ends it is: a link added elsewhere changes nothing
+            k = seen[ls.name] = seen.get(ls.name, -1) + 1
+            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.name}#{k}"))
+            link = ls.cls(ls.params, ls.params, rng, name=ls.name if count[ls.name] == 1 else f"{ls.name}#{k}",
+                          base_dir=str(spec.base_dir))
             self.links.append(link)
         self._infer_shapes()
         self.order = self._order()
@@ -99,14 +111,33 @@ class Engine:
     # -- building -------------------------------------------------------------------------------
     def _resolve_periods(self) -> None:
         """``every: <group>``: the group runs on that group's ticks (its every and phase; the
-        loader checked the names and that they end at a number)."""
-        def resolve(g):
-            if isinstance(g.p.every, str):
-                every, phase = resolve(self.groups[g.p.every])
-                g.p = g.p.model_copy(update={"every": every, "phase": phase})
+        loader checked the names and that they end at a number). ``self._follows`` keeps who
+        follows whom, so that a follower moves with its leader when a phase changes the leader's
+        period; a follower given a period of its own stops following."""
+        if not hasattr(self, "_follows"):
+            self._follows = {n: g.p.every for n, g in self.groups.items() if isinstance(g.p.every, str)}
+
+        def resolve(name):
+            g = self.groups[name]
+            if name in self._follows:
+                every, phase = resolve(self._follows[name])
+                if (g.p.every, g.p.phase) != (every, phase):
+                    g.p = g.p.model_copy(update={"every": every, "phase": phase})
             return g.p.every, g.p.phase
-        for g in self.groups.values():
-            resolve(g)
+        for name in self.groups:
+            resolve(name)
+
+    def _check_follow(self, group: str, ref: str, where) -> None:
+        """A live ``every: <group>``: the name exists and following it makes no loop."""
+        at = where if isinstance(where, Loc) else (where or {}).get("every", self.spec.groups[group].loc)
+        if ref not in self.groups:
+            raise NetworkError(f"every: no group named {ref!r}{closest(ref, self.groups)}", at, key="every")
+        chain = [group, ref]
+        while chain[-1] in self._follows and chain[-1] != group:
+            chain.append(self._follows[chain[-1]])
+        if chain[-1] == group:
+            raise NetworkError("every: groups follow each other's ticks in a loop: " + " -> ".join(chain),
+                               at, key="every")
 
     @staticmethod
     def _make_devices(spec: NetworkSpec) -> dict:
@@ -122,6 +153,7 @@ class Engine:
 
     def _infer_shapes(self) -> None:
         spec = self.spec
+        self._inputs: dict[str, dict[str, list]] = {}
         built = [False] * len(spec.links)
         pending = list(spec.groups)
         while pending:
@@ -186,6 +218,7 @@ class Engine:
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     g.links[ls.port].append(self.links[i])
+            self._inputs[gname] = ins           # to check that a parameter change keeps the shapes
 
     def _order(self) -> list[str]:
         graph = self.spec.update_graph()
@@ -238,19 +271,79 @@ class Engine:
             at = self.groups[ls.dst].ports[ls.port].at
             feeds[ls.dst][at].append((ls.port, link.forward, source, ls.output))
 
-        def plan(items):
+        self._feeds = feeds
+        self._schedule()
+        self._actuators = [g for g in self.groups.values() if g.actuator]
+        self._last_x = {g: {} for g in self.groups.values()}
+
+    def _schedule(self) -> None:
+        """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
+        def plan(items):                 # the feeds, and how to gather them (see step)
             ports = [port for port, *_ in items]
-            return tuple(items), len(set(ports)) != len(ports)
+            return tuple(items), _SUMMED if len(set(ports)) != len(ports) else min(len(items), _MANY)
 
         self._plan = []
         self._learners = []
         for name in self.order:
             g = self.groups[name]
-            self._plan.append((g, g.p.every, g.p.phase, *plan(feeds[name]["update"])))
+            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
             if g.learn is not None:
-                self._learners.append((g, g.p.every, g.p.phase, *plan(feeds[name]["learn"])))
-        self._actuators = [g for g in self.groups.values() if g.actuator]
-        self._inputs = {g: {} for g in self.groups.values()}
+                self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
+
+    # -- changing parameters between ticks -----------------------------------------------------
+    def set_param(self, group: str, key: str, value) -> tuple:
+        """Change one parameter of ``group``; it takes effect from the next tick.
+
+        The value is checked as in a file (type, range, the type's own rules); a parameter that
+        sets a shape (``Group.fixed_params``) is refused, and so is a value that would change the
+        shape of an output or a port. On error nothing changes. Call it between ticks.
+
+        Returns
+        -------
+        (old, new)
+            The previous value and the new one, as validated (``5`` for a float becomes ``5.0``).
+
+        Raises
+        ------
+        NetworkError
+            Unknown group or parameter, a fixed parameter, a bad value.
+        """
+        return self.set_params(group, {key: value})[key]
+
+    def set_params(self, group: str, changes: dict, where: Loc | None = None) -> dict[str, tuple]:
+        """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
+
+        ``where`` is the place errors point at (default: the group in the network file); it may
+        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
+        """
+        if isinstance(changes.get("every"), str) and "phase" not in changes:
+            changes = {**changes, "phase": 0}      # the leader's phase comes with its ticks
+        g, new = self.check_params(group, changes, where)
+        if isinstance(new.every, str):
+            self._check_follow(group, new.every, where)
+        old = g.p
+        keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
+        if keys:
+            g.p = new
+            if keys & {"every", "phase"}:
+                if isinstance(new.every, str):
+                    self._follows[group] = new.every
+                else:
+                    self._follows.pop(group, None)
+                self._resolve_periods()
+                self._schedule()
+            g.params_changed(keys, self.t)
+        return {k: (getattr(old, k), getattr(new, k)) for k in changes}
+
+    def check_params(self, group: str, changes: dict, where=None):
+        """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
+        g = self.groups.get(group)
+        if g is None:
+            raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
+                               where if isinstance(where, Loc) else Loc(str(self.spec.path)), key=group)
+        if not isinstance(where, Loc):
+            where = {**(where or {}), None: self.spec.groups[group].loc}
+        return g, checked_params(g, changes, self._inputs[group], where)
 
     @property
     def learning(self) -> bool:
@@ -276,28 +369,30 @@ class Engine:
         """Advance the network and its devices by one tick."""
         t = self.t
         gather_sum = self._gather_sum
-        inputs = self._inputs
+        last_x = self._last_x
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, summed in self._plan:
+        for g, every, phase, feeds, gather in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            if summed:
-                x = gather_sum(feeds)
-            elif len(feeds) == 1:                      # the common case, without a comprehension's frame
+            if gather == _ONE:                         # the common case, without a comprehension's frame
                 port, fwd, src, key = feeds[0]
                 x = {port: fwd(src[key])}
-            else:
+            elif gather == _NONE:
+                x = {}
+            elif gather == _MANY:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
-            inputs[g] = x
+            else:
+                x = gather_sum(feeds)
+            last_x[g] = x
             g.update(x)
         if self._learning:
-            for g, every, phase, feeds, summed in self._learners:
+            for g, every, phase, feeds, gather in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
-                x = inputs[g]
+                x = last_x[g]
                 if feeds:
-                    x = {**x, **(gather_sum(feeds) if summed else
+                    x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
                                  {port: fwd(src[key]) for port, fwd, src, key in feeds})}
                 g.learn(x)
         for g in self._actuators:

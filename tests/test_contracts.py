@@ -13,7 +13,7 @@ from neurosim import registry, wrap
 from neurosim.device import Device, Sensor
 from neurosim.devices.arena2d import Arena2D
 from neurosim.devices.worldfile import RouteSpec
-from neurosim.errors import NetworkError, ShapeError
+from neurosim.errors import NetworkError, ShapeError  # noqa: F401
 from neurosim.group import Group, GroupParams
 from neurosim.links.base import Link, LinkParams
 from neurosim.params import validate
@@ -107,7 +107,7 @@ def test_engine_builds_groups_with_base_dir_learning_switch_and_rng(engine):
     assert not g.learning_on                          # the engine's flag, read through the documented property
     eng.learning = True
     assert g.learning_on
-    eng.groups["l"].p.learning = False
+    eng.set_param("l", "learning", False)
     assert not g.learning_on                          # the group's own key
     for grp in eng.groups.values():                   # nothing private written on the groups
         assert not {"_x", "_engine_learning"} & set(vars(grp))
@@ -129,7 +129,8 @@ def test_a_group_built_alone_may_learn():
 # -- a device declares its sensors ---------------------------------------------------------------------
 def test_arena2d_declares_the_shapes_it_senses():
     dev = Arena2D("arena", Arena2D.Params(file=str(WORLDS / "arena_loop.yaml")))
-    assert dev.sensors() == {"azimuth": Sensor((14,)), "visible": Sensor((14,)), "heading": Sensor(())}
+    assert dev.sensors() == {"azimuth": Sensor((14,)), "azimuth_ego": Sensor((14,)), "visible": Sensor((14,)),
+                             "heading": Sensor(())}
     dev.reset(0, batch=3)
     obs = dev.observe()                               # checked against the declaration
     assert obs["azimuth"].shape == (3, 14) and obs["heading"].shape == (3,)
@@ -141,7 +142,8 @@ def test_pybullet_declares_its_camera_shape_and_frame_period():
 
     dev = PyBulletRobot("robot", PyBulletRobot.Params(file="room_10x7.yaml"), ".")
     # room_10x7.yaml: camera {width: 720, height: 96, every: 2}; nothing is rendered to say so
-    assert dev.sensors() == {"panorama": Sensor((96, 720), every=2), "heading": Sensor(())}
+    assert dev.sensors() == {"panorama": Sensor((96, 720), every=2), "heading": Sensor(()),
+                             "azimuth_ego": Sensor((len(dev.world.objects),))}
     assert dev.cid is None
     dev.close()
 
@@ -197,6 +199,29 @@ def test_every_names_the_group_whose_ticks_to_follow(engine, events):
     assert [(g.p.every, g.p.phase) for g in eng.groups.values()] == [(3, 1), (3, 1), (3, 1)]
     eng.run(6)
     assert [(n, k) for _, n, k in events] == [("a", 1), ("b", 1), ("c", 1), ("a", 2), ("b", 2), ("c", 2)]
+
+
+def test_followers_move_with_their_leader_when_a_phase_changes_it(engine):
+    eng = engine("""
+        name: t
+        groups:
+          a: {type: tst_counter, every: 2}
+          b: {type: tst_counter, every: a}
+          c: {type: tst_counter}
+        links: []
+        """)
+    eng.set_param("a", "every", 3)
+    assert (eng.groups["b"].p.every, eng.groups["b"].p.phase) == (3, 0)
+    eng.set_param("c", "every", "b")                  # a live every: <group> follows too
+    assert eng.groups["c"].p.every == 3
+    eng.set_param("b", "every", 5)                    # a period of its own: b stops following a
+    eng.set_param("a", "every", 4)
+    assert [eng.groups[n].p.every for n in "abc"] == [4, 5, 5]
+    with pytest.raises(NetworkError, match="in a loop: b -> c -> b"):
+        eng.set_param("b", "every", "c")                  # c follows b
+    with pytest.raises(NetworkError, match="no group named 'd'"):
+        eng.set_param("a", "every", "d")
+    assert eng.groups["a"].p.every == 4               # a refused change changes nothing
 
 
 @pytest.mark.parametrize("groups, line, match", [
