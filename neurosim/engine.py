@@ -21,6 +21,7 @@ import numpy as np
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.group import LearningSwitch
 from neurosim.liveparams import checked_params
+from neurosim.periods import Followers
 from neurosim.spec import NetworkSpec
 from neurosim.yamlio import closest
 
@@ -90,7 +91,8 @@ class Engine:
             dev = self.devices[gs.params.device] if gs.params.device else None
             self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev, base_dir=str(spec.base_dir),
                                        learning=self._switch)
-        self._resolve_periods()
+        self._followers = Followers(self.groups)     # every: <group> (neurosim/periods.py)
+        self._followers.resolve()
         self.links = []
         count = {}
         for ls in spec.links:
@@ -109,36 +111,6 @@ class Engine:
         self.learning = learning
 
     # -- building -------------------------------------------------------------------------------
-    def _resolve_periods(self) -> None:
-        """``every: <group>``: the group runs on that group's ticks (its every and phase; the
-        loader checked the names and that they end at a number). ``self._follows`` keeps who
-        follows whom, so that a follower moves with its leader when a phase changes the leader's
-        period; a follower given a period of its own stops following."""
-        if not hasattr(self, "_follows"):
-            self._follows = {n: g.p.every for n, g in self.groups.items() if isinstance(g.p.every, str)}
-
-        def resolve(name):
-            g = self.groups[name]
-            if name in self._follows:
-                every, phase = resolve(self._follows[name])
-                if (g.p.every, g.p.phase) != (every, phase):
-                    g.p = g.p.model_copy(update={"every": every, "phase": phase})
-            return g.p.every, g.p.phase
-        for name in self.groups:
-            resolve(name)
-
-    def _check_follow(self, group: str, ref: str, where) -> None:
-        """A live ``every: <group>``: the name exists and following it makes no loop."""
-        at = where if isinstance(where, Loc) else (where or {}).get("every", self.spec.groups[group].loc)
-        if ref not in self.groups:
-            raise NetworkError(f"every: no group named {ref!r}{closest(ref, self.groups)}", at, key="every")
-        chain = [group, ref]
-        while chain[-1] in self._follows and chain[-1] != group:
-            chain.append(self._follows[chain[-1]])
-        if chain[-1] == group:
-            raise NetworkError("every: groups follow each other's ticks in a loop: " + " -> ".join(chain),
-                               at, key="every")
-
     @staticmethod
     def _make_devices(spec: NetworkSpec) -> dict:
         devices = {}
@@ -320,17 +292,14 @@ class Engine:
             changes = {**changes, "phase": 0}      # the leader's phase comes with its ticks
         g, new = self.check_params(group, changes, where)
         if isinstance(new.every, str):
-            self._check_follow(group, new.every, where)
+            at = where if isinstance(where, Loc) else (where or {}).get("every", self.spec.groups[group].loc)
+            self._followers.check(group, new.every, at)
         old = g.p
         keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
         if keys:
             g.p = new
             if keys & {"every", "phase"}:
-                if isinstance(new.every, str):
-                    self._follows[group] = new.every
-                else:
-                    self._follows.pop(group, None)
-                self._resolve_periods()
+                self._followers.set(group, new.every)
                 self._schedule()
             g.params_changed(keys, self.t)
         return {k: (getattr(old, k), getattr(new, k)) for k in changes}
