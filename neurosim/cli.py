@@ -55,12 +55,11 @@ def cmd_run(args) -> int:
     run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
               realtime=args.realtime, seed=args.seed)
     try:
-        run.execute()
+        m = run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
         return 130
-    m = run.metrics_cache
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
                         "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
     summary = ", ".join(f"{k} = {m[k]:.4g}" if isinstance(m[k], float) else f"{k} = {m[k]}" for k in keys)

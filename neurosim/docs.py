@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import inspect
+import typing
 
 from neurosim import registry
 from neurosim.errors import Loc, NetworkError
@@ -23,7 +24,9 @@ def _schema_rows(model, indent: str) -> list[str]:
         default = "required" if row["required"] else f"default {row['default']!r}"
         sub = _submodel(field.annotation)
         if sub is not None:
-            rows.append(f"{indent}{row['name']}: {row['doc']}")
+            origin = typing.get_origin(field.annotation)
+            shape = {list: " (a list; each item:)", dict: " (a mapping: name -> entry)"}.get(origin, "")
+            rows.append(f"{indent}{row['name']}: {row['doc']}{shape}")
             rows += _schema_rows(sub, indent + "  ")
         else:
             rng = f", {row['range']}" if row["range"] else ""
@@ -63,14 +66,31 @@ def describe_type(cls, full: bool = True) -> str:
     return "\n".join(lines)
 
 
+def describe_run() -> str:
+    """``neurosim groups run``: the ``run:`` section, from the declarations that check it."""
+    from neurosim.runspec import RunParams
+
+    doc = inspect.getdoc(RunParams) or ""
+    head, _, rest = doc.partition("\n\n")
+    lines = [f"run: {head.replace(chr(10), ' ')}"]
+    if rest:
+        lines += ["", *("  " + ln for ln in rest.splitlines()), ""]
+    lines.append("  keys:")
+    lines += _schema_rows(RunParams, "    ")
+    return "\n".join(lines)
+
+
 def describe_types(name: str | None = None) -> str:
     registry.load_builtins()
+    if name == "run":
+        return describe_run()
     if name:
         for table in (registry.GROUP_TYPES, registry.LINK_KINDS, registry.DEVICE_TYPES):
             if name in table:
                 return describe_type(table[name])
-        known = [*registry.GROUP_TYPES, *registry.LINK_KINDS, *registry.DEVICE_TYPES]
-        raise NetworkError(f"no group type, link kind or device named {name!r}{closest(name, known)}",
+        known = [*registry.GROUP_TYPES, *registry.LINK_KINDS, *registry.DEVICE_TYPES, "run"]
+        raise NetworkError(f"no group type, link kind or device named {name!r}{closest(name, known)}"
+                           " (`neurosim groups` lists them; `neurosim groups run` describes the run: section)",
                            Loc("command line"))
     out = ["group types:"]
     out += [describe_type(registry.GROUP_TYPES[n]) + "\n" for n in sorted(registry.GROUP_TYPES)
@@ -79,4 +99,5 @@ def describe_types(name: str | None = None) -> str:
     out += [describe_type(registry.LINK_KINDS[n]) + "\n" for n in sorted(registry.LINK_KINDS)]
     out.append("devices:")
     out += [describe_type(registry.DEVICE_TYPES[n]) + "\n" for n in sorted(registry.DEVICE_TYPES)]
+    out.append("the run: section and record.npz: `neurosim groups run`")
     return "\n".join(out)

@@ -121,16 +121,13 @@ class Engine:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
                         except ShapeError as exc:
-                            raise NetworkError(f"link {ls.src}.{ls.output} {src.shapes[ls.output]} -> "
-                                               f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc,
-                                               key="kind") from None
+                            raise self._link_error(ls, exc) from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape if built[i] else None)
                 try:
                     shapes = g.output_shapes(ins)
                 except ShapeError as exc:
-                    raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
-                                       spec.groups[gname].loc, key=gname) from None
+                    raise self._group_error(gname, exc, built) from None
                 if shapes is None:
                     continue
                 missing = [o for o in g.outputs if o not in shapes]
@@ -154,21 +151,36 @@ class Engine:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
                         except ShapeError as exc:
-                            raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc,
-                                               key="kind") from None
+                            raise self._link_error(ls, exc) from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape)
             try:
                 final = g.output_shapes(ins)
             except ShapeError as exc:
-                raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
-                                   spec.groups[gname].loc, key=gname) from None
+                raise self._group_error(gname, exc, built) from None
             if final is not None and {k: tuple(v) for k, v in final.items()} != g.shapes:
                 raise NetworkError(f"group {gname!r}: its shapes depend on inputs that arrive through a loop",
                                    spec.groups[gname].loc, key=gname)
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     g.links[ls.port].append(self.links[i])
+
+    def _link_error(self, ls, exc: ShapeError) -> NetworkError:
+        """A link that cannot join its source to its port, at the link's own line."""
+        src, dst = self.groups[ls.src], self.groups[ls.dst]
+        return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} {src.shapes[ls.output]} to port "
+                            f"{ls.port!r} of {ls.dst} ({dst.type_name}) does not fit: {exc}", ls.loc)
+
+    def _group_error(self, gname: str, exc: ShapeError, built: list) -> NetworkError:
+        """A group whose inputs do not fit together, naming each link, what it delivers and its line."""
+        g = self.groups[gname]
+        feeds = [f"{ls.src}.{ls.output} gives "
+                 + (f"{self.links[i].out_shape}" if built[i] else "a shape not known yet")
+                 + f" to port {ls.port!r}" + (f" (line {ls.loc.line})" if ls.loc.line else "")
+                 for i, ls in enumerate(self.spec.links) if ls.dst == gname]
+        return NetworkError(f"group {gname!r} ({g.type_name}): {exc}"
+                            + (f"; its links: {', '.join(feeds)}" if feeds else ""),
+                            self.spec.groups[gname].loc, key=gname)
 
     def _order(self) -> list[str]:
         graph = nx.DiGraph()

@@ -35,8 +35,7 @@ def one_run(file: str, sets: list[str], strategy: str, seed: int, laps, out: str
 
     try:
         spec = load_network(file, [*sets, f"groups.{teacher}.strategy={strategy}"])
-        run = Run(spec, out=out, laps=laps, quiet=True, seed=seed).execute()
-        m = dict(run.metrics_cache)
+        m = Run(spec, out=out, laps=laps, quiet=True, seed=seed).execute()
         basin = basin_analysis(spec, Path(out) / "weights.npz", grid=basin_grid, headings=basin_headings,
                                steps=basin_steps)
         write_basin(basin, Path(out), *basin["_world"])
@@ -104,7 +103,7 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
         out = Path(ok[0]["out"])
         rec = np.load(out / "record.npz", allow_pickle=False)
         meta = json.loads((out / "metrics.json").read_text())
-        poses = rec["pose"] if "pose" in rec.files else None
+        poses = rec["pose"][:, 0] if "pose" in rec.files else None    # (T, B, 3): the one robot
         route = json.loads((out / "basin.json").read_text())
         ticks = [ph["ticks"] for ph in meta["phases"]]
         bounds = np.cumsum([0, *ticks])

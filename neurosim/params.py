@@ -134,7 +134,10 @@ def describe(model: type[Params]) -> list[dict]:
                 if v is not None:
                     rng.append(f"{sym} {v}")
         ann = f.annotation
-        tname = getattr(ann, "__name__", None) or str(ann).replace("typing.", "")
+        if typing.get_origin(ann) is typing.Literal:
+            tname = " | ".join(repr(a) for a in typing.get_args(ann))
+        else:
+            tname = getattr(ann, "__name__", None) or str(ann).replace("typing.", "")
         default = None if f.is_required() else f.get_default(call_default_factory=True)
         rows.append({"name": name, "type": tname, "default": default,
                      "required": f.is_required(), "range": ", ".join(rng), "doc": f.description or ""})

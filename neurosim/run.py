@@ -39,7 +39,7 @@ def default_run_dir(spec: NetworkSpec) -> Path:
 
 @dataclass
 class PhaseLog:
-    """What one phase of a run did: its ticks, the poses and which ticks were in it."""
+    """What one phase of a run did: its ticks, laps and the device's poses, ``(B, 3)`` each tick."""
 
     name: str
     learning: bool
@@ -48,6 +48,10 @@ class PhaseLog:
     ticks: int = 0
     laps: float = 0.0
     poses: list = field(default_factory=list)
+
+    def track(self) -> np.ndarray:
+        """``(ticks, 3)``: the first robot's x, y and heading at each tick of the phase."""
+        return np.asarray(self.poses, dtype=float).reshape(len(self.poses), -1, 3)[:, 0]
 
 
 class Run:
@@ -121,8 +125,11 @@ class Run:
             out[name] = float(np.asarray(v).reshape(v.shape[0], -1)[0, 0])
         return out
 
-    def execute(self) -> "Run":
-        """Run every phase; always save what was gathered, then re-raise an error or Ctrl-C."""
+    def execute(self) -> dict:
+        """Run every phase and return the metrics written to ``metrics.json``.
+
+        Whatever happens, what was gathered is saved; an error or Ctrl-C is then re-raised.
+        """
         try:
             self.out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -163,7 +170,7 @@ class Run:
                     eng.step()
                     log.ticks += 1
                     if has_pose:
-                        log.poses.append(np.array(self.device.pose()[0], copy=True))
+                        log.poses.append(np.array(self.device.pose(), copy=True))
                     for key, buf in self.record.items():
                         buf.append(np.array(eng.output(key), copy=True))
                     if self.report_vals:
@@ -196,7 +203,7 @@ class Run:
             self.wall = time.perf_counter() - t0
             bar.close()
             self.save()
-        return self
+        return self.metrics_cache
 
     def _catch_sigint(self):
         """Ctrl-C stops the run between two ticks (a second Ctrl-C stops at once)."""
@@ -242,10 +249,11 @@ class Run:
                 m[name] = float(REDUCE[rep.reduce](np.asarray(vals)))
         if self.route is not None:
             from neurosim.analysis.metrics import trajectory_metrics
-            m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
+            if any(ls.params.learn for ls in self.spec.links):   # no trainer can train nothing
+                m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
             m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
             # a NaN row between evaluation phases, so that no segment joins two of them
-            pieces = [np.asarray(lg.poses)[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
+            pieces = [lg.track()[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
             if sum(len(p) for p in pieces) >= 2:
                 gap = np.full((1, 2), np.nan)
                 test = np.concatenate([x for p in pieces for x in (p, gap)][:-1])
@@ -300,7 +308,7 @@ class Run:
         rec = {k: np.stack(v[:n]) for k, v in self.record.items() if n}
         rec["t"] = np.arange(1, n + 1) * self.engine.dt
         if poses:
-            rec["pose"] = np.asarray(poses[:n])
+            rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
         save_npz_atomic(self.out / "record.npz", rec)
         metrics = self.metrics()
         tmp = self.out / "metrics.json.tmp"

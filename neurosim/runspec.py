@@ -60,12 +60,23 @@ class BasinParams(Params):
 
 
 class RunParams(Params):
-    """The ``run:`` section: how long a run lasts and in which phases."""
+    """The ``run:`` section: how long a run lasts and in which phases.
+
+    A run directory (``neurosim run FILE --out DIR``) holds ``network.yaml`` (the resolved file),
+    ``metrics.json`` (ticks, phases, the ``report:`` figures; with a route, ``laps_tested`` and
+    e_t, e_p of the evaluated phases, and ``laps_trained`` when the network has a learnable link),
+    ``weights.npz`` and ``record.npz``. ``record.npz`` holds, for each entry of the top-level
+    ``record:`` list, the key ``group.output`` (``places`` is saved as ``places.<its first
+    output>``) with shape ``(T, B, *output shape)``: T ticks, B robots (1 in a run); ``t``, the
+    time at the end of each tick, shape ``(T,)``; and with a device that has a pose, ``pose``,
+    shape ``(T, B, 3)``: x, y in the world's unit and the heading in degrees. See
+    docs/run-directory.md.
+    """
 
     steps: int = Field(1000, ge=0, description="ticks of a run that has no phases")
     device: str | None = Field(None, description="device whose laps and pose are measured (default: the first)")
     phases: list[PhaseParams] = Field(default_factory=list, description="successive phases")
-    report: dict[str, ReportParams] = Field(default_factory=dict, description="figures to report: name -> entry")
+    report: dict[str, ReportParams] = Field(default_factory=dict, description="figures for metrics.json and the progress bar")
     centres: str | None = Field(None, description="a one-hot output (e.g. places.winner): trajectory.png marks "
                                                   "the mean position of each of its winners")
     snapshot: SnapshotParams | None = Field(None, description="the last value of an image output (and points "

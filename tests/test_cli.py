@@ -452,7 +452,8 @@ def test_shape_error_from_the_console_script(sh, write):
     net = write(BAD["shape"][0])
     res = sh("run", net, "--quiet", "--out", "r")
     assert res.returncode == 2 and "Traceback" not in res.stderr
-    assert res.stderr.startswith(f"{net}:5:5: error: 'kind': link a.out (2,) -> b.input (one_to_one)")
+    assert res.stderr.startswith(f"{net}:5:5: error: the one_to_one link from a.out (2,) to port 'input' of b "
+                                 "(neurons) does not fit")
 
 
 # -- Ctrl-C -----------------------------------------------------------------------------------------

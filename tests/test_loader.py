@@ -378,7 +378,7 @@ def test_shapes_that_do_not_fit_the_link_kind(error):
       - {from: a, to: b}
     """, build=True)
     assert (e.loc.line, e.loc.col) == (5, 5)
-    assert e.key == "kind"
+    assert e.key is None                                   # the link's line, not a key it does not have
     assert "one_to_one needs equal shapes" in e.message and "(2,)" in e.message and "(3,)" in e.message
 
 
@@ -390,7 +390,7 @@ def test_dense_link_into_a_port_without_a_size(error):
     links:
       - {from: a, to: b, kind: one_to_all}
     """, build=True)
-    assert e.loc.line == 5 and e.key == "kind"
+    assert e.loc.line == 5 and e.key is None
     assert "one_to_all link needs a target port with a declared size" in e.message
 
 

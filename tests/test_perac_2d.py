@@ -88,10 +88,11 @@ def test_adaptive_paving_denser_in_the_bends(tmp_path, seed):
     route) are compared with the others, per unit of route length.
     """
     spec = load_network(NET, ["run.phases.1.laps=0", "run.phases.2.laps=0"])     # training only
-    run = Run(spec, out=tmp_path / "run", quiet=True, seed=seed).execute()
+    run = Run(spec, out=tmp_path / "run", quiet=True, seed=seed)
+    run.execute()
     train = run.logs[0]
     assert train.learning and train.laps == pytest.approx(4.0, abs=0.01)
-    centres = place_centres(np.asarray(train.poses), np.asarray(run.centre_hits[:train.ticks]))
+    centres = place_centres(train.track(), np.asarray(run.centre_hits[:train.ticks]))
     centres = centres[np.all(np.isfinite(centres), axis=1)]
     assert len(centres) >= 20
     route, window = run.route, 30.0

@@ -64,5 +64,5 @@ def test_perac_nav_short_run(tmp_path, capsys):
     # the same seed gives the same trajectory
     b = short_run(tmp_path, world, "b")
     with np.load(a / "record.npz", allow_pickle=False) as ra, np.load(b / "record.npz", allow_pickle=False) as rb:
-        assert ra["pose"].shape == (100, 3)
+        assert ra["pose"].shape == (100, 1, 3)
         np.testing.assert_array_equal(ra["pose"], rb["pose"])

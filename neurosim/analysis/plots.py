@@ -54,13 +54,13 @@ def trajectory_figure(run, path: Path) -> None:
     for lg in run.logs:
         if not lg.poses:
             continue
-        p = np.asarray(lg.poses)
+        p = lg.track()
         kind = "training" if lg.learning else ("autonomous" if lg.evaluate else lg.name)
         label = f"{kind} ({lg.laps:.1f} laps)" if kind not in seen else None
         seen.add(kind)
         ax.plot(p[:, 0], p[:, 1], label=label, **styles[lg.learning])
     if run.centre_hits:
-        poses = np.asarray([p for lg in run.logs for p in lg.poses])
+        poses = np.concatenate([lg.track() for lg in run.logs])
         c = place_centres(poses, np.asarray(run.centre_hits))
         ax.plot(c[:, 0], c[:, 1], "o", ms=4, mfc="#ffd000", mec="k", mew=0.5, label=f"place centres ({len(c)})")
     ax.set_aspect("equal")

@@ -42,7 +42,7 @@ def summed_shape(shapes: list) -> tuple | None:
     if any(s is None for s in shapes):
         return None
     if len(set(shapes)) > 1:
-        raise ShapeError(f"the input links deliver different shapes {shapes}")
+        raise ShapeError("the links summed into one port must all deliver the same shape")
     return shapes[0]
 
 
