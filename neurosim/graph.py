@@ -65,6 +65,7 @@ class Drawing:
     edges: list[tuple[EdgeStyle, list[tuple[float, float]]]]   # style and waypoints
     layers: int
     lanes: list[tuple[float, str]]                              # (y, label) of each feedback lane
+    laned: set[int]                                             # links drawn along a lane
 
 
 def _is_update(spec: NetworkSpec, ls: LinkSpec) -> bool:
@@ -101,7 +102,7 @@ def edge_styles(spec: NetworkSpec) -> list[EdgeStyle]:
         kind = ls.params.kind if ls.params.kind not in ("one_to_one", "modulation") else ""
         port_label = " ".join(s for s in (kind, ls.port if ls.port != next(iter(cls.ports)) else "") if s)
         output_label = ls.output if ls.output != spec.groups[ls.src].cls.outputs[0] else ""
-        lane = f"$z^{{-{ls.params.delay}}}$" if ls.params.delay else ("learn" if port.at == "learn" else "")
+        lane = f"z^-{ls.params.delay}" if ls.params.delay else ("learn" if port.at == "learn" else "")
         styles.append(EdgeStyle(i, ls.src, ls.output, ls.dst, ls.port, ls.params.kind, learnable, modulation,
                                 not _is_update(spec, ls), ls.params.delay, COLOURS[category], modulation,
                                 2.2 if learnable else 1.0, port_label, output_label, lane))
@@ -140,15 +141,17 @@ def plan(spec: NetworkSpec) -> Drawing:
     columns: list[list] = [[] for _ in range(n_layers)]
     for name in spec.groups:
         columns[layer[name]].append(name)
+    # feedback that goes backwards (or within a column) runs along a lane; forwards, like any link
+    laned = {st.index for st in styles if st.feedback and layer[st.src] >= layer[st.dst]}
     chains: dict[int, list] = {}
     for st in styles:
-        if not st.feedback:
+        if st.index not in laned:
             chains[st.index] = [("~", st.index, c) for c in range(layer[st.src] + 1, layer[st.dst])]
             for d in chains[st.index]:
                 columns[d[2]].append(d)
     nbrs: dict = {item: [] for col in columns for item in col}
     for st in styles:
-        if not st.feedback:
+        if st.index not in laned:
             path = [st.src, *chains[st.index], st.dst]
             for a, b in zip(path, path[1:]):
                 nbrs[a].append(b)
@@ -178,14 +181,14 @@ def plan(spec: NetworkSpec) -> Drawing:
     y = {k: v - shift for k, v in y.items()}
     boxes = {n: Box(n, spec.groups[n].cls.type_name, _role(spec, n), layer[n], layer[n] * PITCH, y[n],
                     height[n]) for n in spec.groups}
-    return _route(styles, boxes, chains, y, height, n_layers)
+    return _route(styles, boxes, chains, y, height, n_layers, laned)
 
 
 def _seps(col: list, height: dict) -> list[float]:
     return [(height[a] + height[b]) / 2 + GAP for a, b in zip(col, col[1:])]
 
 
-def _route(styles, boxes, chains, y, height, n_layers) -> Drawing:
+def _route(styles, boxes, chains, y, height, n_layers, laned) -> Drawing:
     """Waypoints of every link: out of a departure point on the source's right side, into an
     arrival point of its own on the target's left side; feedback verticals share the middle of
     each gap between columns (the labels are near the boxes)."""
@@ -195,16 +198,16 @@ def _route(styles, boxes, chains, y, height, n_layers) -> Drawing:
     lanes, gap_use = [], {}
     lane_y = {}
     for st in styles:
-        if st.feedback:
+        if st.index in laned:
             below = (boxes[st.src].y + boxes[st.dst].y) / 2 <= centre
             k = sum(1 for _, b in lanes if b == below)
             lane_y[st.index] = (bottom - 0.35 - k * LANE) if below else (top + 0.35 + k * LANE)
             lanes.append((st.index, below))
     # departure points: one per output, ordered by where its links go
     first = {st.index: (y[chains[st.index][0]] if chains.get(st.index) else boxes[st.dst].y)
-             if not st.feedback else lane_y[st.index] for st in styles}
+             if st.index not in laned else lane_y[st.index] for st in styles}
     last = {st.index: (y[chains[st.index][-1]] if chains.get(st.index) else boxes[st.src].y)
-            if not st.feedback else lane_y[st.index] for st in styles}
+            if st.index not in laned else lane_y[st.index] for st in styles}
     for b in boxes.values():
         outs: dict[str, list[float]] = {}
         for st in styles:
@@ -222,7 +225,7 @@ def _route(styles, boxes, chains, y, height, n_layers) -> Drawing:
     for st in styles:
         s, d = boxes[st.src], boxes[st.dst]
         start, end = (s.x + BOX_W / 2, s.outputs[st.output]), (d.x - BOX_W / 2, arrival[st.index])
-        if not st.feedback:
+        if st.index not in laned:
             mids = [pt for item in chains[st.index]
                     for pt in ((item[2] * PITCH - BOX_W / 2, y[item]), (item[2] * PITCH + BOX_W / 2, y[item]))]
             edges.append((st, [start, *mids, end]))
@@ -232,13 +235,13 @@ def _route(styles, boxes, chains, y, height, n_layers) -> Drawing:
             gap_use.setdefault(g, []).append((st.index, j))
         edges.append((st, [start, gaps, lane_y[st.index], end]))
     for i, (st, pts) in enumerate(edges):                    # x of each vertical: centred in its gap
-        if st.feedback:
+        if st.index in laned:
             start, gaps, ly, end = pts
             gx = [g * PITCH + PITCH / 2 + 0.09 * (gap_use[g].index((st.index, j)) - (len(gap_use[g]) - 1) / 2)
                   for j, g in enumerate(gaps)]
             edges[i] = (st, [start, (gx[0], start[1]), (gx[0], ly), (gx[1], ly), (gx[1], end[1]), end])
     lane_list = [(lane_y[i], next(st.lane_label for st in styles if st.index == i)) for i, _ in lanes]
-    return Drawing(boxes, edges, n_layers, lane_list)
+    return Drawing(boxes, edges, n_layers, lane_list, laned)
 
 
 def layout(spec: NetworkSpec) -> dict[str, tuple[float, float]]:

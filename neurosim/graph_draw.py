@@ -1,12 +1,18 @@
 """Rendering a :class:`neurosim.graph.Drawing` with matplotlib (PNG or SVG)."""
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from neurosim.graph import BOX_W, COLOURS, FILLS, PITCH, Drawing
 from neurosim.spec import NetworkSpec
 
 FONT = 7.5
+
+
+def _tex(label: str) -> str:
+    """``z^-1`` as matplotlib mathtext."""
+    return re.sub(r"z\^-(\d+)", r"$z^{-\1}$", label)
 
 
 def _path(points, feedback: bool):
@@ -37,7 +43,8 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
     lo, hi = min(ys) - 0.35, max(ys) + 0.55
     xs = [x for _, pts in d.edges for x, _ in pts] + [b.x + s * BOX_W / 2 for b in d.boxes.values() for s in (-1, 1)]
     left, right = min(xs) - 0.3, max(xs) + 0.3
-    legend_h = 0.55
+    ncol = 6 if right - left > 15 else 3
+    legend_h = 0.55 if ncol == 6 else 0.75
     fig = plt.figure(figsize=(right - left, hi - lo + legend_h + 0.35))
     ax = fig.add_axes((0, legend_h / (hi - lo + legend_h + 0.35), 1, (hi - lo) / (hi - lo + legend_h + 0.35)))
     ax.set_xlim(left, right)
@@ -46,16 +53,18 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
     for c in range(d.layers):
         ax.text(c * PITCH, hi - 0.12, f"layer {c}", ha="center", va="top", fontsize=FONT, color="#888")
     for st, pts in d.edges:
-        ax.add_patch(FancyArrowPatch(path=_path(pts, st.feedback), arrowstyle="-|>", mutation_scale=9,
+        laned = st.index in d.laned
+        ax.add_patch(FancyArrowPatch(path=_path(pts, laned), arrowstyle="-|>", mutation_scale=9,
                                      color=st.colour, lw=st.width, ls=(0, (4, 2.5)) if st.dashed else "-",
                                      shrinkA=0, shrinkB=0, zorder=1, joinstyle="round", capstyle="round"))
-        if st.port_label:
+        label = st.port_label + (f" ({st.lane_label})" if st.lane_label and not laned else "")
+        if label:
             x, y = pts[-1]
-            ax.text(x - 0.16, y + 0.02, st.port_label, ha="right", va="bottom", fontsize=FONT - 1,
+            ax.text(x - 0.16, y + 0.02, _tex(label), ha="right", va="bottom", fontsize=FONT - 1,
                     color=st.colour, zorder=4, bbox=dict(fc="white", ec="none", pad=0.2, alpha=0.8))
-        if st.feedback and st.lane_label:
+        if laned and st.lane_label:
             (x0, y0), (x1, _) = pts[2], pts[3]
-            ax.text((x0 + x1) / 2, y0 + 0.015, st.lane_label, ha="center", va="bottom", fontsize=FONT - 1,
+            ax.text((x0 + x1) / 2, y0 + 0.015, _tex(st.lane_label), ha="center", va="bottom", fontsize=FONT - 1,
                     color=st.colour, zorder=4, bbox=dict(fc="white", ec="none", pad=0.3, alpha=0.9))
     for b in d.boxes.values():
         ax.add_patch(FancyBboxPatch((b.x - BOX_W / 2, b.y - b.h / 2), BOX_W, b.h, boxstyle="round,pad=0,rounding_size=0.08",
@@ -72,7 +81,7 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
                Line2D([], [], color="#777", lw=1.0, label="feedback lane: delayed (z^-k) or read when learning"),
                Patch(fc=FILLS["sensor"], ec="#2b4c7e", label="reads a device"),
                Patch(fc=FILLS["actuator"], ec="#2b4c7e", label="drives a device")]
-    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=FONT, frameon=False,
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=FONT, frameon=False,
                bbox_to_anchor=(0.5, 0.0), handlelength=2.6)
     fig.suptitle(f"{spec.name}: groups in execution layers, sensors to actuators", fontsize=FONT + 2, y=0.995)
     fig.savefig(out, dpi=110)
