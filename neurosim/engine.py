@@ -132,7 +132,7 @@ class Engine:
                     continue
                 missing = [o for o in g.outputs if o not in shapes]
                 if missing:
-                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {missing}",
+                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {', '.join(missing)}",
                                        spec.groups[gname].loc, key=gname)
                 g.shapes = {k: tuple(int(n) for n in v) for k, v in shapes.items()}
                 pending.remove(gname)
