@@ -97,6 +97,9 @@ def cmd_check(args) -> int:
             w = f" W{tuple(link.W.shape)}" if link.W is not None else ""
             print(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
                   + (f" ({', '.join(extra)})" if extra else ""))
+        if spec.record:
+            print("record.npz (each (T, B, *shape); `neurosim groups run`): "
+                  + ", ".join(f"{g}.{o} {eng.groups[g].shapes[o]}" for g, o, _ in spec.record))
         print("order: " + " -> ".join(eng.order))
     finally:
         eng.close()

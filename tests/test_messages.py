@@ -165,3 +165,18 @@ def test_execute_returns_the_metrics_it_wrote(write, tmp_path):
     m = Run(load_network(_vehicle(write, False)), out=out, quiet=True).execute()
     assert m == json.loads((out / "metrics.json").read_text())
     assert m["status"] == "finished" and m["phases"][0]["name"] == "drive"
+
+
+def test_check_lists_the_record_keys_with_their_shapes(cli, write):
+    net = write("""
+    name: rec
+    groups:
+      a: {type: constant, size: 3}
+      p: {type: population_code, size: 8, sigma: 0.2}
+    links:
+      - {from: a, to: p, kind: modulation}
+    record: [a, p]
+    """)
+    status, out, err = cli("check", net)
+    assert status == 0, err
+    assert "record.npz (each (T, B, *shape); `neurosim groups run`): a.out (3,), p.out (8,)" in out.splitlines()
