@@ -43,6 +43,8 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
     lo, hi = min(ys) - 0.35, max(ys) + 0.55
     xs = [x for _, pts in d.edges for x, _ in pts] + [b.x + s * BOX_W / 2 for b in d.boxes.values() for s in (-1, 1)]
     left, right = min(xs) - 0.3, max(xs) + 0.3
+    widen = max(0.0, 7.5 - (right - left)) / 2           # room for the legend and the title
+    left, right = left - widen, right + widen
     ncol = 6 if right - left > 15 else 3
     legend_h = 0.55 if ncol == 6 else 0.75
     fig = plt.figure(figsize=(right - left, hi - lo + legend_h + 0.35))
