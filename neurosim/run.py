@@ -249,7 +249,7 @@ class Run:
                 m[name] = float(REDUCE[rep.reduce](np.asarray(vals)))
         if self.route is not None:
             from neurosim.analysis.metrics import trajectory_metrics
-            if any(ls.params.learn for ls in self.spec.links):   # no trainer can train nothing
+            if any(ls.params.learn for ls in self.spec.links):   # nothing learnable, nothing trained
                 m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
             m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
             # a NaN row between evaluation phases, so that no segment joins two of them
