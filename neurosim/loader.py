@@ -23,12 +23,25 @@ from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref
 from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
-                             require_list, require_mapping)
+                             require_list, require_mapping, unshared)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
-            "include", "plugins", "run")
+            "include", "plugins", "run", "templates")
 MAPPING = "<mapping>"         # the file name of a network given as a mapping
-FRAGMENT_KEYS = ("name", "description", "groups", "links", "record", "include", "plugins")
+FRAGMENT_KEYS = ("name", "description", "groups", "links", "record", "include", "plugins", "templates")
+
+
+def _is_template(key) -> bool:
+    return key == "templates" or str(key).startswith("x-")
+
+
+def _without_templates(data: dict) -> dict:
+    """``data`` without its ``templates:`` and ``x-...`` keys, blocks that exist to be referred to by
+    YAML anchors (``&name``, ``*name``, ``<<: *name``), which the YAML reader has already expanded
+    (docs/groups.md, "Templates"); what refers to them is copied, so nothing is shared."""
+    for key in [k for k in data if _is_template(k)]:
+        del data[key]
+    return unshared(data)
 
 
 def apply_override(data: dict, assignment: str) -> None:
@@ -44,6 +57,9 @@ def apply_override(data: dict, assignment: str) -> None:
         raise NetworkError(exc.message, where, key=path) from None
     node: Any = data
     parts = path.split(".")
+    if _is_template(parts[0]):
+        raise NetworkError("templates cannot be changed with --set (their anchors are expanded when the file "
+                           "is read): set the groups or links that use them", where, key=path)
     if parts[0] not in TOP_KEYS:
         raise NetworkError(f"no top-level key {parts[0]!r}{closest(parts[0], TOP_KEYS)}", where, key=path)
     if parts[0] == "include":
@@ -117,9 +133,10 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
         frag = load_file(target)
         frag = require_mapping(frag, "an included file", Loc(str(target)))
         for key in frag:
-            if key not in FRAGMENT_KEYS:
+            if key not in FRAGMENT_KEYS and not _is_template(key):
                 raise NetworkError(f"key not allowed in an included fragment{closest(key, FRAGMENT_KEYS)}",
                                    loc_of(frag, key), key=str(key))
+        frag = _without_templates(frag)
         _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
         _expand_includes(frag, target, (*stack, target))
         prefix = str(item.get("prefix", target.stem))
@@ -178,9 +195,10 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
                            loc_of(data, default=Loc(str(path), 1, 1)))
     top = data.loc
     for key in data:
-        if key not in TOP_KEYS:
-            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)}",
-                               data.where(key), key=str(key))
+        if key not in TOP_KEYS and not _is_template(key):
+            raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)} "
+                               "(and x-... keys for anchors)", data.where(key), key=str(key))
+    data = _without_templates(data)
     _expand_includes(data, path, (path.resolve(),))
     for ov in overrides:
         apply_override(data, ov)

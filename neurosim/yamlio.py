@@ -45,16 +45,21 @@ class _LocLoader(yaml.SafeLoader):
 
 
 def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:
-    loader.flatten_mapping(node)
+    own = sum(k.tag != "tag:yaml.org,2002:merge" for k, _ in node.value)
+    loader.flatten_mapping(node)          # ``<<: *anchor``: the merged keys come first, then its own
+    merged = len(node.value) - own        # a key of its own overrides a merged one, as YAML says
     out = LocDict()
     out.loc = _loc(loader.filename, node)
     out.key_locs = {}
-    for key_node, value_node in node.value:
+    own_keys = set()
+    for i, (key_node, value_node) in enumerate(node.value):
         key = loader.construct_object(key_node, deep=True)
         if not isinstance(key, (str, int, float, bool)) or key is None:
             raise NetworkError("a mapping key must be a plain scalar", _loc(loader.filename, key_node))
-        if key in out:
-            raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
+        if i >= merged:
+            if key in own_keys:
+                raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
+            own_keys.add(key)
         out[key] = loader.construct_object(value_node, deep=True)
         out.key_locs[key] = _loc(loader.filename, key_node)
     return out
@@ -110,6 +115,22 @@ def closest(name: str, choices) -> str:
     if not match:
         return ""
     return "; did you mean " + " or ".join(f"'{m}'" for m in match) + "?"
+
+
+def unshared(obj: Any) -> Any:
+    """A copy in which no mapping or list appears twice, locations kept (a YAML alias ``*name``
+    gives the anchored object itself: without this, changing one user would change them all)."""
+    if isinstance(obj, dict):
+        out = type(obj)((k, unshared(v)) for k, v in obj.items())
+        if isinstance(obj, LocDict):
+            out.loc, out.key_locs = obj.loc, dict(obj.key_locs)
+        return out
+    if isinstance(obj, list):
+        out = type(obj)(unshared(v) for v in obj)
+        if isinstance(obj, LocList):
+            out.loc, out.item_locs = obj.loc, list(obj.item_locs)
+        return out
+    return obj
 
 
 def plain(obj: Any) -> Any:
