@@ -156,17 +156,27 @@ def plan(spec: NetworkSpec) -> Drawing:
             for a, b in zip(path, path[1:]):
                 nbrs[a].append(b)
                 nbrs[b].append(a)
-    col_of = {item: c for c, col in enumerate(columns) for item in col}
     n_in = {n: sum(1 for st in styles if st.dst == n) for n in spec.groups}
     n_out = {n: len({st.output for st in styles if st.src == n}) for n in spec.groups}
     height = {item: DUMMY if isinstance(item, tuple) else max(0.6, SLOT * (max(n_in[item], n_out[item]) + 1))
-              for item in col_of}
+              for col in columns for item in col}
+    y = _heights(columns, nbrs, height)
+    boxes = {n: Box(n, spec.groups[n].cls.type_name, _role(spec, n), layer[n], layer[n] * PITCH, y[n],
+                    height[n]) for n in spec.groups}
+    return _route(styles, boxes, chains, y, height, n_layers, laned)
+
+
+def _heights(columns: list[list], nbrs: dict, height: dict) -> dict:
+    """The y of every item: barycentre sweeps, left to right then right to left, each column
+    ordered by the mean height of its neighbours in the column before and placed as near it as
+    the spacing allows; the whole centred on 0."""
+    col_of = {item: c for c, col in enumerate(columns) for item in col}
     y = {}
     for col in columns:                                      # start: stacked in file order
-        for i, item in enumerate(_place([0.0] * len(col), _seps(col, height))):
-            y[col[i]] = item
-    for sweep in range(8):                                   # barycentre sweeps, left-right then right-left
-        order = range(n_layers) if sweep % 2 == 0 else reversed(range(n_layers))
+        for item, v in zip(col, _place([0.0] * len(col), _seps(col, height))):
+            y[item] = v
+    for sweep in range(8):
+        order = range(len(columns)) if sweep % 2 == 0 else reversed(range(len(columns)))
         side = -1 if sweep % 2 == 0 else 1
         for c in order:
             col = columns[c]
@@ -178,10 +188,7 @@ def plan(spec: NetworkSpec) -> Drawing:
             for item, v in zip(col, _place([want[it] for it in col], _seps(col, height))):
                 y[item] = v
     shift = sum(y.values()) / max(len(y), 1)
-    y = {k: v - shift for k, v in y.items()}
-    boxes = {n: Box(n, spec.groups[n].cls.type_name, _role(spec, n), layer[n], layer[n] * PITCH, y[n],
-                    height[n]) for n in spec.groups}
-    return _route(styles, boxes, chains, y, height, n_layers, laned)
+    return {k: v - shift for k, v in y.items()}
 
 
 def _seps(col: list, height: dict) -> list[float]:

@@ -69,8 +69,8 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
             ax.text((x0 + x1) / 2, y0 + 0.015, _tex(st.lane_label), ha="center", va="bottom", fontsize=FONT - 1,
                     color=st.colour, zorder=4, bbox=dict(fc="white", ec="none", pad=0.3, alpha=0.9))
     for b in d.boxes.values():
-        ax.add_patch(FancyBboxPatch((b.x - BOX_W / 2, b.y - b.h / 2), BOX_W, b.h, boxstyle="round,pad=0,rounding_size=0.08",
-                                    fc=FILLS[b.role], ec="#2b4c7e", lw=1.1, zorder=2))
+        ax.add_patch(FancyBboxPatch((b.x - BOX_W / 2, b.y - b.h / 2), BOX_W, b.h, fc=FILLS[b.role], ec="#2b4c7e",
+                                    boxstyle="round,pad=0,rounding_size=0.08", lw=1.1, zorder=2))
         ax.text(b.x, b.y + 0.07, b.name, ha="center", va="bottom", fontsize=FONT + 1.5, weight="bold", zorder=3)
         ax.text(b.x, b.y - 0.03, b.type_name, ha="center", va="top", fontsize=FONT, color="#444", zorder=3)
         for o, y in b.outputs.items():
