@@ -97,6 +97,13 @@ def test_scripts_columns_follow_execution_layers(script):
     for b in d.boxes.values():
         ys = sorted(pts[-1][1] for st, pts in d.edges if st.dst == b.name)
         assert all(y1 - y0 >= 0.15 for y0, y1 in zip(ys, ys[1:])), b.name
+    # no link runs through a box: where a link is inside a column's width (passing it, or its
+    # feedback verticals), it is above or below every box of that column
+    for st, pts in d.edges:
+        for x, y in pts[1:-1]:
+            for b in d.boxes.values():
+                if abs(x - b.x) <= BOX_W / 2:
+                    assert abs(y - b.y) > b.h / 2, (st.src, st.dst, b.name)
     # feedback lanes are outside every box, one height each
     lanes = [y for y, _ in d.lanes]
     assert len(set(lanes)) == len(lanes)
