@@ -52,8 +52,8 @@ def test_square_shifted_by_3():
     #   total 600 / 400 = 1.5
     # e_p, the square's distance to the shifted square: the same four pieces mirrored, 600 / 400 = 1.5
     # max deviation: 3 (the right side)
-    traj = Route([[3, 0], [103, 0], [103, 100], [3, 100]], closed=True).densify(0.01)
-    m = trajectory_metrics(traj, SQUARE, step=0.01)
+    traj = Route([[3, 0], [103, 0], [103, 100], [3, 100]], closed=True).densify(0.05)
+    m = trajectory_metrics(traj, SQUARE, step=0.05)
     assert m["e_t"] == pytest.approx(1.5, abs=1e-3)
     assert m["e_p"] == pytest.approx(1.5, abs=1e-3)
     assert m["max_deviation"] == pytest.approx(3.0, abs=1e-9)
