@@ -94,9 +94,14 @@ def update_graph(groups: dict[str, GroupSpec], links: list[LinkSpec]) -> nx.DiGr
     graph = nx.DiGraph()
     graph.add_nodes_from(groups)
     for ls in links:
-        if ls.params.delay == 0 and groups[ls.dst].cls.ports[ls.port].at == "update":
+        if orders_update(groups, ls):
             graph.add_edge(ls.src, ls.dst, link=ls)
     return graph
+
+
+def orders_update(groups: dict[str, GroupSpec], ls: LinkSpec) -> bool:
+    """Whether link ``ls`` orders a tick's updates (an edge of :func:`update_graph`)."""
+    return ls.params.delay == 0 and groups[ls.dst].cls.ports[ls.port].at == "update"
 
 
 def split_ref(ref: Any, what: str, where: Loc, groups: dict[str, GroupSpec], key: str) -> tuple[str, str]:
