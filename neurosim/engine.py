@@ -19,9 +19,8 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.liveparams import checked_params
+from neurosim.liveparams import LiveParams
 from neurosim.spec import NetworkSpec
-from neurosim.yamlio import closest
 
 
 class _Delay:
@@ -53,7 +52,7 @@ def group_seed(seed: int, name: str) -> np.random.SeedSequence:
     return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
 
 
-class Engine:
+class Engine(LiveParams):
     """A built network, ready to step.
 
     Parameters
@@ -259,52 +258,6 @@ class Engine:
             self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
             if g.learn is not None:
                 self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
-
-    # -- changing parameters between ticks -----------------------------------------------------
-    def set_param(self, group: str, key: str, value) -> tuple:
-        """Change one parameter of ``group``; it takes effect from the next tick.
-
-        The value is checked as in a file (type, range, the type's own rules); a parameter that
-        sets a shape (``Group.fixed_params``) is refused, and so is a value that would change the
-        shape of an output or a port. On error nothing changes. Call it between ticks.
-
-        Returns
-        -------
-        (old, new)
-            The previous value and the new one, as validated (``5`` for a float becomes ``5.0``).
-
-        Raises
-        ------
-        NetworkError
-            Unknown group or parameter, a fixed parameter, a bad value.
-        """
-        return self.set_params(group, {key: value})[key]
-
-    def set_params(self, group: str, changes: dict, where: Loc | None = None) -> dict[str, tuple]:
-        """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
-
-        ``where`` is the place errors point at (default: the group in the network file); it may
-        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
-        """
-        g, new = self.check_params(group, changes, where)
-        old = g.p
-        keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
-        if keys:
-            g.p = new
-            g.params_changed(keys, self.t)
-            if keys & {"every", "phase"}:
-                self._schedule()
-        return {k: (getattr(old, k), getattr(new, k)) for k in changes}
-
-    def check_params(self, group: str, changes: dict, where=None):
-        """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
-        g = self.groups.get(group)
-        if g is None:
-            raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
-                               where if isinstance(where, Loc) else Loc(str(self.spec.path)), key=group)
-        if not isinstance(where, Loc):
-            where = {**(where or {}), None: self.spec.groups[group].loc}
-        return g, checked_params(g, changes, self._inputs[group], where)
 
     @property
     def learning(self) -> bool:

@@ -1,14 +1,14 @@
-"""Checking a change of a built group's parameters between ticks (docs/live-parameters.md).
+"""Changing a built network's parameters between ticks (docs/live-parameters.md).
 
-:func:`checked_params` is what :meth:`neurosim.engine.Engine.set_params` runs before it changes
-anything: the keys must exist and not be fixed (``Group.fixed_params``: shape parameters and
+:class:`LiveParams` gives :class:`neurosim.engine.Engine` its ``set_param``/``set_params``.
+:func:`checked_params` is what they run before they change anything: the keys must exist and not be fixed (``Group.fixed_params``: shape parameters and
 ``device``), the values must pass the same checks as in a file (the type's ``Params``, ranges and
 its own rules), and the group, given the new values, must still give the shapes it was built with
 (a list of another length for ``constant.value`` would not).
 """
 from __future__ import annotations
 
-from neurosim.errors import NetworkError, ShapeError
+from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.params import validate
 from neurosim.yamlio import LocDict, closest
 
@@ -73,3 +73,53 @@ def checked_params(g, changes: dict, inputs: dict[str, list], where):
             raise NetworkError(f"group {name!r}: the change would make port {port!r} take {shape} instead of "
                                f"{g.port_shape(port)}; shapes are fixed once the network is built", at, key=first)
     return new
+
+
+class LiveParams:
+    """The engine's methods that change group parameters between ticks (mixed into Engine, whose
+    ``groups``, ``spec``, ``t``, ``_inputs`` and ``_schedule`` they use)."""
+
+    def set_param(self, group: str, key: str, value) -> tuple:
+        """Change one parameter of ``group``; it takes effect from the next tick.
+
+        The value is checked as in a file (type, range, the type's own rules); a parameter that
+        sets a shape (``Group.fixed_params``) is refused, and so is a value that would change the
+        shape of an output or a port. On error nothing changes. Call it between ticks.
+
+        Returns
+        -------
+        (old, new)
+            The previous value and the new one, as validated (``5`` for a float becomes ``5.0``).
+
+        Raises
+        ------
+        NetworkError
+            Unknown group or parameter, a fixed parameter, a bad value.
+        """
+        return self.set_params(group, {key: value})[key]
+
+    def set_params(self, group: str, changes: dict, where: Loc | None = None) -> dict[str, tuple]:
+        """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
+
+        ``where`` is the place errors point at (default: the group in the network file); it may
+        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
+        """
+        g, new = self.check_params(group, changes, where)
+        old = g.p
+        keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
+        if keys:
+            g.p = new
+            g.params_changed(keys, self.t)
+            if keys & {"every", "phase"}:
+                self._schedule()
+        return {k: (getattr(old, k), getattr(new, k)) for k in changes}
+
+    def check_params(self, group: str, changes: dict, where=None):
+        """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
+        g = self.groups.get(group)
+        if g is None:
+            raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
+                               where if isinstance(where, Loc) else Loc(str(self.spec.path)), key=group)
+        if not isinstance(where, Loc):
+            where = {**(where or {}), None: self.spec.groups[group].loc}
+        return g, checked_params(g, changes, self._inputs[group], where)
