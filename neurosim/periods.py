@@ -24,17 +24,22 @@ class Followers:
         self.groups = groups
         self.leader = {n: g.p.every for n, g in groups.items() if isinstance(g.p.every, str)}
 
-    def resolve(self) -> None:
-        """Give every follower the current ``every`` and ``phase`` of the group it follows."""
+    def resolve(self) -> list[str]:
+        """Give every follower the current ``every`` and ``phase`` of the group it follows;
+        returns the names of the followers whose period changed."""
+        changed = []
+
         def resolve(name):
             g = self.groups[name]
             if name in self.leader:
                 every, phase = resolve(self.leader[name])
                 if (g.p.every, g.p.phase) != (every, phase):
                     g.p = g.p.model_copy(update={"every": every, "phase": phase})
+                    changed.append(name)
             return g.p.every, g.p.phase
         for name in self.groups:
             resolve(name)
+        return changed
 
     def check(self, group: str, ref: str, at) -> None:
         """Raise NetworkError at ``at`` unless ``group`` may follow ``ref`` (it exists, no loop)."""
@@ -47,10 +52,11 @@ class Followers:
             raise NetworkError("every: groups follow each other's ticks in a loop: " + " -> ".join(chain),
                                at, key="every")
 
-    def set(self, group: str, every) -> None:
-        """``group`` now has ``every`` (a name: it follows that group; a number: its own period)."""
+    def set(self, group: str, every) -> list[str]:
+        """``group`` now has ``every`` (a name: it follows that group; a number: its own period);
+        returns the groups whose period changed with it (see :meth:`resolve`)."""
         if isinstance(every, str):
             self.leader[group] = every
         else:
             self.leader.pop(group, None)
-        self.resolve()
+        return self.resolve()
