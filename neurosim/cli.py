@@ -49,17 +49,23 @@ def load(args):
 
 
 def cmd_run(args) -> int:
+    from neurosim.errors import DeviceStopped
     from neurosim.run import Run
 
     spec = load(args)
     run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
-              realtime=args.realtime, seed=args.seed)
+              realtime=args.realtime, seed=args.seed, record_sensors=args.record_sensors)
     try:
         run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
         return 130
+    except DeviceStopped as exc:
+        print(f"{exc.message}; saved weights, record and metrics in {run.out}", file=sys.stderr)
+        return 3
+    finally:
+        run.engine.close()                  # devices stop (a real robot gets a zero command)
     m = run.metrics_cache
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
                         "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
@@ -141,6 +147,12 @@ def cmd_basin(args) -> int:
     return basin_command(args)
 
 
+def cmd_robot_sim(args) -> int:
+    from neurosim.devices.ros2.sim import robot_sim_command
+
+    return robot_sim_command(args)
+
+
 def cmd_experiment(args) -> int:
     from neurosim.experiment import teachers_command
 
@@ -159,9 +171,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="override the network's seed")
     p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
     p.add_argument("--load", help="start from a weights.npz")
-    p.add_argument("--realtime", action="store_true", help="pace ticks to wall-clock dt and count overruns")
+    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
+                   help="pace ticks to wall-clock dt and count late ticks (default: on with a ros2 device)")
+    p.add_argument("--record-sensors", action="store_true",
+                   help="record what the devices give the network into sensors.npz (for the replay device)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("robot-sim", help="serve a simulated robot behind the rosbridge protocol (ROS 2)")
+    p.add_argument("world", help="a pybullet (robots/worlds/room_*.yaml) or arena2d world file")
+    p.add_argument("--port", type=int, default=9090, help="websocket port (default 9090, rosbridge's)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--rate", type=float, default=20.0, help="simulation steps (odometry, imu) per second")
+    p.add_argument("--camera-rate", type=float, default=5.0, help="camera frames per second")
+    p.add_argument("--cmd-timeout", type=float, default=0.5, help="s without /cmd_vel before the robot stops")
+    p.set_defaults(func=cmd_robot_sim)
 
     p = sub.add_parser("check", help="validate a network and print its groups, links and order")
     _add_network_args(p)

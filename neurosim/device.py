@@ -16,6 +16,11 @@ usually one of them) and implements:
 * ``pose()`` — ground truth ``(B, 3)``, for metrics and simulated teachers only;
 * ``route()`` — the reference route as ``(points (P, 2), closed)``, or ``None``;
 * ``close()``.
+
+and may override ``pause()`` (stop acting until the next ``act``: a real robot is sent a zero
+command; the run calls it on every way out), ``done()`` (a reason to stop the run, e.g. a lost
+connection, else None), ``metrics()`` (figures for metrics.json), and set ``realtime = True`` (a
+device on the wall clock: ``neurosim run`` paces ticks to ``dt`` with it).
 """
 from __future__ import annotations
 
@@ -31,6 +36,8 @@ class Device:
     Params: ClassVar[type[Params]] = Params
     #: The schema of the device's world file, if it reads one (shown by ``neurosim groups TYPE``).
     WorldSchema: ClassVar[type[Params] | None] = None
+    #: The device lives on the wall clock (a real robot): runs with it are paced in real time.
+    realtime: ClassVar[bool] = False
 
     def __init__(self, name: str, params: Params, base_dir: str = "."):
         self.name = name
@@ -71,6 +78,15 @@ class Device:
 
     def close(self) -> None:
         pass
+
+    def pause(self) -> None:
+        pass
+
+    def done(self) -> str | None:
+        return None
+
+    def metrics(self) -> dict:
+        return {}
 
     def summary(self) -> dict:
         """Facts for metrics and plots (world size, landmarks ...)."""

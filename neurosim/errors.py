@@ -35,5 +35,14 @@ class NetworkError(Exception):
         return f"{self.loc}: error: {key}{self.message}"
 
 
+class DeviceStopped(NetworkError):
+    """A device ended the run (a robot's connection lost for good, a recording at its end); the run
+    saved what it gathered. The command line prints it and exits with status 3."""
+
+    def __init__(self, reason: str, tick: int):
+        super().__init__(f"the run stopped at tick {tick}: {reason}", Loc("device"))
+        self.tick = tick
+
+
 class ShapeError(ValueError):
     """Raised by a group or link when the shapes it is given do not fit; the loader adds the place."""

@@ -24,6 +24,8 @@ BUILTIN_MODULES = (
     "neurosim.links.kinds",
     "neurosim.devices.arena2d",
     "neurosim.devices.pybullet_robot",
+    "neurosim.devices.ros2",
+    "neurosim.devices.replay",
 )
 
 

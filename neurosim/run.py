@@ -3,7 +3,11 @@
 A run directory holds the resolved network file with its hash (``network.yaml``),
 ``metrics.json``, ``record.npz`` (the ``record:`` outputs each tick, with tick times),
 ``weights.npz`` (:meth:`Engine.state_dict`), where a device has a route, ``trajectory.png``, and with
-``run.snapshot``, ``panorama.png`` (the last image output with its points marked).
+``run.snapshot``, ``panorama.png`` (the last image output with its points marked), and with
+``record_sensors``, ``sensors.npz`` (:mod:`neurosim.recording`, played back by the ``replay`` device).
+In real time (the default with a device on the wall clock, such as ``ros2``) tick ``k`` is due at
+``k * dt`` after the start; a tick that ends after its due time is late (``late_ticks``), and the
+schedule then restarts from it rather than hurrying the next ones.
 Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered is saved.
 """
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
-from neurosim.errors import Loc, NetworkError
+from neurosim.errors import DeviceStopped, Loc, NetworkError
 from neurosim.network import NetworkSpec, PhaseParams
 
 
@@ -65,17 +69,28 @@ class Run:
         A ``weights.npz`` to start from.
     seed : int, optional
         Overrides the network's seed (in the run directory's network.yaml too).
+    realtime : bool, optional
+        Pace ticks to the wall clock (default: when a device asks for it).
+    record_sensors : bool
+        Record what the devices give the network into ``sensors.npz``.
     """
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
-                 load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None):
+                 load=None, quiet: bool = False, realtime: bool | None = None, seed: int | None = None,
+                 record_sensors: bool = False):
         if seed is not None:
             spec = spec.with_seed(seed)      # network.yaml and the hash say the seed that ran
         self.spec = spec
         self.out = Path(out) if out else default_run_dir(spec)
         self.quiet = quiet
-        self.realtime = realtime
-        self.engine = Engine(spec)
+        devices = None
+        if record_sensors:
+            from neurosim.recording import RecordingDevice
+            devices = {n: RecordingDevice(d) for n, d in Engine._make_devices(spec).items()}
+        self.record_sensors = record_sensors
+        self.engine = Engine(spec, devices=devices)
+        self.realtime = (any(getattr(d, "realtime", False) for d in self.engine.devices.values())
+                         if realtime is None else realtime)
         if load:
             self.engine.load(load)
         run = spec.run
@@ -97,6 +112,7 @@ class Run:
         self.overruns = 0
         self.wall = 0.0
         self.status = "not started"
+        self.stop_reason: str | None = None
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:
@@ -133,7 +149,7 @@ class Run:
         total_budget = sum((ph.steps or 0) for ph in self.phases)
         bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
                    desc=self.spec.name, mininterval=0.5)
-        t0 = self._t0 = time.perf_counter()
+        t0 = self._t0 = due = time.perf_counter()
         self.status = "running"
         previous = self._catch_sigint()
         try:
@@ -158,7 +174,10 @@ class Run:
                         break
                     if self._stop:
                         raise KeyboardInterrupt
-                    tick_start = time.perf_counter()
+                    reason = next((r for r in (d.done() for d in eng.devices.values()) if r), None)
+                    if reason:
+                        self.stop_reason = reason
+                        raise DeviceStopped(reason, eng.t)
                     eng.step()
                     log.ticks += 1
                     if has_pose:
@@ -173,11 +192,13 @@ class Run:
                         self.centre_hits.append(int(np.argmax(eng.output(self.centres_ref)[0]))
                                                 if np.any(eng.output(self.centres_ref)[0]) else -1)
                     if self.realtime:
-                        lag = eng.dt - (time.perf_counter() - tick_start)
+                        due += eng.dt
+                        lag = due - time.perf_counter()
                         if lag > 0:
                             time.sleep(lag)
-                        else:
+                        else:                           # late: count it and restart the schedule here
                             self.overruns += 1
+                            due = time.perf_counter()
                     bar.update(1)
                     if eng.t % 50 == 0 and not self.quiet:
                         bar.set_postfix(self._postfix(ph, lap0), refresh=False)
@@ -186,12 +207,17 @@ class Run:
         except KeyboardInterrupt:
             self.status = "interrupted"
             raise
+        except DeviceStopped:
+            self.status = "stopped"
+            raise
         except BaseException:
             self.status = "failed"
             raise
         finally:
             if previous is not None:
                 signal.signal(signal.SIGINT, previous)
+            for dev in eng.devices.values():             # a real robot stops before anything is saved
+                dev.pause()
             self.wall = time.perf_counter() - t0
             bar.close()
             self.save()
@@ -233,8 +259,12 @@ class Run:
              "realtime_factor": round(ticks * self.engine.dt / self.wall, 3) if self.wall > 0 else None,
              "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": round(lg.laps, 3), "learning": lg.learning,
                          "evaluate": lg.evaluate} for lg in self.logs]}
+        if self.stop_reason:
+            m["stop_reason"] = self.stop_reason
         if self.realtime:
-            m["overruns"] = self.overruns
+            m["overruns"] = m["late_ticks"] = self.overruns
+            m["tick_rate_requested_hz"] = round(1.0 / self.engine.dt, 3)
+            m["tick_rate_hz"] = m["ticks_per_s"]
         for name, rep in self.spec.run.report.items():
             vals = [v for ph, v in self.report_vals[name] if rep.phases is None or ph in rep.phases]
             if vals:
@@ -251,6 +281,7 @@ class Run:
                 m.update(trajectory_metrics(test, self.route, self.engine.dt))
         if self.device is not None:
             m.update(self.device_metrics(m))
+            m.update(self.device.metrics())
         return m
 
     def device_metrics(self, m: dict) -> dict:
@@ -301,6 +332,9 @@ class Run:
         if poses:
             rec["pose"] = np.asarray(poses[:n])
         save_npz_atomic(self.out / "record.npz", rec)
+        if self.record_sensors:
+            from neurosim.recording import save as save_sensors
+            save_sensors(self.out / "sensors.npz", self.engine.devices)
         metrics = self.metrics()
         tmp = self.out / "metrics.json.tmp"
         tmp.write_text(json.dumps(metrics, indent=2))
