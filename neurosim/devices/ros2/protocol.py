@@ -86,22 +86,24 @@ class BridgeClient:
 
         attempts = 0
         while not self._stop.is_set():
+            session = False
             try:
-                ws = connect(self.url, open_timeout=self.open_timeout, max_size=MAX_MESSAGE,
-                             compression=None, proxy=None)
+                with connect(self.url, open_timeout=self.open_timeout, max_size=MAX_MESSAGE,
+                             compression=None, proxy=None) as ws:
+                    session, attempts = True, 0
+                    self._ws = ws
+                    self.connections += 1
+                    self._resend_all()
+                    self.connected.set()
+                    self._receive(ws)
             except Exception as exc:  # noqa: BLE001 - refused, unreachable, handshake failed
-                self.last_error = f"{type(exc).__name__}: {exc}"
-            else:
-                attempts = 0
-                self._ws = ws
-                self.connections += 1
-                self._resend_all()
-                self.connected.set()
-                self._receive(ws)
-                self.connected.clear()
-                self._ws = None
-                if self._stop.is_set():
-                    break
+                if not session:
+                    self.last_error = f"{type(exc).__name__}: {exc}"
+            self.connected.clear()
+            self._ws = None
+            if self._stop.is_set():
+                break
+            if session:
                 self.report(f"lost the connection to {self.url} ({self.last_error}); reconnecting")
             attempts += 1
             if attempts > self.retries:
