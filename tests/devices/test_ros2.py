@@ -175,6 +175,7 @@ def test_a_restarted_server_is_reconnected_to_and_the_run_goes_on(world, tmp_pat
     assert rc == 0, capsys.readouterr().err
     mt = json.loads((out / "metrics.json").read_text())
     assert mt["status"] == "finished" and mt["ticks"] == 40 and mt["connections"] == 2
+    assert mt["disconnected_s"] > 0.2                         # it did not tick while the robot was away
     assert second and second[0].commands                      # it commands the new server
 
 def tick(dev, heading_offset=30.0):

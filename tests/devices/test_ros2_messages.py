@@ -139,3 +139,25 @@ def test_heading_controller_and_the_safety_rules():
     assert dev.command_now(now + 0.6) == (0.0, 0.0, "idle")
     dev.pause()
     assert dev.command_now(now + 0.1) == (0.0, 0.0, "paused")
+
+
+def test_bad_device_sections_are_located_errors(tmp_path, capsys):
+    from pathlib import Path
+
+    from neurosim.cli import main
+
+    net = Path(__file__).resolve().parents[2] / "scripts" / "perac_nav_ros.yaml"
+    for key, value, words in (("cmd_type", "geometry_msgs/Twist", "geometry_msgs/msg/Twist"),
+                              ("url", "http://robot:9090", "url"), ("timeout", "0", "timeout"),
+                              ("camera_topik", "/x", "did you mean")):
+        assert main(["check", str(net), "--set", f"devices.robot.{key}={value}"]) == 2
+        err = capsys.readouterr().err
+        assert words in err and "Traceback" not in err, err
+    # in the file itself: file:line:col of the key
+    text = net.read_text().replace("url: ws://127.0.0.1:9090", "url: 127.0.0.1:9090")
+    text = text.replace("../robots/worlds/room_10x7.yaml", str(net.parents[1] / "robots/worlds/room_10x7.yaml"))
+    bad = tmp_path / "net.yaml"
+    bad.write_text(text)
+    line = next(i for i, ln in enumerate(text.splitlines(), 1) if "url: 127.0.0.1" in ln)
+    assert main(["check", str(bad)]) == 2
+    assert f"net.yaml:{line}:" in capsys.readouterr().err

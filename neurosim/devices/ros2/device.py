@@ -13,7 +13,8 @@ Safety (docs/ros2.md): commands leave at ``cmd_rate`` (and at once when the netw
 ``Twist`` is sent instead whenever the perception the network acted on (camera, heading,
 odometry), or the latest heading, is older than ``timeout``, when the network has not acted for
 ``timeout`` (paused, hung, between phases), on ``pause()`` (the run calls it on every exit path)
-and on ``close()``. A lost connection is retried with back-off; after ``retries`` failures
+and on ``close()``. A lost connection is retried with back-off, and the run does not tick
+meanwhile (``advance`` waits: no learning on a frozen world); after ``retries`` failures
 :meth:`done` says why and the run stops, saving everything.
 
 Everything is read in one snapshot per tick (at the first ``sense()`` or ``pose()``), so a tick sees
@@ -123,7 +124,7 @@ class Ros2Robot(Device):
         self._publisher: threading.Thread | None = None
         self._stop = threading.Event()
         self.stats = {"commands": 0, "zero_stale": 0, "zero_idle": 0, "zero_paused": 0, "not_sent": 0,
-                      "stale_ticks": 0}
+                      "stale_ticks": 0, "disconnected_s": 0.0}
         self.latencies: list[float] = []
         self._reported_seq = -1
         self._send_times: list[float] = []
@@ -248,6 +249,11 @@ class Ros2Robot(Device):
         s = self._snapshot()
         if self._laps is not None and s["pose"] is not None:
             self._laps.update(s["pose"][:, :2])
+        if not self.client.connected.is_set():          # no ticks on a lost robot: wait for it (or for done())
+            t0 = time.perf_counter()
+            while not self.client.connected.is_set() and self.client.failed is None:
+                time.sleep(0.02)
+            self.stats["disconnected_s"] += time.perf_counter() - t0
 
     def laps(self) -> np.ndarray:
         return self._laps.laps() if self._laps is not None else np.zeros(1)
@@ -331,6 +337,7 @@ class Ros2Robot(Device):
         out = {"commands_sent": self.stats["commands"],
                "zero_commands": {k[5:]: v for k, v in self.stats.items() if k.startswith("zero_")},
                "commands_not_sent": self.stats["not_sent"], "stale_ticks": self.stats["stale_ticks"],
+               "disconnected_s": round(self.stats["disconnected_s"], 3),
                "connections": self.client.connections,
                "bridge_problems": dict(self.client.problems)}
         if len(sends):

@@ -116,14 +116,6 @@ class RobotSim:
             t.join(timeout=5)
         self.device.close()
 
-    def serve_forever(self) -> None:
-        self.start()
-        try:
-            while not self._stop.wait(0.5):
-                pass
-        finally:
-            self.stop()
-
     def _serve_client(self, ws) -> None:
         client = _Client(ws)
         with self._lock:
