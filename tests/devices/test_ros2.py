@@ -254,3 +254,52 @@ def test_robot_sim_command_line_errors(tmp_path, capsys):
     bad.write_text("type: pybullet\nroom: {size: [4, 4]}\nroute: {points: [[1, 1], [9, 1]]}\n")
     assert main(["robot-sim", str(bad), "--port", "0"]) == 2
     assert "bad.yaml:3" in capsys.readouterr().err
+
+
+def test_robot_sim_command_serves_until_ctrl_c(world):
+    import os
+    import re
+    import signal
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "robot-sim", str(world), "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()
+        url = re.search(r"ws://127\.0\.0\.1:\d+", line).group(0)
+        client = BridgeClient(url)
+        got = []
+        client.subscribe(CAMERA, m.COMPRESSED, lambda msg: got.append(m.decode_image(msg, m.COMPRESSED)))
+        client.start()
+        assert wait_for(lambda: got, 10) and got[0].shape == (40, WIDTH)
+        client.close()
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_robot_sim_serves_an_arena(tmp_path):
+    arena = RobotSim(ROOT / "robots" / "worlds" / "arena_loop.yaml", port=0).start()
+    client = BridgeClient(arena.url)
+    poses = []
+    client.subscribe("/odom", m.ODOMETRY, lambda msg: poses.append(m.pose_from_odometry(msg)))
+    client.start()
+    try:
+        assert client.wait_connected(5) and wait_for(lambda: poses)
+        time.sleep(0.2)
+        still = poses[-1]
+        assert np.allclose(poses[-1], still)                  # no command: it stands still
+        h0 = still[2]
+        for _ in range(10):                                    # turn at 10 deg/s for 0.5 s -> +5 deg
+            client.publish("/cmd_vel", m.twist_msg(1.0, 10.0))
+            time.sleep(0.05)
+        assert 2.0 < (poses[-1][2] - h0 + 180) % 360 - 180 < 7.0
+        assert np.hypot(poses[-1][0] - still[0], poses[-1][1] - still[1]) > 0
+    finally:
+        client.close()
+        arena.stop()
