@@ -1,6 +1,6 @@
 """From a camera image to the panorama the vision groups read.
 
-The vision groups expect the convention of :mod:`neurosim.devices.panorama`: ``width`` columns
+The vision groups expect the convention of :mod:`neurosim.devices.pybullet_robot.panorama`: ``width`` columns
 over 360 degrees, column ``c`` at relative azimuth ``(c + 0.5) * 360 / width - 180`` degrees
 counter-clockwise from the heading (straight ahead in the middle). Two kinds of camera give that:
 

@@ -2,7 +2,7 @@
 
 rosbridge sends a message as a JSON object with the ROS field names; ``uint8[]`` fields (image
 data) are base64 strings. Angles inside neurosim are degrees counter-clockwise (heading 0 = +x);
-ROS uses radians and quaternions. Grey levels follow :meth:`neurosim.devices.panorama.Panorama.stitch`:
+ROS uses radians and quaternions. Grey levels follow :meth:`neurosim.devices.pybullet_robot.panorama.Panorama.stitch`:
 RGB to grey by ``cv2.cvtColor``, then ``uint8 * float32(1 / 255)``, so an image sent by
 ``neurosim robot-sim`` reaches the vision groups with the same float32 values the PyBullet
 device gives.

@@ -22,7 +22,8 @@ def read_facts(base_dir, file: str | None, device: str) -> WorldFacts:
     """The facts of a ``pybullet`` or ``arena2d`` world file (none without a file)."""
     if file is None:
         return WorldFacts()
-    from neurosim.devices import arena2d, pybullet_robot as pb
+    from neurosim.devices import arena2d
+    from neurosim.devices.pybullet_robot import schema as pb
 
     path = pb.find_world_file(base_dir, file, device)
     data = load_file(path)
