@@ -187,12 +187,14 @@ def tick(dev, heading_offset=30.0):
 
 
 def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
-    dev = Ros2Robot("robot", Ros2Robot.Params(url=sim.url, world=str(world), connect_timeout=5), ".")
+    dev = Ros2Robot("robot", Ros2Robot.Params(url=sim.url, world=str(world), connect_timeout=5,
+                                              cmd_type=m.TWIST_STAMPED), ".")
     dev.reset(0, 1)
     try:
         for _ in range(8):
             tick(dev)
         assert any(a != 0 for _, _, a in sim.commands[-5:])  # acting on fresh perception
+        assert sim.last_command["header"]["frame_id"] == "base_link" and "twist" in sim.last_command
         sim.muted.add(CAMERA)
         muted = time.monotonic()
         for _ in range(12):                                   # the network goes on ticking, 1.2 s

@@ -129,6 +129,7 @@ class Ros2Robot(Device):
         self._reported_seq = -1
         self._send_times: list[float] = []
         self._laps: LapCounter | None = None
+        self._sensed = (-1, 0.0, 0.0)                  # (image seq, arrival, tick time) last read by a group
 
     def _report(self, text: str) -> None:
         print(f"warning: device {self.name!r} ({self.p.url}): {text}", file=sys.stderr)
@@ -223,6 +224,7 @@ class Ros2Robot(Device):
 
     def sense(self) -> dict[str, np.ndarray]:
         s = self._snapshot()
+        self._sensed = s["image"] + (s["time"],)         # the image a group read (for the latency)
         return {"panorama": s["panorama"].copy(), "heading": s["heading"].copy()}
 
     def pose(self) -> np.ndarray:
@@ -241,7 +243,7 @@ class Ros2Robot(Device):
             cmd = ("heading", float(np.asarray(commands["heading"], float).reshape(-1)[0]), speed)
         else:
             return
-        self._cmd = (*cmd, time.perf_counter(), s["basis"], *s["image"], s["time"])
+        self._cmd = (*cmd, time.perf_counter(), s["basis"], *self._sensed)
         self._paused = False
         self._wake.set()                                 # leave now: the latency counts from here
 
@@ -308,7 +310,7 @@ class Ros2Robot(Device):
         self.stats["commands"] += 1
         if why != "ok":
             self.stats[f"zero_{why}"] += 1
-        elif cmd is not None and cmd[5] != self._reported_seq:
+        elif cmd is not None and cmd[5] not in (self._reported_seq, -1):
             self._reported_seq = cmd[5]
             self.latencies.append((left - cmd[6], left - cmd[7]))
         self._send_times.append(left)

@@ -77,6 +77,7 @@ class RobotSim:
         self.muted: set[str] = set()                 # topics not published (tests: a camera that stops)
         self.commands: list[tuple[float, float, float]] = []   # (time, linear, angular deg/s) received
         self._cmd = (0.0, 0.0, -math.inf)
+        self.last_command: dict | None = None        # the last /cmd_vel message, as received
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._server = None
@@ -154,6 +155,7 @@ class RobotSim:
                 return
             now = time.monotonic()
             with self._lock:
+                self.last_command = msg.get("msg")
                 self._cmd = (lin, ang, now)
                 self.commands.append((now, lin, ang))
         elif op == "publish":
