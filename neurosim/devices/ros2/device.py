@@ -118,7 +118,9 @@ class Ros2Robot(Device):
         self._latest: dict[str, tuple] = {}          # topic role -> (arrival time, value, sequence number)
         self._seq = 0
         self._snap: dict | None = None
-        self._cmd: tuple | None = None               # (kind, value, speed, basis time, image seq, image time)
+        # the network's last command: (kind, a, b, when, perception time, image seq, image arrival, tick
+        # time) with (a, b) = (linear, angular) for a twist, (desired heading, speed) for a heading
+        self._cmd: tuple | None = None
         self._paused = True
         self._wake = threading.Event()
         self._publisher: threading.Thread | None = None
@@ -175,15 +177,15 @@ class Ros2Robot(Device):
         self._cmd = None
         self._paused = True
         pose = self._latest["odom"][1] if "odom" in self._latest else None
-        self._laps = LapCounter(self.facts.route, np.array([pose[:2]])) if (pose and self.facts.route) else None
+        self._laps = LapCounter(self.facts.route, np.array([pose[:2]])) if (pose and self.facts.route is not None) else None
 
     def _connect(self, where: Loc) -> None:
+        end = time.monotonic() + self.p.connect_timeout
         if self.client.failed is not None or self._publisher is None:
             self.client.start()
             for role, topic, kind, cb in self._topics():
                 self.client.subscribe(topic, kind, cb)
             self.client.advertise(self.p.cmd_topic, self.p.cmd_type)
-        end = time.monotonic() + self.p.connect_timeout
         if not self.client.wait_connected(self.p.connect_timeout):
             self.client.close()
             raise NetworkError(f"device {self.name!r}: cannot connect to the rosbridge server "
