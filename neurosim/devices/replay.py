@@ -30,13 +30,14 @@ class Replay(Device):
 
     class Params(Params):
         run: str = Field(..., description="the recorded run directory (or its sensors.npz), relative to the "
-                                          "network file")
+                                          "network file, else to the working directory")
         device: Optional[str] = Field(None, description="which recorded device (default: the only one)")
 
     def __init__(self, name: str, params, base_dir: str = "."):
         super().__init__(name, params, base_dir)
         path = Path(params.run)
-        path = path if path.is_absolute() else Path(base_dir) / path
+        if not path.is_absolute():               # relative to the network file, else to the working directory
+            path = next((p for p in (Path(base_dir) / path, path.resolve()) if p.exists()), Path(base_dir) / path)
         if path.is_dir():
             path = path / "sensors.npz"
         where = Loc(str(path))
