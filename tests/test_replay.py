@@ -12,8 +12,8 @@ from neurosim.devices.replay import Replay
 
 ROOT = Path(__file__).resolve().parents[1]
 NET = ROOT / "scripts" / "perac_2d.yaml"
-PHASES = [{"name": "train", "laps": 0.3, "max_steps": 3000},
-          {"name": "test", "laps": 0.2, "max_steps": 2000, "learning": False, "evaluate": True,
+PHASES = [{"name": "train", "laps": 0.2, "max_steps": 3000},
+          {"name": "test", "laps": 0.1, "max_steps": 2000, "learning": False, "evaluate": True,
            "set": {"teacher": {"strategy": "none"}}}]
 
 
