@@ -56,7 +56,7 @@ def cmd_run(args) -> int:
     run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
               realtime=args.realtime, seed=args.seed, record_sensors=args.record_sensors)
     try:
-        run.execute()
+        m = run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
@@ -66,7 +66,6 @@ def cmd_run(args) -> int:
         return 3
     finally:
         run.engine.close()                  # devices stop (a real robot gets a zero command)
-    m = run.metrics_cache
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
                         "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
     summary = ", ".join(f"{k} = {m[k]:.4g}" if isinstance(m[k], float) else f"{k} = {m[k]}" for k in keys)
@@ -104,6 +103,9 @@ def cmd_check(args) -> int:
             w = f" W{tuple(link.W.shape)}" if link.W is not None else ""
             print(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
                   + (f" ({', '.join(extra)})" if extra else ""))
+        if spec.record:
+            print("record.npz (each (T, B, *shape); `neurosim groups run`): "
+                  + ", ".join(f"{g}.{o} {eng.groups[g].shapes[o]}" for g, o, _ in spec.record))
         print("order: " + " -> ".join(eng.order))
     finally:
         eng.close()
