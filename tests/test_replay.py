@@ -53,4 +53,11 @@ def test_replay_device_errors(tmp_path, capsys):
     r = Replay("world", Replay.Params(run=str(tmp_path / "short")), ".")
     r.reset(0, 1)
     r.invalidate()
-    assert r.t == 0 and set(r.sense()) == {"azimuth", "visible", "heading"}
+    from neurosim.devices.arena2d import Arena2D
+    live = Arena2D("world", Arena2D.Params(file=str(ROOT / "robots/worlds/arena_loop.yaml")), ".")
+    live.reset(1, 1)
+    first = live.sense()                              # the arena's first observation, recorded at tick 0
+    got = r.sense()
+    assert r.t == 0 and set(got) == set(first)
+    for k in first:
+        np.testing.assert_array_equal(got[k], first[k])
