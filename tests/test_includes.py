@@ -9,18 +9,6 @@ from neurosim import registry
 from neurosim.engine import Engine
 
 
-# two groups and a link, the smallest valid network; used where a test needs a good file
-GOOD = """
-name: good
-groups:
-  a: {type: constant, value: [1, 2]}
-  b: {type: neurons, size: 2}
-links:
-  - {from: a, to: b}
-record: [b]
-"""
-
-
 # -- plugins ------------------------------------------------------------------------------------
 PLUGIN = '''
 import numpy as np
@@ -69,7 +57,7 @@ def test_plugin_registers_a_group_type(load, plugin):
 def test_plugin_is_imported_only_when_named(load, plugin):
     module, type_name = plugin(PLUGIN)
     import sys
-    load(GOOD)
+    load("groups: {a: {type: constant}}")
     assert module not in sys.modules and type_name not in registry.GROUP_TYPES
 
 

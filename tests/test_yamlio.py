@@ -14,18 +14,6 @@ from neurosim.errors import NetworkError
 from neurosim.network import load_network
 
 
-# two groups and a link, the smallest valid network; used where a test needs a good file
-GOOD = """
-name: good
-groups:
-  a: {type: constant, value: [1, 2]}
-  b: {type: neurons, size: 2}
-links:
-  - {from: a, to: b}
-record: [b]
-"""
-
-
 # -- YAML ---------------------------------------------------------------------------------------
 def test_yaml_syntax_error_flow(error):
     e = error("""
