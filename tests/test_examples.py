@@ -51,7 +51,7 @@ def test_field_memory_needs_its_lateral_excitation(tmp_path):
     assert f[80].max() < 0.05                          # ... that does not outlast it
 
 
-def homing(steps=300):
+def homing(steps=400):
     eng = Engine(load_network(EXAMPLES / "homing.yaml"))
     dev = eng.devices["world"]
     poses = []
@@ -69,7 +69,7 @@ def test_homing_reaches_the_doorway_and_stops():
     # beacons are off its axis), then gets closer every tick
     assert np.all(d[:4] == d[0]) and np.all(np.diff(d[4:200]) < 0)
     assert d[-1] < 35                                  # stops in front of the doorway ...
-    assert np.abs(poses[-1, :2] - poses[-100, :2]).max() < 0.5   # ... and stays there
+    assert np.abs(poses[-1, :2] - poses[260, :2]).max() < 0.5    # ... and stays there (ticks 260-400)
     assert poses[-1, 1] < 320                          # on the near side, not through the beacons
 
 
