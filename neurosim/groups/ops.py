@@ -92,7 +92,8 @@ class Select(Group):
 
     Along ``axis`` of the per-sample input (0: rows), ``index`` picks one position (an int: that
     axis disappears, so row 2 of an (L, A) map is an (A,) vector) or several (a list, kept in
-    the given order: shape (len(list), A)); ``range: [start, stop]`` or ``[start, stop, step]``
+    the given order: shape (len(list), A); one neuron of a vector is ``(1,)``, not a 0-d scalar,
+    so ``index: 0`` of a (5,) vector feeds a one-neuron port); ``range: [start, stop]`` or ``[start, stop, step]``
     picks a Python slice. Negative indices count from the end. ``flatten: true`` flattens the
     input first, so that ``index`` and ``range`` are flat (C order) indices.
     """
@@ -143,14 +144,15 @@ class Select(Group):
         if bad:
             raise ShapeError(f"index {bad[0]} is outside axis {p.axis} of size {n} (input {shape})")
         kept = () if isinstance(p.index, int) else (len(idx),)
-        return {"out": shape[:p.axis] + kept + shape[p.axis + 1:]}
+        # one neuron of a vector is (1,), like every other one-neuron output (not a 0-d scalar)
+        return {"out": shape[:p.axis] + kept + shape[p.axis + 1:] or (1,)}
 
     def update(self, x):
         u = x["input"]
         if self.p.flatten:
             u = u.reshape(len(u), -1)
         where = (slice(None),) * (self.p.axis + 1) + (self._key(),)
-        self.out["out"] = np.array(u[where], dtype=float)
+        self.out["out"] = np.array(u[where], dtype=float).reshape(len(u), *self.shapes["out"])
 
 
 @group_type("noise")

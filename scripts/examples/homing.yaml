@@ -26,7 +26,7 @@ groups:
   # neuron 4 prefers 90 degrees to the left, neuron 12 90 degrees to the right: the goal anywhere in
   # front or to a side gives a difference that says which way to turn
   sides: {type: select, index: [4, 12]}               # (2,): [left, right]
-  ahead: {type: select, index: [0]}                   # (1,): straight ahead
+  ahead: {type: select, index: 0}                     # (1,): straight ahead
   # turn rate (deg/tick) = 6 (left - right): 6 degrees/tick with the goal 90 degrees to one side,
   # about 0.1 degree/tick per degree of bearing near the axis
   turn: {type: neurons, size: 1}

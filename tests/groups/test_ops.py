@@ -78,6 +78,16 @@ def test_select(params, expected):
     np.testing.assert_array_equal(out[0, 0], expected)
 
 
+@pytest.mark.parametrize("params, expected", [
+    ({"index": 2}, [12.0]), ({"index": -1}, [13.0]), ({"index": [2]}, [12.0]),
+])
+def test_select_one_neuron_of_a_vector_is_a_one_neuron_vector(params, expected):
+    # index: 2 of (10, 11, 12, 13) is (1,), like any one-neuron output (a 0-d scalar fitted no port)
+    res = drive("select", params, inputs={"input": [np.array([10.0, 11.0, 12.0, 13.0])]})
+    assert res["out"].shape[2:] == (1,)
+    np.testing.assert_array_equal(res["out"][0, 0], expected)
+
+
 @pytest.mark.parametrize("params, message", [
     ({"index": 3}, "index 3 is outside axis 0 of size 3"),
     ({"index": [0, -4]}, "index -4 is outside"),
