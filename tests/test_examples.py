@@ -73,6 +73,28 @@ def test_homing_reaches_the_doorway_and_stops():
     assert poses[-1, 1] < 320                          # on the near side, not through the beacons
 
 
+def avoidance(overrides=()):
+    eng = Engine(load_network(EXAMPLES / "avoidance.yaml", list(overrides)))
+    dev = eng.devices["world"]
+    posts = np.asarray(dev.landmarks)
+    poses = []
+    for _ in range(300):
+        eng.step()
+        poses.append(dev.pose()[0].copy())
+    poses = np.array(poses)
+    gaps = np.hypot(poses[:, None, 0] - posts[:, 0], poses[:, None, 1] - posts[:, 1]).min(axis=1)
+    return poses, gaps
+
+
+def test_avoidance_crosses_the_corridor():
+    poses, gaps = avoidance()
+    assert poses[:, 0].max() > 580                     # reaches the far end (x 20 -> 580)
+    assert 150 < poses[:, 1].min() and poses[:, 1].max() < 250   # between the walls (120, 280)
+    assert gaps.min() > 25                             # never nearer than 25 px to any post
+    blind, blind_gaps = avoidance(["links.6.weight=0.0"])         # wires cut: straight along y 200
+    assert np.all(blind[:, 1] == 200.0) and blind_gaps.min() <= 10.0 + 1e-9   # 10 px from posts 0, 2
+
+
 def test_conditioning_acquires_and_extinguishes(tmp_path):
     r = record("conditioning", tmp_path)
     v = r["response.out"][:, 0, 0]
