@@ -40,6 +40,15 @@ def draw_world(ax, summary: dict, route) -> None:
     ax.plot(pts[:, 0], pts[:, 1], color="#2a9d34", lw=5, alpha=0.35, label="route")
 
 
+def track_kind(learning: bool, evaluate: bool, phase: str, learns: bool) -> str:
+    """The legend of one phase's track: "training" only when something can learn (a network with
+    no learnable link, a reactive vehicle, is not trained), "autonomous" for an evaluated phase,
+    else the phase's name."""
+    if learning and learns:
+        return "training"
+    return "autonomous" if evaluate else phase
+
+
 def trajectory_figure(run, path: Path) -> None:
     """Route, training laps, autonomous laps and the centres of the learned places."""
     import matplotlib
@@ -51,11 +60,12 @@ def trajectory_figure(run, path: Path) -> None:
     draw_world(ax, summary, run.route)
     styles = {True: dict(color="#1f5fbf", lw=0.8, alpha=0.7), False: dict(color="#d1401f", lw=1.4)}
     seen = set()
+    learns = any(ls.params.learn for ls in run.spec.links)
     for lg in run.logs:
         if not lg.poses:
             continue
         p = lg.track()
-        kind = "training" if lg.learning else ("autonomous" if lg.evaluate else lg.name)
+        kind = track_kind(lg.learning, lg.evaluate, lg.name, learns)
         label = f"{kind} ({lg.laps:.1f} laps)" if kind not in seen else None
         seen.add(kind)
         ax.plot(p[:, 0], p[:, 1], label=label, **styles[lg.learning])
@@ -65,7 +75,8 @@ def trajectory_figure(run, path: Path) -> None:
         ax.plot(c[:, 0], c[:, 1], "o", ms=4, mfc="#ffd000", mec="k", mew=0.5, label=f"place centres ({len(c)})")
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
-    ax.set_title(f"{run.spec.name}: route, training and autonomous laps")
+    ax.set_title(f"{run.spec.name}: route, training and autonomous laps" if learns
+                 else f"{run.spec.name}: route and trajectory")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -48,4 +48,4 @@ links:
 
 record: [sensors, drive]
 
-run: {steps: 400}
+run: {steps: 300}                  # it reaches the far end (x 580) at tick 272
