@@ -6,6 +6,10 @@
 # LMS on a bias neuron learns the error's running mean (MerrorSPpPF: f_bias, learn_factor 0.05);
 # "Abnormal" = [error - mean]^+ (novelty) and "Progress" = [mean - error]^+; both are summed with
 # Promethe's norm 0.1 (modulation links with gain 0.1) into PF_Novelty and PF_Progress.
+# The script's links as used here: type 3 with norme +-1 between groups of one size -> one_to_one
+# `weight`; type 4 (norme 0, into an LMS) -> a learnable one_to_all from zeros; type 8 named
+# learn_factor -> a `modulation` link into the LMS's modulation port (`gain` = its norme); type 5
+# with a name -x.-y. (take neuron x, y) -> `select`; the norme of a sum -> a modulation `gain`.
 # Here the two modalities are signals: SP = 1 - PF at first; at tick 600 a phase's `set:` changes
 # the world (SP = PF): the prediction fails, novelty jumps, then the LMS relearns and the error
 # falls below its remembered mean: progress.
@@ -41,8 +45,8 @@ groups:
   SPpPFError-: *rect                      # [actual - prediction]^+
   SPpPFError: {type: neurons, size: 5}    # the sum of both: |error|, neuron by neuron
   f_bias: {type: constant, value: 1.0}
-  # learning factor 0.05 of the script: the mean error over about 1 / 0.05 = 20 ticks
-  MerrorSPpPF: {type: lms, size: 5, rate: 0.05}
+  # rate 1 times the learn_factor 0.05 of the script (below): the mean error over about 20 ticks
+  MerrorSPpPF: {type: lms, size: 5, rate: 1.0}
   AbnormalSPpPF: *rect                    # [error - mean error]^+
   ProgressSPpPF: *rect                    # [mean error - error]^+
   PF_Novelty: {type: leaky_integrator, decay: 0.9}      # smoothed over ~10 ticks for the plots
@@ -61,6 +65,7 @@ links:
   - {from: SPpPFError-, to: SPpPFError}
   - {from: f_bias, to: MerrorSPpPF, kind: one_to_all, learn: true, init: zeros}
   - {from: SPpPFError, to: MerrorSPpPF, port: desired}
+  - {from: f_bias, to: MerrorSPpPF, port: modulation, kind: modulation, gain: 0.05}   # learn_factor
   - {from: SPpPFError, to: AbnormalSPpPF}
   - {from: MerrorSPpPF, to: AbnormalSPpPF, weight: -1.0}
   - {from: MerrorSPpPF, to: ProgressSPpPF}
