@@ -51,8 +51,8 @@ def test_field_memory_needs_its_lateral_excitation(tmp_path):
     assert f[80].max() < 0.05                          # ... that does not outlast it
 
 
-def homing(steps=400):
-    eng = Engine(load_network(EXAMPLES / "homing.yaml"))
+def homing(steps=400, overrides=()):
+    eng = Engine(load_network(EXAMPLES / "homing.yaml", list(overrides)))
     dev = eng.devices["world"]
     poses = []
     for _ in range(steps):
@@ -71,6 +71,8 @@ def test_homing_reaches_the_doorway_and_stops():
     assert d[-1] < 35                                  # stops in front of the doorway ...
     assert np.abs(poses[-1, :2] - poses[260, :2]).max() < 0.5    # ... and stays there (ticks 260-400)
     assert poses[-1, 1] < 320                          # on the near side, not through the beacons
+    _, blind = homing(100, ["links.6.init.matrix=[[0.0, 0.0]]"])   # steering cut: never gets there
+    assert blind.min() > 300
 
 
 def avoidance(overrides=()):
