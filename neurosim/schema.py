@@ -65,7 +65,10 @@ def network_schema() -> dict:
             "links": {"type": "array", "items": {"anyOf": link_variants}},
             "record": {"type": "array", "items": {"type": "string"}},
             "run": run_schema,
+            # blocks reused through YAML anchors (docs/groups.md, Templates); dropped by the loader
+            "templates": {"type": "object"},
         },
+        "patternProperties": {"^x-": {}},          # `x-...` keys: templates too
         "required": ["groups"],
         "$defs": defs,
     }
