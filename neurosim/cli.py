@@ -52,10 +52,19 @@ def cmd_run(args) -> int:
     from neurosim.run import Run
 
     spec = load(args)
-    run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
-              realtime=args.realtime, seed=args.seed)
+    live = getattr(args, "command", None) == "live"
+    run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet or live,
+              realtime=getattr(args, "realtime", False), seed=args.seed)
     try:
-        run.execute()
+        if live or args.serve:
+            from neurosim.live.main import serve
+            from neurosim.live.session import parse_speed
+
+            speed = parse_speed(args.speed) if live else None
+            serve(run, host=args.host, port=args.port, speed=speed, paused=live and args.paused, stay=live,
+                  load=args.load, laps=args.laps, steps=args.steps)
+        else:
+            run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
@@ -68,6 +77,20 @@ def cmd_run(args) -> int:
           + (f"; {summary}" if summary else ""))
     print(f"outputs in {run.out}/")
     return 0
+
+
+def cmd_replay(args) -> int:
+    from neurosim.live.replay import replay
+
+    run, same = replay(args.run_dir, out=args.out, quiet=args.quiet)
+    print(f"replayed {run.engine.t} ticks into {run.out}/: record.npz "
+          + ("identical to the live session's" if same else "DIFFERS from the live session's"))
+    return 0 if same else 1
+
+
+def _add_serve_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--port", type=int, default=8765, help="port of the live page (default 8765; 0: any free one)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
 
 
 def cmd_check(args) -> int:
@@ -161,7 +184,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--load", help="start from a weights.npz")
     p.add_argument("--realtime", action="store_true", help="pace ticks to wall-clock dt and count overruns")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--serve", action="store_true", help="show the run on the live page (docs/live.md)")
+    _add_serve_args(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("live", help="a live session in the browser: watch, pause, edit, teach (docs/live.md)")
+    _add_network_args(p)
+    p.add_argument("--steps", type=int, help="ticks to run (with phases: a cap on the total)")
+    p.add_argument("--laps", type=float, help="laps of the first (training) phase")
+    p.add_argument("--seed", type=int, help="override the network's seed")
+    p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    p.add_argument("--load", help="start from a weights.npz")
+    p.add_argument("--speed", default="20", help="real-time factor to start at: 'max', 1 = real time, "
+                                                  "0.5 = slower (default 20)")
+    p.add_argument("--paused", action="store_true", help="start paused")
+    _add_serve_args(p)
+    p.set_defaults(func=cmd_run, quiet=True)
+
+    p = sub.add_parser("replay", help="rerun a live session from its run directory, with no page")
+    p.add_argument("run_dir", help="the run directory of a live session")
+    p.add_argument("--out", help="where the replay goes (default RUN_DIR/replay)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("check", help="validate a network and print its groups, links and order")
     _add_network_args(p)

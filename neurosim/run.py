@@ -97,6 +97,9 @@ class Run:
         self.overruns = 0
         self.wall = 0.0
         self.status = "not started"
+        #: Called with the run before each tick, between two ticks (``neurosim live``'s page and
+        #: replay: inputs applied at tick boundaries, pauses); it may block.
+        self.before_tick = None
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:
@@ -156,6 +159,8 @@ class Run:
                         break
                     if self.max_total is not None and eng.t >= self.max_total:
                         break
+                    if self.before_tick is not None:
+                        self.before_tick(self)
                     if self._stop:
                         raise KeyboardInterrupt
                     tick_start = time.perf_counter()

@@ -50,6 +50,10 @@ class Teacher(Group):
       A demonstration phase supersedes a correction under way; the observation count restarts
       after it.
 
+    * ``person`` - a person at the live page (``neurosim live``, docs/live.md): active while he
+      drives; he steers by ``turn`` in [-1, 1] (left positive), the commanded heading being the
+      robot's heading + ``turn`` x ``person_turn``. His commands reach this group only through
+      :meth:`command`, applied at a tick boundary and logged with its tick, so a replay repeats them.
     * ``none`` - never active.
 
     The outputs depend only on the device's ground truth (``pose()``, ``route()``) and this
@@ -57,7 +61,7 @@ class Teacher(Group):
     """
 
     class Params(GroupParams):
-        strategy: Literal["prescriptive", "proscriptive", "human_model", "none"] = Field(
+        strategy: Literal["prescriptive", "proscriptive", "human_model", "person", "none"] = Field(
             "proscriptive", description="teaching strategy (read every tick)")
         size: int = Field(36, ge=1, description="N_Ac: action neurons covering 360 degrees")
         sigma: float = Field(ACTION_SIGMA, gt=0, description="width of the action code (degrees)")
@@ -81,6 +85,8 @@ class Teacher(Group):
         min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
         settle_ticks: int = Field(0, ge=0, description="human_model: guiding on along the route after a "
                                                        "correction (ticks)")
+        person_turn: float = Field(15.0, gt=0, le=180, description="person: heading change (degrees from the "
+                                                                   "robot's heading) of a full left/right")
 
     ports = {}
     outputs = ("action", "active", "heading")
@@ -96,7 +102,21 @@ class Teacher(Group):
         if route is None:
             raise ShapeError(f"device {self.p.device!r} has no route for the teacher to follow")
         self._route = route if isinstance(route, Route) else Route(*route)
+        self._person = (np.zeros(batch, dtype=bool), np.zeros(batch))   # not driving, straight on
         self._restart(self.p.strategy)
+
+    def command(self, active: bool, turn: float = 0.0) -> None:
+        """The person's command (strategy ``person``), read from the next update until the next command.
+
+        Parameters
+        ----------
+        active : bool
+            Whether the person drives (holds control); false hands control back to the robot.
+        turn : float
+            Steering in [-1, 1], positive to the left (counter-clockwise).
+        """
+        b = self.batch
+        self._person = (np.full(b, bool(active)), np.full(b, float(np.clip(turn, -1.0, 1.0))))
 
     def _restart(self, strategy):
         b = self.batch
@@ -164,6 +184,12 @@ class Teacher(Group):
             active = np.ones(self.batch, dtype=bool)
         elif self._strategy == "none":
             active = np.zeros(self.batch, dtype=bool)
+        elif self._strategy == "person":
+            active, turn = self._person
+            heading = np.mod(pose[:, 2] + turn * self.p.person_turn, 360.0)
+            self.out.update(action=encode(heading, self.p.size, self.p.sigma),
+                            active=active.astype(float)[:, None], heading=heading[:, None])
+            return
         elif self._strategy == "proscriptive":
             self._hold = np.where(self._hold, dist >= self._release(), dist > self.p.threshold)
             active = correcting = self._hold

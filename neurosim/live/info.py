@@ -1,0 +1,55 @@
+"""What the page is told once: groups and outputs, the network's drawing, the world, parameters."""
+from __future__ import annotations
+
+import numpy as np
+
+from neurosim.docs import _first_paragraph
+from neurosim.graph import _edges, _positions
+from neurosim.live.frames import panorama_refs
+from neurosim.live.params import _SHAPE_KEYS
+from neurosim.params import describe
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def static_info(run) -> dict:
+    """``/api/info``: everything the page draws that does not change while the run goes on."""
+    spec, eng = run.spec, run.engine
+    pos = _positions(spec)
+    groups = [{"name": n, "type": g.type_name, "doc": _first_paragraph(type(g)),
+               "outputs": {o: list(g.shapes[o]) for o in g.outputs}} for n, g in eng.groups.items()]
+    edges = [{"src": ls.src, "dst": ls.dst, "label": label, "learn": bool(ls.params.learn),
+              "modulation": role == "modulation" or ls.params.kind == "modulation",
+              "delay": int(ls.params.delay)} for ls, role, label in _edges(spec)]
+    world = None
+    if run.device is not None:
+        world = _plain(run.device.summary())
+        if run.route is not None:
+            world["route_points"] = _plain(run.route.points)
+            world["closed"] = bool(run.route.closed)
+    pano = panorama_refs(spec)
+    persons = [n for n, g in eng.groups.items() if g.type_name == "teacher"]
+    return {"name": spec.name, "dt": spec.dt, "groups": groups, "edges": edges,
+            "layout": {n: [float(x), float(y)] for n, (x, y) in pos.items()}, "world": world,
+            "panorama": list(pano) if pano else None, "teachers": persons,
+            "record": [f"{g}.{o}" for g, o, _ in spec.record]}
+
+
+def param_rows(group) -> list[dict]:
+    """Each parameter of a group: its declaration (as ``neurosim groups`` lists it) and its value."""
+    rows = []
+    for row in describe(type(group.p)):
+        value = getattr(group.p, row["name"], None)
+        rows.append({**{k: _plain(v) for k, v in row.items()}, "value": _plain(value),
+                     "shape": row["name"] in _SHAPE_KEYS})
+    return rows
