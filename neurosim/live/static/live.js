@@ -129,7 +129,8 @@ function onText(msg) {
     const r = $("param-result");
     if (r) { r.className = "ok"; r.textContent = `${msg.group}.${msg.key}: ${JSON.stringify(msg.old)} → ${JSON.stringify(msg.new)} from tick ${msg.tick}`; }
     message(`set ${msg.group}.${msg.key} = ${JSON.stringify(msg.new)} (was ${JSON.stringify(msg.old)}) at tick ${msg.tick}`);
-    if (state.selected === msg.group) send({ type: "params", group: msg.group });
+    const inp = document.querySelector(`#params input[name="${msg.key}"]`);
+    if (inp && inp.dataset.group === msg.group) inp.value = typeof msg.new === "string" ? msg.new : JSON.stringify(msg.new);
   } else if (msg.type === "error") {
     state.lastError = msg;
     const r = $("param-result");
