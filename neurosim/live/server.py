@@ -83,7 +83,7 @@ class LiveServer:
         app.router.add_get("/api/info", self._info)
         app.router.add_get("/ws", self._ws)
         app.router.add_static("/static/", STATIC)
-        self._runner = web.AppRunner(app, handle_signals=False, access_log=None)
+        self._runner = web.AppRunner(app, handle_signals=False, access_log=None, shutdown_timeout=0.5)
         try:
             loop.run_until_complete(self._runner.setup())
             site = web.TCPSite(self._runner, self.host, self.port)

@@ -1,0 +1,142 @@
+"""The session between two ticks, the frame format, parameter edits and the person trainer."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurosim.engine import Engine
+from neurosim.errors import NetworkError
+from neurosim.groups.angles import encode, wrap180
+from neurosim.live.frames import pack, unpack
+from neurosim.live.params import parse_value, set_param
+from neurosim.live.session import Session, parse_speed
+from neurosim.network import load_network
+from neurosim.run import Run
+
+ROOT = Path(__file__).resolve().parents[2]
+LIVE = ROOT / "scripts/perac_live.yaml"
+
+
+def test_pack_unpack_round_trip_with_alignment():
+    pose = np.array([[1.5, 2.0, 90.0]])
+    img = np.arange(6, dtype=np.uint8).reshape(2, 3)        # 6 bytes: padded to 8
+    after = np.array([[-1.0, 0.25]])
+    frame = pack({"view": "x", "tick": 7}, [("pose", pose), ("img", img), ("after", after)])
+    (n,) = np.frombuffer(frame[:4], "<u4")
+    assert (4 + n) % 4 == 0                                  # data starts 4-byte aligned (Float32Array)
+    head, parts = unpack(frame)
+    assert head["view"] == "x" and head["tick"] == 7
+    assert head["parts"] == [["pose", "f32", [1, 3]], ["img", "u8", [2, 3]], ["after", "f32", [1, 2]]]
+    np.testing.assert_array_equal(parts["pose"], pose.astype(np.float32))
+    np.testing.assert_array_equal(parts["img"], img)
+    np.testing.assert_array_equal(parts["after"], after.astype(np.float32))
+    assert len(frame) == 4 + n + 12 + 8 + 8
+
+
+def test_set_param_checks_like_a_file_and_changes_nothing_on_error():
+    eng = Engine(load_network(LIVE))
+    try:
+        assert set_param(eng, "vigilance", "tEa_plus", 20) == (30.0, 20.0)
+        assert eng.groups["vigilance"].p.tEa_plus == 20.0
+        with pytest.raises(NetworkError) as e:
+            set_param(eng, "vigilance", "tEa_plus", -1)
+        assert str(e.value) == ("page: error: 'tEa_plus': group 'vigilance' (vigilance): "
+                                "input should be greater than or equal to 0 (got -1)")
+        with pytest.raises(NetworkError, match="did you mean 'tEa_plus'"):
+            set_param(eng, "vigilance", "tEa_plu", 1)
+        with pytest.raises(NetworkError, match="'size' of group 'pa' sets its shape"):
+            set_param(eng, "pa", "size", 12)
+        with pytest.raises(NetworkError, match="no group named 'vigilence'; did you mean 'vigilance'"):
+            set_param(eng, "vigilence", "tEa_plus", 1)
+        assert eng.groups["vigilance"].p.tEa_plus == 20.0 and eng.groups["pa"].p.size == 36
+        assert parse_value("0.5") == 0.5 and parse_value("[1, 2]") == [1, 2] and parse_value("none") == "none"
+    finally:
+        eng.close()
+
+
+def test_speed_values():
+    assert parse_speed("max") is None and parse_speed("0.5") == 0.5 and parse_speed(20) == 20.0
+    for bad in ("0", "-1", "fast", "nan"):
+        with pytest.raises(NetworkError, match="speed must be 'max' or a positive real-time factor"):
+            parse_speed(bad)
+
+
+def test_inputs_apply_at_the_tick_boundary_and_are_logged(tmp_path):
+    run = Run(load_network(LIVE), out=tmp_path, quiet=True, steps=5)
+    session = Session(run)
+    replies = []
+    run.out.mkdir(parents=True, exist_ok=True)
+    for _ in range(3):
+        run.engine.step()
+    session.inputs.put(({"type": "set", "group": "teacher", "key": "person_turn", "value": "30"}, replies.append))
+    session.inputs.put(({"type": "set", "group": "teacher", "key": "person_turn", "value": "-1"}, replies.append))
+    session.inputs.put(({"type": "learning", "on": False}, replies.append))
+    assert run.engine.groups["teacher"].p.person_turn == 15.0     # queued, not applied yet
+    run._stop = False
+    session.before_tick(run)                                     # the boundary before tick 3
+    assert run.engine.groups["teacher"].p.person_turn == 30.0 and run.engine.learning is False
+    assert replies[0] == {"type": "set", "ok": True, "tick": 3, "group": "teacher", "key": "person_turn",
+                          "old": 15.0, "new": 30.0}
+    assert replies[1]["type"] == "error" and "greater than 0 (got -1)" in replies[1]["message"]
+    session.drive = (True, -0.5, float("inf"))                   # a command from the future: fresh
+    session.before_tick(run)
+    assert run.engine.groups["teacher"]._person[0][0] and run.engine.groups["teacher"]._person[1][0] == -0.5
+    session.drive = (True, -0.5, 0.0)                            # long ago: the dead-man rule
+    session.before_tick(run)
+    assert not run.engine.groups["teacher"]._person[0][0]
+    session.close()
+    log = [json.loads(x) for x in (tmp_path / "inputs.jsonl").read_text().splitlines()]
+    assert log[0] == {"tick": 0, "input": "start", "load": None, "laps": None, "steps": None}
+    assert {"tick": 3, "input": "param", "group": "teacher", "key": "person_turn", "old": 15.0, "new": 30.0} in log
+    assert {"tick": 3, "input": "learning", "on": False} in log
+    person = [e for e in log if e["input"] == "person"]
+    assert person[-2:] == [{"tick": 3, "input": "person", "group": "teacher", "active": True, "turn": -0.5},
+                           {"tick": 3, "input": "person", "group": "teacher", "active": False, "turn": 0.0}]
+    run.engine.close()
+
+
+def test_teacher_person_by_hand():
+    from tests.groups.test_teachers import StubWorld, make
+
+    world = StubWorld([[0.0, 0.0], [100.0, 0.0]])
+    g = make(world, strategy="person", person_turn=20.0, size=36, sigma=15.0)
+    g.update({})
+    assert g.out["active"][0, 0] == 0.0 and g.out["heading"][0, 0] == 0.0    # not driving: straight on
+    g.command(True, 0.5)                                     # half left: heading 0 + 0.5 * 20 = 10
+    g.update({})
+    assert g.out["active"][0, 0] == 1.0 and g.out["heading"][0, 0] == pytest.approx(10.0)
+    np.testing.assert_allclose(g.out["action"][0], encode(10.0, 36, 15.0))
+    g.command(True, -3.0)                                    # clipped to full right: 0 - 20 = 340
+    g.update({})
+    assert g.out["heading"][0, 0] == pytest.approx(340.0)
+    g.command(False)
+    g.update({})
+    assert g.out["active"][0, 0] == 0.0
+
+
+def test_lms_vigilance_learns_from_a_person_as_from_a_simulated_trainer():
+    """A person steering exactly as the prescriptive trainer would: the same weights, the same share."""
+    spec = load_network(LIVE, ["groups.teacher.strategy=prescriptive", "groups.teacher.lookahead=14"])
+    a = Engine(spec)
+    poses, headings, active_a = [], [], []
+    for _ in range(300):
+        poses.append(a.devices["world"].pose()[0].copy())
+        a.step()
+        headings.append(a.output("teacher.heading")[0, 0])
+        active_a.append(a.output("teacher.active")[0, 0])
+    b = Engine(load_network(LIVE, ["groups.teacher.person_turn=180"]))
+    active_b = []
+    for pose, h in zip(poses, headings):
+        b.groups["teacher"].command(True, float(wrap180(h - pose[2])) / 180.0)
+        b.step()
+        active_b.append(b.output("teacher.active")[0, 0])
+    assert active_a == active_b == [1.0] * 300
+    wa, wb = a.state_dict(), b.state_dict()
+    assert np.abs(wa["link:places.winner->pa.input"]).sum() > 1.0        # it did learn
+    for k in wa:
+        np.testing.assert_allclose(wb[k], wa[k], atol=1e-6, err_msg=k)
+    a.close()
+    b.close()
