@@ -20,7 +20,8 @@ from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
 from neurosim.errors import Loc, NetworkError
-from neurosim.network import NetworkSpec, PhaseParams
+from neurosim.runspec import PhaseParams
+from neurosim.spec import NetworkSpec
 
 
 REDUCE = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}
@@ -142,8 +143,7 @@ class Run:
         try:
             for ph in self.phases:
                 for gname, changes in ph.set.items():
-                    for k, v in changes.items():
-                        setattr(eng.groups[gname].p, k, v)
+                    eng.set_params(gname, changes, ph.set_locs.get(gname))
                 eng.learning = ph.learning
                 log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
                 self.logs.append(log)
