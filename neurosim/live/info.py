@@ -6,7 +6,6 @@ import numpy as np
 from neurosim.docs import _first_paragraph
 from neurosim.graph import _edges, _positions
 from neurosim.live.frames import panorama_refs
-from neurosim.live.params import _SHAPE_KEYS
 from neurosim.params import describe
 
 
@@ -47,9 +46,9 @@ def static_info(run) -> dict:
 
 def param_rows(group) -> list[dict]:
     """Each parameter of a group: its declaration (as ``neurosim groups`` lists it) and its value."""
-    rows = []
+    rows, fixed = [], group.fixed_params()
     for row in describe(type(group.p)):
         value = getattr(group.p, row["name"], None)
         rows.append({**{k: _plain(v) for k, v in row.items()}, "value": _plain(value),
-                     "shape": row["name"] in _SHAPE_KEYS})
+                     "fixed": fixed.get(row["name"])})
     return rows

@@ -1,8 +1,8 @@
-"""Changing one parameter of a group between ticks, checked as a file's value is.
+"""Values typed on the live page, and the parameter edits they ask for.
 
-``Engine.set_param`` (issue 9) is used when the engine has it; until then :func:`_fallback`
-does the same with the group's declared ``Params`` (a value is checked by the same
-:func:`neurosim.params.validate` as a file's, and nothing changes on an error).
+An edit goes through :meth:`neurosim.engine.Engine.set_param`: checked as a value in the file
+is (the same message, pointing at the group in the network file), refused for a parameter that
+sets a shape, nothing changed on an error, in effect from the next tick.
 """
 from __future__ import annotations
 
@@ -11,12 +11,8 @@ from typing import Any
 import yaml
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.params import validate
-from neurosim.yamlio import closest
 
 PAGE = Loc("page")
-# parameters that give a group its shape or its place in the schedule, refused by the fallback
-_SHAPE_KEYS = {"size", "azimuths", "capacity", "width", "height", "every", "phase", "device"}
 
 
 def parse_value(text: Any) -> Any:
@@ -26,37 +22,9 @@ def parse_value(text: Any) -> Any:
     try:
         return yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        raise NetworkError(f"not a YAML value: {exc.problem if hasattr(exc, 'problem') else exc}", PAGE) from None
+        raise NetworkError(f"not a YAML value: {getattr(exc, 'problem', None) or exc}", PAGE) from None
 
 
 def set_param(engine, group: str, key: str, value: Any) -> tuple[Any, Any]:
-    """Set ``group.key`` to ``value`` from the next tick; returns ``(old, new)``.
-
-    Raises
-    ------
-    NetworkError
-        An unknown group or key, a shape parameter, or a value its declaration refuses.
-    """
-    if hasattr(engine, "set_param"):
-        return engine.set_param(group, key, value)
-    return _fallback(engine, group, key, value)
-
-
-def _fallback(engine, group: str, key: str, value: Any) -> tuple[Any, Any]:
-    if group not in engine.groups:
-        raise NetworkError(f"no group named {group!r}{closest(group, engine.groups)}", PAGE)
-    g = engine.groups[group]
-    model = type(g.p)
-    names = {(f.alias or n): n for n, f in model.model_fields.items()}
-    if key not in names:
-        raise NetworkError(f"unknown parameter of group {group!r} ({g.type_name})"
-                           f"{closest(key, names) or '; parameters: ' + ', '.join(names)}", PAGE, key=key)
-    if key in _SHAPE_KEYS:
-        raise NetworkError(f"'{key}' of group '{group}' sets its shape; it cannot change while the network runs",
-                           PAGE, key=key)
-    data = g.p.model_dump(by_alias=True)
-    data[key] = value
-    new = validate(model, data, f"group {group!r} ({g.type_name})", PAGE)
-    old = getattr(g.p, names[key])
-    g.p = new
-    return old, getattr(new, names[key])
+    """Set ``group.key`` to ``value`` from the next tick (``Engine.set_param``); returns ``(old, new)``."""
+    return engine.set_param(group, key, value)

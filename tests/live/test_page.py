@@ -138,8 +138,8 @@ def test_edit_a_parameter_valid_then_invalid(browser, live):
     page.fill("#params input[name='tEa_plus']", "-3")               # declared >= 0
     page.press("#params input[name='tEa_plus']", "Enter")
     err = wait_for(lambda: page.evaluate("liveState.lastError"))
-    assert err["message"] == ("page: error: 'tEa_plus': group 'vigilance' (vigilance): "
-                              "input should be greater than or equal to 0 (got -3)"), err
+    assert err["message"].endswith("perac_live.yaml:36:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
+                                   "input should be greater than or equal to 0 (got -3)"), err
     assert page.inner_text("#param-result") == err["message"]
     page.evaluate("send({type: 'params', group: 'vigilance'})")      # read back: nothing changed
     wait_for(lambda: page.evaluate("document.querySelector(\"#params input[name='tEa_plus']\").value") == "30")

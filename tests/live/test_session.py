@@ -43,8 +43,9 @@ def test_set_param_checks_like_a_file_and_changes_nothing_on_error():
         assert eng.groups["vigilance"].p.tEa_plus == 20.0
         with pytest.raises(NetworkError) as e:
             set_param(eng, "vigilance", "tEa_plus", -1)
-        assert str(e.value) == ("page: error: 'tEa_plus': group 'vigilance' (vigilance): "
-                                "input should be greater than or equal to 0 (got -1)")
+        # the message a file's value gets, pointing at the group in the file
+        assert str(e.value).endswith("perac_live.yaml:36:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
+                                     "input should be greater than or equal to 0 (got -1)")
         with pytest.raises(NetworkError, match="did you mean 'tEa_plus'"):
             set_param(eng, "vigilance", "tEa_plu", 1)
         with pytest.raises(NetworkError, match="'size' of group 'pa' sets its shape"):
@@ -112,6 +113,9 @@ def test_teacher_person_by_hand():
     g.command(True, -3.0)                                    # clipped to full right: 0 - 20 = 340
     g.update({})
     assert g.out["heading"][0, 0] == pytest.approx(340.0)
+    g.p = g.p.model_copy(update={"person_turn": 5.0})      # a live edit: read at the next update
+    g.update({})
+    assert g.out["heading"][0, 0] == pytest.approx(355.0)
     g.command(False)
     g.update({})
     assert g.out["active"][0, 0] == 0.0

@@ -89,11 +89,11 @@ function showParams(msg) {
     const tr = document.createElement("tr");
     const val = typeof r.value === "string" ? r.value : JSON.stringify(r.value);
     tr.innerHTML = `<td><b>${r.name}</b><br><small>${r.type}${r.range ? ", " + r.range : ""}</small></td>` +
-                   `<td class="doc">${r.doc}${r.shape ? " <i>(sets the shape: not editable while running)</i>" : ""}</td><td></td>`;
-    const inp = document.createElement("input"); inp.value = val; inp.name = r.name; inp.disabled = r.shape;
+                   `<td class="doc">${r.doc}${r.fixed ? ` <i>(${r.fixed}: not editable while running)</i>` : ""}</td><td></td>`;
+    const inp = document.createElement("input"); inp.value = val; inp.name = r.name; inp.disabled = !!r.fixed;
     inp.dataset.group = msg.group;
     inp.addEventListener("keydown", e => { if (e.key === "Enter") { setParam(msg.group, r.name, inp.value); } e.stopPropagation(); });
-    const b = document.createElement("button"); b.textContent = "set"; b.disabled = r.shape;
+    const b = document.createElement("button"); b.textContent = "set"; b.disabled = !!r.fixed;
     b.onclick = () => setParam(msg.group, r.name, inp.value);
     tr.lastChild.append(inp, b); t.appendChild(tr);
   }
