@@ -15,7 +15,8 @@ import time
 
 import numpy as np
 
-RATES = {"world": 15.0, "panorama": 5.0, "activity": 5.0, "status": 4.0, "group": 10.0}   # frames per second
+# frames per second: enough to watch, little enough for a browser on a shared 2-core machine
+RATES = {"world": 10.0, "panorama": 4.0, "activity": 4.0, "status": 4.0, "group": 5.0}
 MAX_TRAJECTORY = 4000      # points of the trajectory sent (decimated evenly beyond)
 
 

@@ -126,8 +126,11 @@ class LiveServer:
         return reply
 
     async def _send(self, client: Client, msg: dict) -> None:
-        if not client.ws.closed:
-            await client.ws.send_str(json.dumps(msg))
+        try:
+            if not client.ws.closed:
+                await client.ws.send_str(json.dumps(msg))
+        except (ConnectionError, RuntimeError):           # the page went away meanwhile
+            pass
 
     # -- HTTP ------------------------------------------------------------------------------------
     async def _index(self, request):
@@ -137,7 +140,7 @@ class LiveServer:
         return web.json_response(self.info)
 
     async def _ws(self, request):
-        ws = web.WebSocketResponse(max_msg_size=1 << 20, heartbeat=None)
+        ws = web.WebSocketResponse(max_msg_size=1 << 20, heartbeat=None, compress=False)   # frames are not worth the CPU
         await ws.prepare(request)
         client = Client(ws)
         self.clients.add(client)
@@ -172,7 +175,7 @@ class LiveServer:
                         await client.ws.send_bytes(payload)
                     elif payload is not None:
                         await client.ws.send_str(json.dumps(payload))
-        except (ConnectionResetError, asyncio.CancelledError, RuntimeError):
+        except (ConnectionError, RuntimeError, asyncio.CancelledError):     # the page went away
             pass
 
     def _update_views(self) -> None:

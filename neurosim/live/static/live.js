@@ -40,9 +40,11 @@ function outputShape(ref) {
 }
 
 function addPlot(ref) {
-  if (!ref.includes(".")) { const g = state.info.groups.find(x => x.name === ref); ref += "." + Object.keys(g.outputs)[0]; }
+  if (!ref.includes(".")) { const g = state.info.groups.find(x => x.name === ref); if (g) ref += "." + Object.keys(g.outputs)[0]; }
   if (state.plots.find(p => p.ref === ref)) return;
-  const shape = outputShape(ref), size = shape.reduce((a, b) => a * b, 1);
+  const shape = outputShape(ref);
+  if (!shape) { message(`no output ${ref}`, true); return; }
+  const size = shape.reduce((a, b) => a * b, 1);
   const kind = size === 1 ? "series" : shape.length >= 2 ? "heat" : "bars";
   const div = document.createElement("div"); div.className = "plot";
   div.innerHTML = `<div class="title"><span>${ref} <small>[${shape.join(" × ")}]</small></span><span></span></div>`;
@@ -67,7 +69,7 @@ function drawPlot(plot, head, value) {
   plot.frames++;
   const g = plot.canvas.getContext("2d"), W = plot.canvas.width, H = plot.canvas.height;
   g.clearRect(0, 0, W, H); g.font = "10px sans-serif";
-  const v = Array.from(value.data);
+  const v = value.data;
   if (plot.kind === "series") {
     plot.hist.push([head.tick, v[0]]); if (plot.hist.length > 400) plot.hist.shift();
     drawSeries(g, W, H, plot.hist);

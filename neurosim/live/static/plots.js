@@ -2,6 +2,12 @@
 // series) and the network. Plain canvas 2-D, no library.
 "use strict";
 
+const LUT = [];                 // colour() of 256 levels, for heat maps and images
+function colourLUT(v) {
+  if (!LUT.length) for (let i = 0; i < 256; i++) LUT.push(colour(i / 255).map(Math.round));
+  return LUT[Math.max(0, Math.min(255, Math.round((isFinite(v) ? v : 0) * 255)))];
+}
+
 function colour(v) {            // 0..1 -> a dark-blue to yellow scale (viridis-like)
   const stops = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
   v = Math.max(0, Math.min(1, isFinite(v) ? v : 0)) * (stops.length - 1);
@@ -106,14 +112,20 @@ function drawRing(g, W, H, v) {
   g.lineWidth = 1; g.fillStyle = "#556"; g.fillText(`0° right, counter-clockwise; max ${hi.toPrecision(3)}`, 4, H - 3);
 }
 
-function drawHeat(g, W, H, data, rows, cols) {
+const heatCanvas = document.createElement("canvas");
+function drawHeat(g, W, H, data, rows, cols) {       // one pixel per value, scaled up without smoothing
   let lo = Infinity, hi = -Infinity;
   for (const x of data) { if (x < lo) lo = x; if (x > hi) hi = x; }
-  const span = hi > lo ? hi - lo : 1, cw = W / cols, ch = (H - 14) / rows;
-  for (let r = 0; r < rows; r++) for (let c = 0; c < cols; c++) {
-    const [R, G, B] = colour((data[r * cols + c] - lo) / span);
-    g.fillStyle = `rgb(${R | 0},${G | 0},${B | 0})`; g.fillRect(c * cw, r * ch, Math.ceil(cw), Math.ceil(ch));
+  const span = hi > lo ? hi - lo : 1;
+  heatCanvas.width = cols; heatCanvas.height = rows;
+  const h = heatCanvas.getContext("2d"), id = h.createImageData(cols, rows);
+  for (let i = 0; i < rows * cols; i++) {
+    const [R, G, B] = colourLUT((data[i] - lo) / span);
+    id.data[4 * i] = R; id.data[4 * i + 1] = G; id.data[4 * i + 2] = B; id.data[4 * i + 3] = 255;
   }
+  h.putImageData(id, 0, 0);
+  g.imageSmoothingEnabled = false;
+  g.drawImage(heatCanvas, 0, 0, W, H - 14);
   g.fillStyle = "#556"; g.fillText(`${rows} × ${cols}, ${lo.toPrecision(3)} .. ${hi.toPrecision(3)}`, 4, H - 3);
 }
 
