@@ -9,8 +9,11 @@ in this process and interleaved, ``--ticks`` each, ``--repeats`` times:
   network's activities, and four groups' outputs (``where``, ``places.activity``, ``vigilance``,
   ``what.activity``), the browser drawing every frame it gets.
 
-Each figure is the best wall time of the tick loop (``Run.wall``) over the repeats; the overhead
-is the ratio to plain. Run from the repository: ``python benchmarks/live_overhead.py``.
+Each figure is the best over the repeats of the tick loop's wall time (``Run.wall``), its ratio
+to plain the overhead asked for. On a machine shared with other jobs the browser's CPU is taken
+from the run's share, so the CPU time of this process (the run, the server's thread, the frames)
+and of the browser's processes during the run are given too: they do not depend on the load.
+Run from the repository: ``python benchmarks/live_overhead.py``.
 """
 from __future__ import annotations
 
@@ -36,13 +39,54 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--disable-sync", "--no-first-run"]
 
 
+def _children(pid: int) -> list[int]:
+    """Every process below ``pid`` (from /proc)."""
+    parent = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                parent[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        kids = [c for c, pp in parent.items() if pp == p]
+        out += kids
+        todo += kids
+    return out
+
+
+def tree_cpu() -> float:
+    """CPU seconds used so far by the processes this one started (the browser)."""
+    total = 0
+    for pid in _children(os.getpid()):
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += int(fields[11]) + int(fields[12])          # utime + stime
+        except (OSError, IndexError, ValueError):
+            pass
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+def timed(fn, *args):
+    """``fn(*args)`` with the CPU seconds of this process and of the browser during ``run.execute``."""
+    cpu0, kids0 = time.process_time(), tree_cpu()
+    run = fn(*args)
+    run.cpu, run.browser_cpu = time.process_time() - cpu0 - run.setup_cpu, tree_cpu() - kids0 - run.setup_kids
+    return run
+
+
 def plain(ticks, out):
+    cpu0, kids0 = time.process_time(), tree_cpu()
     run = Run(load_network(NET), out=out, steps=ticks, quiet=True)
+    run.setup_cpu, run.setup_kids = time.process_time() - cpu0, tree_cpu() - kids0
     run.execute()
     return run
 
 
 def served(ticks, out, browser=None):
+    cpu0, kids0 = time.process_time(), tree_cpu()
     run = Run(load_network(NET), out=out, steps=ticks, quiet=True)
     session = Session(run)
     server = LiveServer(session, static_info(run), "127.0.0.1", 0).start()
@@ -58,6 +102,7 @@ def served(ticks, out, browser=None):
             while len(session.frames.views) < 4 + len(PLOTS) and time.monotonic() < end:
                 time.sleep(0.05)
             assert "panorama" in session.frames.views and len(session.frames.views) == 4 + len(PLOTS)
+        run.setup_cpu, run.setup_kids = time.process_time() - cpu0, tree_cpu() - kids0
         run.execute()
         if page is not None:
             counts = page.evaluate("liveState.counts")
@@ -84,24 +129,35 @@ def main(argv=None):
     from playwright.sync_api import sync_playwright
 
     best = {"plain": float("inf"), "served": float("inf"), "watched": float("inf")}
+    cpu = {k: float("inf") for k in best}
+    browser_cpu = 0.0
     drawn = None
     with tempfile.TemporaryDirectory() as tmp, sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
         for r in range(args.repeats):
             for name in best:
                 out = Path(tmp) / f"{name}{r}"
-                run = (plain(args.ticks, out) if name == "plain" else
-                       served(args.ticks, out, browser if name == "watched" else None))
+                run = (timed(plain, args.ticks, out) if name == "plain" else
+                       timed(served, args.ticks, out, browser if name == "watched" else None))
                 best[name] = min(best[name], run.wall)
+                cpu[name] = min(cpu[name], run.cpu)
+                if name == "watched":
+                    browser_cpu = max(browser_cpu, run.browser_cpu / run.wall)
                 drawn = getattr(run, "frames_drawn", drawn)
-                print(f"  repeat {r + 1} {name:8s} {run.wall:6.2f} s  ({args.ticks / run.wall:5.1f} ticks/s)", flush=True)
+                print(f"  repeat {r + 1} {name:8s} {run.wall:6.2f} s  ({args.ticks / run.wall:5.1f} ticks/s)  "
+                      f"CPU {run.cpu:6.2f} s, browser {run.browser_cpu:5.2f} s", flush=True)
         browser.close()
     ms = {k: 1000 * v / args.ticks for k, v in best.items()}
-    print(f"perac_nav, {args.ticks} ticks, best of {args.repeats} (cores: {os.cpu_count()}):")
+    print(f"perac_nav, {args.ticks} ticks, best of {args.repeats} (cores: {os.cpu_count()}, "
+          f"load average {os.getloadavg()[0]:.1f}):")
     print(f"  plain run             {ms['plain']:6.2f} ms/tick")
     print(f"  --serve, no page      {ms['served']:6.2f} ms/tick  overhead {100 * (ms['served'] / ms['plain'] - 1):+.1f} %")
     print(f"  --serve, page open    {ms['watched']:6.2f} ms/tick  overhead {100 * (ms['watched'] / ms['plain'] - 1):+.1f} %"
           f"  (frames drawn in the last run: {drawn})")
+    print(f"  CPU of this process per tick: plain {1000 * cpu['plain'] / args.ticks:.2f} ms, "
+          f"no page {1000 * cpu['served'] / args.ticks:.2f} ms ({100 * (cpu['served'] / cpu['plain'] - 1):+.1f} %), "
+          f"page open {1000 * cpu['watched'] / args.ticks:.2f} ms ({100 * (cpu['watched'] / cpu['plain'] - 1):+.1f} %); "
+          f"the browser used {browser_cpu:.2f} CPU seconds per second")
 
 
 if __name__ == "__main__":

@@ -195,8 +195,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="override the network's seed")
     p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
     p.add_argument("--load", help="start from a weights.npz")
-    p.add_argument("--speed", default="20", help="real-time factor to start at: 'max', 1 = real time, "
-                                                  "0.5 = slower (default 20)")
+    p.add_argument("--speed", default="10", help="real-time factor to start at: 'max', 1 = real time, "
+                                                  "0.5 = slower (default 10)")
     p.add_argument("--paused", action="store_true", help="start paused")
     _add_serve_args(p)
     p.set_defaults(func=cmd_run, quiet=True)

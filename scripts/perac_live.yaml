@@ -26,9 +26,11 @@ groups:
   pa:       {type: lms_vigilance, size: 36, rate: 1.0}   # rate 1: Eq. 5 as printed
   # -- action ----------------------------------------------------------------------------
   # The trainer is you: strategy person takes its commands from the live page (arrow keys / WASD
-  # or a gamepad's left stick; docs/live.md). person_turn 15: a full left/right asks for the arena
-  # robot's largest turn per tick (robot.max_turn 15 deg).
-  teacher:  {type: teacher, device: world, strategy: person, size: 36, person_turn: 15.0}
+  # or a gamepad's left stick; docs/live.md). person_turn 8: a held arrow key turns the robot 8 deg
+  # a tick (a circle of ~14 px radius at 2 px a tick, tight enough for the route's corners); with the
+  # arena's largest turn, 15 deg, a key held a moment too long at 20 ticks/s overshoots and the
+  # route taught wobbles (and recruits places on each wobble). A gamepad's stick steers proportionally.
+  teacher:  {type: teacher, device: world, strategy: person, size: 36, person_turn: 8.0}
   motor:    {type: motor, device: world, size: 36}
   error:    {type: sensorimotor_error}
   # tP+ 0.95 / tP- 0.8 / tEa+ 30 deg: confidence thresholds as in the paper's text (tEa+ 30 deg);

@@ -48,7 +48,7 @@ def test_replay_applies_logged_inputs_at_their_ticks(tmp_path, capsys):
     log = [{"tick": 0, "input": "start", "load": None, "laps": None, "steps": 30},
            {"tick": 5, "input": "person", "group": "teacher", "active": True, "turn": 1.0},
            {"tick": 9, "input": "person", "group": "teacher", "active": False, "turn": 0.0},
-           {"tick": 12, "input": "param", "group": "teacher", "key": "person_turn", "old": 15.0, "new": 5.0}]
+           {"tick": 12, "input": "param", "group": "teacher", "key": "person_turn", "old": 8.0, "new": 5.0}]
     (out / "inputs.jsonl").write_text("".join(json.dumps(e) + "\n" for e in log))
     assert main(["replay", str(out), "--out", str(tmp_path / "r"), "--quiet"]) == 1     # differs from the live one
     assert "DIFFERS" in capsys.readouterr().out

@@ -76,7 +76,7 @@ def test_arrow_keys_turn_the_robot_and_release_hands_control_back(browser, live)
     wait_for(lambda: status(page)["driving"])
     time.sleep(0.4)
     turned = (heading(page) - h0) % 360.0
-    assert 30.0 < turned < 330.0                               # left = counter-clockwise, 15 deg a tick
+    assert 30.0 < turned < 330.0                               # left = counter-clockwise, 8 deg a tick
     page.keyboard.up("ArrowLeft")
     t_release = time.monotonic()
     wait_for(lambda: not status(page)["driving"], timeout=2.0)

@@ -75,12 +75,12 @@ def test_inputs_apply_at_the_tick_boundary_and_are_logged(tmp_path):
     session.inputs.put(({"type": "set", "group": "teacher", "key": "person_turn", "value": "30"}, replies.append))
     session.inputs.put(({"type": "set", "group": "teacher", "key": "person_turn", "value": "-1"}, replies.append))
     session.inputs.put(({"type": "learning", "on": False}, replies.append))
-    assert run.engine.groups["teacher"].p.person_turn == 15.0     # queued, not applied yet
+    assert run.engine.groups["teacher"].p.person_turn == 8.0      # queued, not applied yet
     run._stop = False
     session.before_tick(run)                                     # the boundary before tick 3
     assert run.engine.groups["teacher"].p.person_turn == 30.0 and run.engine.learning is False
     assert replies[0] == {"type": "set", "ok": True, "tick": 3, "group": "teacher", "key": "person_turn",
-                          "old": 15.0, "new": 30.0}
+                          "old": 8.0, "new": 30.0}
     assert replies[1]["type"] == "error" and "greater than 0 (got -1)" in replies[1]["message"]
     session.drive = (True, -0.5, float("inf"))                   # a command from the future: fresh
     session.before_tick(run)
@@ -91,7 +91,7 @@ def test_inputs_apply_at_the_tick_boundary_and_are_logged(tmp_path):
     session.close()
     log = [json.loads(x) for x in (tmp_path / "inputs.jsonl").read_text().splitlines()]
     assert log[0] == {"tick": 0, "input": "start", "load": None, "laps": None, "steps": None}
-    assert {"tick": 3, "input": "param", "group": "teacher", "key": "person_turn", "old": 15.0, "new": 30.0} in log
+    assert {"tick": 3, "input": "param", "group": "teacher", "key": "person_turn", "old": 8.0, "new": 30.0} in log
     assert {"tick": 3, "input": "learning", "on": False} in log
     person = [e for e in log if e["input"] == "person"]
     assert person[-2:] == [{"tick": 3, "input": "person", "group": "teacher", "active": True, "turn": -0.5},

@@ -120,7 +120,12 @@ function onText(msg) {
       (msg.paused ? "  [paused]" : "") + (msg.finished ? "  [finished]" : "");
     $("learning").checked = msg.learning;
     const sp = String(msg.speed);
-    if (document.activeElement !== $("speed") && [...$("speed").options].some(o => o.value === sp)) $("speed").value = sp;
+    if (document.activeElement !== $("speed")) {
+      if (![...$("speed").options].some(o => o.value === sp)) {
+        const o = document.createElement("option"); o.value = sp; o.textContent = `${sp}× real time`; $("speed").appendChild(o);
+      }
+      $("speed").value = sp;
+    }
     const persons = msg.persons.length > 0;
     $("takeover").disabled = !persons;
     $("driver").textContent = !persons ? "watch only (no person trainer)" : msg.driving ? "you drive" : "the robot acts on its own";

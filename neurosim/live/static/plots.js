@@ -69,13 +69,13 @@ function drawWorld(canvas, world, frame) {
   }
   const p = frame.pose;
   if (p) for (let b = 0; b < p.shape[0]; b++) {
-    const x = T.X(p.data[3 * b]), y = T.Y(p.data[3 * b + 1]), h = p.data[3 * b + 2] * Math.PI / 180, r = 10;
+    const x = T.X(p.data[3 * b]), y = T.Y(p.data[3 * b + 1]), h = p.data[3 * b + 2] * Math.PI / 180, r = 13;
     g.fillStyle = b ? "#888" : (frame.driving ? "#d1401f" : "#2b4c7e");
     g.beginPath();
     g.moveTo(x + r * Math.cos(h), y - r * Math.sin(h));
     g.lineTo(x + r * 0.6 * Math.cos(h + 2.4), y - r * 0.6 * Math.sin(h + 2.4));
     g.lineTo(x + r * 0.6 * Math.cos(h - 2.4), y - r * 0.6 * Math.sin(h - 2.4));
-    g.closePath(); g.fill();
+    g.closePath(); g.fill(); g.strokeStyle = "#fff"; g.lineWidth = 1.5; g.stroke();
   }
 }
 
