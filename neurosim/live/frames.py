@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import struct
+import sys
 import time
 
 import numpy as np
@@ -65,6 +66,7 @@ class Frames:
         self.views: frozenset = frozenset()      # set by the server: the union of what the pages show
         self.publish = None                      # publish(view, payload), set by the server
         self._due: dict[str, float] = {}
+        self._failed: set[str] = set()
         self._traj = np.zeros((1024, 2), np.float32)
         self._n = 0
         self._seen = [0, 0]                      # (log index, poses consumed in it)
@@ -85,7 +87,10 @@ class Frames:
             self._due[view] = now + 1.0 / RATES.get(view.partition(":")[0], 10.0)
             try:
                 payload = status() if view == "status" else self.make(view)
-            except (KeyError, IndexError, ValueError):     # a view of an output that does not exist
+            except Exception as exc:  # noqa: BLE001 - a view the page asked for must never stop the run
+                if view not in self._failed:
+                    self._failed.add(view)
+                    print(f"warning: live view {view!r} cannot be shown: {exc!r}", file=sys.stderr)
                 continue
             if payload is not None:
                 publish(view, payload)

@@ -10,7 +10,11 @@ import time
 
 import numpy as np
 
-from tests.live.conftest import wait_for
+from tests.live.conftest import ROOT, wait_for
+
+# where the vigilance group is in the file: a refused edit points there, as a file's mistake would
+VIGILANCE_LINE = next(i for i, line in enumerate((ROOT / "scripts/perac_live.yaml").read_text().splitlines(), 1)
+                      if line.startswith("  vigilance:"))
 
 
 def open_page(browser, live):
@@ -138,7 +142,7 @@ def test_edit_a_parameter_valid_then_invalid(browser, live):
     page.fill("#params input[name='tEa_plus']", "-3")               # declared >= 0
     page.press("#params input[name='tEa_plus']", "Enter")
     err = wait_for(lambda: page.evaluate("liveState.lastError"))
-    assert err["message"].endswith("perac_live.yaml:36:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
+    assert err["message"].endswith(f"perac_live.yaml:{VIGILANCE_LINE}:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
                                    "input should be greater than or equal to 0 (got -3)"), err
     assert page.inner_text("#param-result") == err["message"]
     page.evaluate("send({type: 'params', group: 'vigilance'})")      # read back: nothing changed
@@ -165,7 +169,11 @@ def test_lost_page_stops_driving_within_half_a_second(browser, live):
 
 
 def test_five_pages_at_once(browser, live):
-    pages = [open_page(browser, live) for _ in range(5)]
+    pages = [browser.new_page() for _ in range(5)]
+    for p in pages:
+        p.goto(live.url)
+    for p in pages:
+        wait_for(lambda: p.evaluate("(liveState.counts.world || 0) > 0"))
     counts = [p.evaluate("liveState.counts.world") for p in pages]
     time.sleep(0.6)
     assert all(p.evaluate("liveState.counts.world") > c for p, c in zip(pages, counts))

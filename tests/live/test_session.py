@@ -10,14 +10,18 @@ import pytest
 from neurosim.engine import Engine
 from neurosim.errors import NetworkError
 from neurosim.groups.angles import encode, wrap180
+from neurosim.groups.teachers import Teacher
 from neurosim.live.frames import pack, unpack
 from neurosim.live.params import parse_value, set_param
 from neurosim.live.session import Session, parse_speed
 from neurosim.network import load_network
+from neurosim.route import Route
 from neurosim.run import Run
 
 ROOT = Path(__file__).resolve().parents[2]
 LIVE = ROOT / "scripts/perac_live.yaml"
+# where the vigilance group is in the file: a refused edit points there, as a file's mistake would
+VIGILANCE_LINE = next(i for i, line in enumerate(LIVE.read_text().splitlines(), 1) if line.startswith("  vigilance:"))
 
 
 def test_pack_unpack_round_trip_with_alignment():
@@ -44,7 +48,7 @@ def test_set_param_checks_like_a_file_and_changes_nothing_on_error():
         with pytest.raises(NetworkError) as e:
             set_param(eng, "vigilance", "tEa_plus", -1)
         # the message a file's value gets, pointing at the group in the file
-        assert str(e.value).endswith("perac_live.yaml:36:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
+        assert str(e.value).endswith(f"perac_live.yaml:{VIGILANCE_LINE}:3: error: 'tEa_plus': group 'vigilance' (vigilance): "
                                      "input should be greater than or equal to 0 (got -1)")
         with pytest.raises(NetworkError, match="did you mean 'tEa_plus'"):
             set_param(eng, "vigilance", "tEa_plu", 1)
@@ -99,11 +103,21 @@ def test_inputs_apply_at_the_tick_boundary_and_are_logged(tmp_path):
     run.engine.close()
 
 
-def test_teacher_person_by_hand():
-    from tests.groups.test_teachers import StubWorld, make
+class StubWorld:
+    """Ground truth only: one robot at (50, 10) heading 0, and a route."""
 
-    world = StubWorld([[0.0, 0.0], [100.0, 0.0]])
-    g = make(world, strategy="person", person_turn=20.0, size=36, sigma=15.0)
+    def pose(self):
+        return np.array([[50.0, 10.0, 0.0]])
+
+    def route(self):
+        return Route([[0.0, 0.0], [100.0, 0.0]], False)
+
+
+def test_teacher_person_by_hand():
+    g = Teacher("teacher", Teacher.Params(strategy="person", person_turn=20.0, size=36, sigma=15.0),
+                np.random.default_rng(0), device=StubWorld())
+    g.shapes = g.output_shapes({})
+    g.reset(1)
     g.update({})
     assert g.out["active"][0, 0] == 0.0 and g.out["heading"][0, 0] == 0.0    # not driving: straight on
     g.command(True, 0.5)                                     # half left: heading 0 + 0.5 * 20 = 10

@@ -146,22 +146,37 @@ function onText(msg) {
   }
 }
 
+const pending = new Map();                       // view -> latest frame not drawn yet
+let drawScheduled = false;
+
 function onFrame(buf) {
   const [head, parts] = unpack(buf);
   state.counts[head.view] = (state.counts[head.view] || 0) + 1;
-  if (head.view === "world") {
-    state.frames.world = parts; parts.driving = state.status && state.status.driving;
+  if (head.view === "world") state.frames.world = parts;
+  pending.set(head.view, [head, parts]);
+  if (!drawScheduled) { drawScheduled = true; requestAnimationFrame(drawPending); }
+}
+
+function drawPending() {                         // what came in since the last paint, in one paint
+  drawScheduled = false;
+  for (const [view, [head, parts]] of pending) draw(view, head, parts);
+  pending.clear();
+}
+
+function draw(view, head, parts) {
+  if (view === "world") {
+    parts.driving = state.status && state.status.driving;
     drawWorld($("world"), state.info.world, parts);
-  } else if (head.view === "panorama") {
+  } else if (view === "panorama") {
     drawPanorama($("panorama"), parts);
     $("pano-info").textContent = `${state.info.panorama[0]}` + (parts.points ? `, ${parts.points.shape[0]} points of interest` : "");
-  } else if (head.view === "activity") {
+  } else if (view === "activity") {
     const a = Array.from(parts.activity.data);
     state.activityMax = state.activityMax ? state.activityMax.map((m, i) => Math.max(m * 0.995, a[i])) : a.slice();
     state.activity = a.map((x, i) => state.activityMax[i] > 1e-12 ? x / state.activityMax[i] : 0);
     state.boxes = drawGraph($("graph"), state.info, state.activity, state.selected);
-  } else if (head.view.startsWith("group:")) {
-    const plot = state.plots.find(p => "group:" + p.ref === head.view);
+  } else if (view.startsWith("group:")) {
+    const plot = state.plots.find(p => "group:" + p.ref === view);
     if (plot) drawPlot(plot, head, parts.value);
   }
 }

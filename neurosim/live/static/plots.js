@@ -141,6 +141,22 @@ function drawSeries(g, W, H, hist) {
   g.fillText(`${hist[hist.length - 1][1].toPrecision(4)}   [${lo.toPrecision(3)}, ${hi.toPrecision(3)}]  ticks ${t0}–${t1}`, 4, H - 3);
 }
 
+function separate(P, w, h, canvas) {   // push overlapping boxes apart vertically (a few passes)
+  const names = Object.keys(P);
+  for (let pass = 0; pass < 20; pass++) {
+    let moved = false;
+    for (let i = 0; i < names.length; i++) for (let j = i + 1; j < names.length; j++) {
+      const a = P[names[i]], b = P[names[j]];
+      if (Math.abs(a[0] - b[0]) < w && Math.abs(a[1] - b[1]) < h) {
+        const d = (h - Math.abs(a[1] - b[1])) / 2 + 0.5, s = a[1] <= b[1] ? -1 : 1;
+        a[1] += s * d; b[1] -= s * d; moved = true;
+      }
+    }
+    for (const n of names) P[n][1] = Math.max(h / 2, Math.min(canvas.height - h / 2, P[n][1]));
+    if (!moved) break;
+  }
+}
+
 function drawGraph(canvas, info, activity, selected) {
   const g = canvas.getContext("2d"), L = info.layout, names = info.groups.map(x => x.name);
   const xs = names.map(n => L[n][0]), ys = names.map(n => L[n][1]);
@@ -149,6 +165,7 @@ function drawGraph(canvas, info, activity, selected) {
   const sx = (canvas.width - bw - 2 * pad) / Math.max(x1 - x0, 1e-9), sy = (canvas.height - bh - 2 * pad) / Math.max(y1 - y0, 1e-9);
   const P = {};
   names.forEach(n => { P[n] = [pad + bw / 2 + (L[n][0] - x0) * sx, canvas.height - pad - bh / 2 - (L[n][1] - y0) * sy]; });
+  separate(P, bw + 6, bh + 6, canvas);
   g.clearRect(0, 0, canvas.width, canvas.height);
   for (const e of info.edges) {
     const [ax, ay] = P[e.src], [bx, by] = P[e.dst];
