@@ -135,7 +135,7 @@ class Frames:
             poses = logs[self._seen[0]].poses
             new = poses[self._seen[1]:]
             if new:
-                xy = np.asarray(new, np.float32)[:, :2]
+                xy = np.asarray(new, np.float32).reshape(len(new), -1, 3)[:, 0, :2]   # robot 0
                 while self._n + len(xy) > len(self._traj):
                     self._traj = np.concatenate([self._traj, np.zeros_like(self._traj)])
                 self._traj[self._n:self._n + len(xy)] = xy

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from neurosim.docs import _first_paragraph
-from neurosim.graph import _edges, _positions
+from neurosim.graph import BOX_W, plan
 from neurosim.live.frames import panorama_refs
 from neurosim.params import describe
 
@@ -24,12 +24,8 @@ def _plain(v):
 def static_info(run) -> dict:
     """``/api/info``: everything the page draws that does not change while the run goes on."""
     spec, eng = run.spec, run.engine
-    pos = _positions(spec)
     groups = [{"name": n, "type": g.type_name, "doc": _first_paragraph(type(g)),
                "outputs": {o: list(g.shapes[o]) for o in g.outputs}} for n, g in eng.groups.items()]
-    edges = [{"src": ls.src, "dst": ls.dst, "label": label, "learn": bool(ls.params.learn),
-              "modulation": role == "modulation" or ls.params.kind == "modulation",
-              "delay": int(ls.params.delay)} for ls, role, label in _edges(spec)]
     world = None
     if run.device is not None:
         world = _plain(run.device.summary())
@@ -38,10 +34,19 @@ def static_info(run) -> dict:
             world["closed"] = bool(run.route.closed)
     pano = panorama_refs(spec)
     persons = [n for n, g in eng.groups.items() if g.type_name == "teacher"]
-    return {"name": spec.name, "dt": spec.dt, "groups": groups, "edges": edges,
-            "layout": {n: [float(x), float(y)] for n, (x, y) in pos.items()}, "world": world,
+    return {"name": spec.name, "dt": spec.dt, "groups": groups, "graph": graph_info(spec), "world": world,
             "panorama": list(pano) if pano else None, "teachers": persons,
             "record": [f"{g}.{o}" for g, o, _ in spec.record]}
+
+
+def graph_info(spec) -> dict:
+    """The drawing of ``neurosim graph`` (:func:`neurosim.graph.plan`): boxes, link paths, lanes (inches, y up)."""
+    d = plan(spec)
+    boxes = {n: {"x": b.x, "y": b.y, "h": b.h, "role": b.role, "layer": b.layer} for n, b in d.boxes.items()}
+    edges = [{"src": st.src, "dst": st.dst, "colour": st.colour, "dashed": st.dashed, "width": st.width,
+              "label": st.port_label or st.lane_label, "learn": st.learnable, "modulation": st.modulation,
+              "points": [[float(x), float(y)] for x, y in pts]} for st, pts in d.edges]
+    return {"box_w": BOX_W, "boxes": boxes, "edges": edges, "lanes": [[float(y), lab] for y, lab in d.lanes]}
 
 
 def param_rows(group) -> list[dict]:

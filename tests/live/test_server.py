@@ -32,6 +32,9 @@ def served(tmp_path_factory):
     server = LiveServer(session, static_info(run), "127.0.0.1", 0).start()
     thread = threading.Thread(target=lambda: _execute(run), daemon=True)
     thread.start()
+    end = time.monotonic() + 10
+    while run.engine.t < 5 and time.monotonic() < end:             # the run is under way
+        time.sleep(0.02)
     yield server, session
     run._stop = True
     thread.join(10)
@@ -154,8 +157,11 @@ def test_info_describes_groups_graph_and_world(served):
     info, page, js = asyncio.run(get())
     assert [g["name"] for g in info["groups"]][:3] == ["percepts", "merge", "places"]
     assert info["groups"][0]["outputs"] == {"what": [14, 14], "where": [14, 36]}
-    assert set(info["layout"]) == {g["name"] for g in info["groups"]}
-    assert {"src": "places", "dst": "pa", "learn": True} .items() <= next(
-        e for e in info["edges"] if e["src"] == "places" and e["dst"] == "pa").items()
+    graph = info["graph"]                                          # neurosim graph's own drawing
+    assert set(graph["boxes"]) == {g["name"] for g in info["groups"]}
+    assert graph["boxes"]["percepts"]["layer"] == 0 and graph["boxes"]["percepts"]["role"] == "sensor"
+    learn = [e for e in graph["edges"] if e["learn"]]
+    assert [(e["src"], e["dst"]) for e in learn] == [("places", "pa")] and learn[0]["colour"] == "#c0392b"
+    assert all(len(e["points"]) >= 2 for e in graph["edges"])
     assert len(info["world"]["landmarks"]) == 14 and info["world"]["closed"] is True
     assert "http" not in page.replace("http-equiv", "") and "//cdn" not in js   # nothing from elsewhere

@@ -235,7 +235,9 @@ async function start() {
   $("learning").onchange = () => send({ type: "learning", on: $("learning").checked });
   $("graph").addEventListener("click", e => {
     const r = $("graph").getBoundingClientRect(), x = e.clientX - r.left, y = e.clientY - r.top;
-    for (const [n, [bx, by]] of Object.entries(state.boxes)) if (Math.abs(x - bx) < 46 && Math.abs(y - by) < 15) return selectGroup(n);
+    const sx = $("graph").width / r.width, sy = $("graph").height / r.height;   // canvas pixels per CSS pixel
+    for (const [n, [bx, by, w, h]] of Object.entries(state.boxes))
+      if (Math.abs(x * sx - bx) < w / 2 && Math.abs(y * sy - by) < h / 2) return selectGroup(n);
   });
   drawWorld($("world"), info.world || {}, null);
   state.boxes = drawGraph($("graph"), info, null, null);

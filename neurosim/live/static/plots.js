@@ -141,56 +141,43 @@ function drawSeries(g, W, H, hist) {
   g.fillText(`${hist[hist.length - 1][1].toPrecision(4)}   [${lo.toPrecision(3)}, ${hi.toPrecision(3)}]  ticks ${t0}–${t1}`, 4, H - 3);
 }
 
-function separate(P, w, h, canvas) {   // push overlapping boxes apart vertically (a few passes)
-  const names = Object.keys(P);
-  for (let pass = 0; pass < 20; pass++) {
-    let moved = false;
-    for (let i = 0; i < names.length; i++) for (let j = i + 1; j < names.length; j++) {
-      const a = P[names[i]], b = P[names[j]];
-      if (Math.abs(a[0] - b[0]) < w && Math.abs(a[1] - b[1]) < h) {
-        const d = (h - Math.abs(a[1] - b[1])) / 2 + 0.5, s = a[1] <= b[1] ? -1 : 1;
-        a[1] += s * d; b[1] -= s * d; moved = true;
-      }
-    }
-    for (const n of names) P[n][1] = Math.max(h / 2, Math.min(canvas.height - h / 2, P[n][1]));
-    if (!moved) break;
-  }
-}
+const ROLE_EDGE = { sensor: "#2a9d34", actuator: "#d98a1f", group: "#2b4c7e" };
 
+// the drawing of `neurosim graph` (neurosim/graph.py: execution layers, link paths), filled by activity
 function drawGraph(canvas, info, activity, selected) {
-  const g = canvas.getContext("2d"), L = info.layout, names = info.groups.map(x => x.name);
-  const xs = names.map(n => L[n][0]), ys = names.map(n => L[n][1]);
-  const x0 = Math.min(...xs), x1 = Math.max(...xs), y0 = Math.min(...ys), y1 = Math.max(...ys);
-  const bw = 92, bh = 30, pad = 10;
-  const sx = (canvas.width - bw - 2 * pad) / Math.max(x1 - x0, 1e-9), sy = (canvas.height - bh - 2 * pad) / Math.max(y1 - y0, 1e-9);
-  const P = {};
-  names.forEach(n => { P[n] = [pad + bw / 2 + (L[n][0] - x0) * sx, canvas.height - pad - bh / 2 - (L[n][1] - y0) * sy]; });
-  separate(P, bw + 6, bh + 6, canvas);
-  g.clearRect(0, 0, canvas.width, canvas.height);
-  for (const e of info.edges) {
-    const [ax, ay] = P[e.src], [bx, by] = P[e.dst];
-    g.strokeStyle = e.learn ? "#b5462f" : "#555"; g.lineWidth = e.learn ? 2.4 : 1;
-    g.setLineDash(e.modulation ? [5, 4] : []);
-    const mx = (ax + bx) / 2 - (e.delay ? 0.25 * (by - ay) : 0), my = (ay + by) / 2 + (e.delay ? 0.25 * (bx - ax) : 0);
-    g.beginPath(); g.moveTo(ax, ay); g.quadraticCurveTo(mx, my, bx, by); g.stroke();
-    // arrow head at the box's border
-    const dx = bx - mx, dy = by - my, d = Math.hypot(dx, dy) || 1, ux = dx / d, uy = dy / d;
-    const t = Math.min(bw / 2 / Math.max(Math.abs(ux), 1e-9), bh / 2 / Math.max(Math.abs(uy), 1e-9));
-    const hx = bx - ux * t, hy = by - uy * t;
-    g.setLineDash([]); g.fillStyle = g.strokeStyle; g.beginPath();
-    g.moveTo(hx, hy); g.lineTo(hx - 8 * ux + 4 * uy, hy - 8 * uy - 4 * ux); g.lineTo(hx - 8 * ux - 4 * uy, hy - 8 * uy + 4 * ux); g.fill();
+  const G = info.graph, names = info.groups.map(x => x.name), bw = G.box_w;
+  const xs = [], ys = [];
+  for (const n of names) { const b = G.boxes[n]; xs.push(b.x - bw / 2, b.x + bw / 2); ys.push(b.y - b.h / 2, b.y + b.h / 2); }
+  for (const e of G.edges) for (const [x, y] of e.points) { xs.push(x); ys.push(y); }
+  const x0 = Math.min(...xs) - 0.2, x1 = Math.max(...xs) + 0.2, y0 = Math.min(...ys) - 0.2, y1 = Math.max(...ys) + 0.2;
+  const fit = Math.min(canvas.parentElement.clientWidth - 4, 1200) / (x1 - x0);
+  const s = Math.max(fit, 58);                                  // px per inch: room for the names
+  const W = Math.ceil((x1 - x0) * s), H = Math.ceil((y1 - y0) * s);
+  if (canvas.width !== W || canvas.height !== H) { canvas.width = W; canvas.height = H; }
+  const X = x => (x - x0) * s, Y = y => (y1 - y) * s;
+  const g = canvas.getContext("2d");
+  g.clearRect(0, 0, W, H);
+  for (const e of G.edges) {
+    g.strokeStyle = g.fillStyle = e.colour; g.lineWidth = e.width; g.setLineDash(e.dashed ? [5, 3] : []);
+    g.beginPath(); e.points.forEach(([x, y], i) => i ? g.lineTo(X(x), Y(y)) : g.moveTo(X(x), Y(y))); g.stroke();
+    g.setLineDash([]);
+    const [ax, ay] = e.points[e.points.length - 2], [bx, by] = e.points[e.points.length - 1];
+    const d = Math.hypot(bx - ax, by - ay) || 1, ux = (bx - ax) / d, uy = -(by - ay) / d, hx = X(bx), hy = Y(by);
+    g.beginPath(); g.moveTo(hx, hy); g.lineTo(hx - 7 * ux + 3.5 * uy, hy - 7 * uy - 3.5 * ux);
+    g.lineTo(hx - 7 * ux - 3.5 * uy, hy - 7 * uy + 3.5 * ux); g.fill();
   }
-  g.setLineDash([]);
+  const P = {};
   names.forEach((n, i) => {
-    const [x, y] = P[n], a = activity ? activity[i] : 0;
-    const [R, G, B] = colour(a);
-    g.fillStyle = `rgb(${R | 0},${G | 0},${B | 0})`; g.strokeStyle = n === selected ? "#d1401f" : "#2b4c7e";
-    g.lineWidth = n === selected ? 3 : 1.2;
-    g.fillRect(x - bw / 2, y - bh / 2, bw, bh); g.strokeRect(x - bw / 2, y - bh / 2, bw, bh);
-    g.fillStyle = a > 0.6 ? "#000" : "#fff"; g.font = "bold 11px sans-serif"; g.textAlign = "center";
-    g.fillText(n, x, y - 2);
-    g.font = "9px sans-serif"; g.fillText(info.groups[i].type, x, y + 10);
-    g.textAlign = "start"; g.font = "10px sans-serif";
+    const b = G.boxes[n], cx = X(b.x), cy = Y(b.y), w = bw * s, h = b.h * s, a = activity ? activity[i] : 0;
+    P[n] = [cx, cy, w, h];
+    const [R, Gc, B] = colour(a);
+    g.fillStyle = `rgb(${R | 0},${Gc | 0},${B | 0})`;
+    g.strokeStyle = n === selected ? "#d1401f" : ROLE_EDGE[b.role]; g.lineWidth = n === selected ? 3 : 2;
+    g.fillRect(cx - w / 2, cy - h / 2, w, h); g.strokeRect(cx - w / 2, cy - h / 2, w, h);
+    g.fillStyle = a > 0.6 ? "#000" : "#fff"; g.textAlign = "center";
+    g.font = "bold 11px sans-serif"; g.fillText(n, cx, cy - 1);
+    g.font = "9px sans-serif"; g.fillText(info.groups[i].type, cx, cy + 10);
   });
+  g.textAlign = "start"; g.font = "10px sans-serif";
   return P;
 }
