@@ -169,7 +169,7 @@ def test_lost_page_stops_driving_within_half_a_second(browser, live):
 
 
 def test_five_pages_at_once(browser, live):
-    pages = [browser.new_page() for _ in range(5)]
+    pages = [browser.new_page(viewport={"width": 640, "height": 400}) for _ in range(5)]
     for p in pages:
         p.goto(live.url)
     for p in pages:
