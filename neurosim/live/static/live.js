@@ -48,7 +48,7 @@ function addPlot(ref) {
   const kind = size === 1 ? "series" : shape.length >= 2 ? "heat" : "bars";
   const div = document.createElement("div"); div.className = "plot";
   div.innerHTML = `<div class="title"><span>${ref} <small>[${shape.join(" × ")}]</small></span><span></span></div>`;
-  const canvas = document.createElement("canvas"); canvas.width = 360; canvas.height = kind === "heat" ? 200 : 130;
+  const canvas = document.createElement("canvas"); canvas.width = 500; canvas.height = kind === "heat" ? 220 : 140;
   canvas.dataset.ref = ref; div.appendChild(canvas);
   const plot = { ref, shape, kind, canvas, hist: [], div, frames: 0 };
   const tools = div.querySelector(".title span:last-child");

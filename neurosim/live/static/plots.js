@@ -150,8 +150,8 @@ function drawGraph(canvas, info, activity, selected) {
   for (const n of names) { const b = G.boxes[n]; xs.push(b.x - bw / 2, b.x + bw / 2); ys.push(b.y - b.h / 2, b.y + b.h / 2); }
   for (const e of G.edges) for (const [x, y] of e.points) { xs.push(x); ys.push(y); }
   const x0 = Math.min(...xs) - 0.2, x1 = Math.max(...xs) + 0.2, y0 = Math.min(...ys) - 0.2, y1 = Math.max(...ys) + 0.2;
-  const fit = Math.min(canvas.parentElement.clientWidth - 4, 1200) / (x1 - x0);
-  const s = Math.max(fit, 58);                                  // px per inch: room for the names
+  const fit = Math.min(canvas.parentElement.clientWidth - 4, 1500) / (x1 - x0);
+  const s = Math.max(fit, 38);                                  // px per inch: room for the names
   const W = Math.ceil((x1 - x0) * s), H = Math.ceil((y1 - y0) * s);
   if (canvas.width !== W || canvas.height !== H) { canvas.width = W; canvas.height = H; }
   const X = x => (x - x0) * s, Y = y => (y1 - y) * s;
@@ -175,8 +175,9 @@ function drawGraph(canvas, info, activity, selected) {
     g.strokeStyle = n === selected ? "#d1401f" : ROLE_EDGE[b.role]; g.lineWidth = n === selected ? 3 : 2;
     g.fillRect(cx - w / 2, cy - h / 2, w, h); g.strokeRect(cx - w / 2, cy - h / 2, w, h);
     g.fillStyle = a > 0.6 ? "#000" : "#fff"; g.textAlign = "center";
-    g.font = "bold 11px sans-serif"; g.fillText(n, cx, cy - 1);
-    g.font = "9px sans-serif"; g.fillText(info.groups[i].type, cx, cy + 10);
+    const f = Math.min(11, w / 6);
+    g.font = `bold ${f}px sans-serif`; g.fillText(n, cx, cy - 1);
+    g.font = `${f * 0.8}px sans-serif`; g.fillText(info.groups[i].type, cx, cy + f);
   });
   g.textAlign = "start"; g.font = "10px sans-serif";
   return P;
