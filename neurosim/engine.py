@@ -19,9 +19,8 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.params import validate
+from neurosim.liveparams import LiveParams
 from neurosim.spec import NetworkSpec
-from neurosim.yamlio import LocDict, closest
 
 
 class _Delay:
@@ -44,12 +43,16 @@ class _Delay:
         self.view[self.output] = self.buf[0]
 
 
+#: How the engine gathers a group's inputs: no link, one link, several ports, a port fed by several.
+_NONE, _ONE, _MANY, _SUMMED = range(4)
+
+
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
     """Each group's and link's RNG: from the network seed and its own name (stable under edits)."""
     return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
 
 
-class Engine:
+class Engine(LiveParams):
     """A built network, ready to step.
 
     Parameters
@@ -82,10 +85,16 @@ class Engine:
             self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
             self.groups[name].base_dir = str(spec.base_dir)
         self.links = []
+        count = {}
         for ls in spec.links:
-            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
+            count[ls.name] = count.get(ls.name, 0) + 1
+        seen = {}
+        for ls in spec.links:
+            # its ends, and which of the links with those ends it is: a link added elsewhere changes nothing
+            k = seen[ls.name] = seen.get(ls.name, -1) + 1
+            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.name}#{k}"))
             link = ls.cls(ls.params, ls.params, rng)
-            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            link.name = ls.name if count[ls.name] == 1 else f"{ls.name}#{k}"
             link.base_dir = str(spec.base_dir)
             self.links.append(link)
         self._infer_shapes()
@@ -250,9 +259,9 @@ class Engine:
 
     def _schedule(self) -> None:
         """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
-        def plan(items):
+        def plan(items):                 # the feeds, and how to gather them (see step)
             ports = [port for port, *_ in items]
-            return tuple(items), len(set(ports)) != len(ports)
+            return tuple(items), _SUMMED if len(set(ports)) != len(ports) else min(len(items), _MANY)
 
         self._plan = []
         self._learners = []
@@ -261,88 +270,6 @@ class Engine:
             self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
             if g.learn is not None:
                 self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
-
-    # -- changing parameters between ticks -----------------------------------------------------
-    def set_param(self, group: str, key: str, value) -> tuple:
-        """Change one parameter of ``group``; it takes effect from the next tick.
-
-        The value is checked as in a file (type, range, the type's own rules); a parameter that
-        sets a shape (``Group.fixed_params``) is refused, and so is a value that would change the
-        shape of an output or a port. On error nothing changes. Call it between ticks.
-
-        Returns
-        -------
-        (old, new)
-            The previous value and the new one, as validated (``5`` for a float becomes ``5.0``).
-
-        Raises
-        ------
-        NetworkError
-            Unknown group or parameter, a fixed parameter, a bad value.
-        """
-        return self.set_params(group, {key: value})[key]
-
-    def set_params(self, group: str, changes: dict, where: Loc | None = None) -> dict[str, tuple]:
-        """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
-
-        ``where`` is the place errors point at (default: the group in the network file); it may
-        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
-        """
-        g, new = self.check_params(group, changes, where)
-        old = g.p
-        keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
-        if keys:
-            g.p = new
-            g.params_changed(keys, self.t)
-            if keys & {"every", "phase"}:
-                self._schedule()
-        return {k: (getattr(old, k), getattr(new, k)) for k in changes}
-
-    def check_params(self, group: str, changes: dict, where=None):
-        """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""
-        locs = where if isinstance(where, dict) else {}
-        base = where if isinstance(where, Loc) else None
-        if group not in self.groups:
-            raise NetworkError(f"no group named {group!r}{closest(group, self.groups)}",
-                               base or Loc(str(self.spec.path)), key=group)
-        g = self.groups[group]
-        base = base or self.spec.groups[group].loc
-        fields = type(g.p).model_fields
-        fixed = g.fixed_params()
-        for k in changes:
-            at = locs.get(k, base)
-            if k not in fields:
-                raise NetworkError(f"unknown parameter of group {group!r} ({g.type_name}){closest(k, fields)}",
-                                   at, key=k)
-            if k in fixed:
-                raise NetworkError(f"'{k}' of group '{group}' {fixed[k]}; it cannot change while the "
-                                   "network runs", at, key=k)
-        data = {**g.p.model_dump(), **changes}
-        if locs:
-            data = LocDict(data)
-            data.loc, data.key_locs = base, dict(locs)
-        new = validate(type(g.p), data, f"group {group!r} ({g.type_name})", base)
-        old = g.p
-        g.p = new                        # the shapes the group would give with the new values
-        try:
-            shapes = g.output_shapes(self._inputs[group])
-            ports = {port: g.port_shape(port) for port, shs in self._inputs[group].items() if shs}
-        except ShapeError as exc:
-            raise NetworkError(f"group {group!r} ({g.type_name}): {exc}", base, key=next(iter(changes), None)) from None
-        finally:
-            g.p = old
-        was = {port: g.port_shape(port) for port in ports}
-        for name, shape in (shapes or {}).items():
-            if name in g.shapes and tuple(shape) != g.shapes[name]:
-                raise NetworkError(f"group {group!r}: the change would make output {name!r} "
-                                   f"{tuple(shape)} instead of {g.shapes[name]}; shapes are fixed once "
-                                   "the network is built", base, key=next(iter(changes), None))
-        for port, shape in ports.items():
-            if shape != was[port]:
-                raise NetworkError(f"group {group!r}: the change would make port {port!r} take "
-                                   f"{shape} instead of {was[port]}; shapes are fixed once the network "
-                                   "is built", base, key=next(iter(changes), None))
-        return g, new
 
     @property
     def learning(self) -> bool:
@@ -372,25 +299,27 @@ class Engine:
         gather_sum = self._gather_sum
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, summed in self._plan:
+        for g, every, phase, feeds, gather in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            if summed:
-                x = gather_sum(feeds)
-            elif len(feeds) == 1:                      # the common case, without a comprehension's frame
+            if gather == _ONE:                         # the common case, without a comprehension's frame
                 port, fwd, src, key = feeds[0]
                 x = {port: fwd(src[key])}
-            else:
+            elif gather == _NONE:
+                x = {}
+            elif gather == _MANY:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
+            else:
+                x = gather_sum(feeds)
             g._x = x
             g.update(x)
         if self._learning:
-            for g, every, phase, feeds, summed in self._learners:
+            for g, every, phase, feeds, gather in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
                 x = g._x
                 if feeds:
-                    x = {**x, **(gather_sum(feeds) if summed else
+                    x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
                                  {port: fwd(src[key]) for port, fwd, src, key in feeds})}
                 g.learn(x)
         for g in self._actuators:

@@ -2,6 +2,7 @@
 signal, wta."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Literal
 
@@ -116,15 +117,22 @@ class Neurons(Group):
         self.params_changed(frozenset({"transfer"}), 0)
 
     def params_changed(self, keys, tick):
-        self._f = TRANSFER[self.p.transfer]
+        p = self.p
+        if p.transfer == "linear":
+            f = None
+        elif p.transfer == "tanh" and p.slope == 1.0:
+            f = np.tanh
+        else:
+            f = functools.partial(TRANSFER[p.transfer], p=p)
+        bias = p.bias
+        if not bias:
+            self._f = f or (lambda u: u)
+        else:
+            self._f = (lambda u: u + bias) if f is None else (lambda u: f(u + bias))
 
     def update(self, x):
         u = x.get("input")
-        if u is None:
-            u = np.full((self.batch, self.p.size), self.p.bias)
-        elif self.p.bias:
-            u = u + self.p.bias
-        self.out["out"] = self._f(u, self.p)
+        self.out["out"] = self._f(self.zeros((self.p.size,)) if u is None else u)
 
 
 def _phi(t, period):
@@ -155,7 +163,7 @@ class Signal(Group):
     """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform`` (periodic, a step or
     a pulse), one per tick.
 
-    For a waveform, with t the tick (``phase % every + n * every`` on the n-th update) and
+    For a waveform, with t the engine tick of the update (``phase + n * every`` on the n-th) and
     ``phi = (t mod period) / period``, ``out = offset + amplitude * w`` where w is
     ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
     phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
@@ -251,8 +259,13 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
+<<<<<<< HEAD
         tick, self._tick = self._tick, self._tick + p.every    # the engine tick
         t = tick - p.start                                       # from start
+=======
+        tick, self._tick = self._tick, self._tick + p.every     # the engine tick of this update
+        t = tick - p.start                                          # from start
+>>>>>>> main
         duration = 1 if p.duration is None and p.waveform == "pulse" else p.duration
         on = t >= 0 and (duration is None or t < duration)
         w = WAVEFORMS[p.waveform](t, p.period) if on else 0.0
