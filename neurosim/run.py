@@ -138,13 +138,10 @@ class Run:
         self.overruns = 0
         self.wall = 0.0
         self.status = "not started"
-<<<<<<< HEAD
+        self.stop_reason: str | None = None
         #: Called with the run before each tick, between two ticks (``neurosim live``'s page and
         #: replay: inputs applied at tick boundaries, pauses); it may block.
         self.before_tick = None
-=======
-        self.stop_reason: str | None = None
->>>>>>> main
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:

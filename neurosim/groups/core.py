@@ -259,13 +259,8 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
-<<<<<<< HEAD
-        tick, self._tick = self._tick, self._tick + p.every    # the engine tick
-        t = tick - p.start                                       # from start
-=======
         tick, self._tick = self._tick, self._tick + p.every     # the engine tick of this update
         t = tick - p.start                                          # from start
->>>>>>> main
         duration = 1 if p.duration is None and p.waveform == "pulse" else p.duration
         on = t >= 0 and (duration is None or t < duration)
         w = WAVEFORMS[p.waveform](t, p.period) if on else 0.0
