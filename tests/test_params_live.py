@@ -94,7 +94,8 @@ def case(value, **how):
 
 #: type -> the network around one group ``g`` and, for each parameter, the value it changes to.
 #: ``inputs`` feed the ports from array sources (one_to_one unless ``links`` says otherwise);
-#: ``world`` gives ``g`` an arena2d device starting at that pose; ``steer`` drives it by g.heading.
+#: ``world`` gives ``g`` an arena2d device starting at that pose; ``steer`` drives it by g.heading;
+#: ``command`` is a person's command given to a ``teacher`` before the first tick (``Teacher.command``).
 CASES = {
     "array_source": dict(params={"key": "tst_live:a"}, change={"key": "tst_live:b"}),
     "constant": dict(params={"value": 1.0, "size": 3}, change={"value": 5.0}),
@@ -154,6 +155,7 @@ CASES = {
         "bend_window": case(5.0, params=HUMAN, start=CORNER),             # the corner is out of reach
         "min_correction_ticks": case(30, params=STEER, steer=True, at=17),   # back at 18: still correcting
         "settle_ticks": case(30, params=STEER, steer=True, at=23),           # at 24: still settling
+        "person_turn": case(30.0, params={"strategy": "person"}, command=(True, 0.5)),   # heading + 0.5 x 30
     }),
     "product": dict(inputs={"a": seq(3), "b": seq(3, seed=1)}, change={}),
     "concat": dict(inputs={"a": seq(2), "b": seq(3, seed=1)}, change={}),
@@ -263,6 +265,9 @@ def _pair(name, param, files):
     kw = dict(params=setup.get("params"), inputs=setup.get("inputs"), start=setup.get("start"),
               steer=setup.get("steer", False))
     a, b = build(name, how, files, **kw), build(name, how, files, **kw)
+    if setup.get("command"):
+        for eng in (a, b):
+            eng.groups["g"].command(*setup["command"])
     return a, b, _resolve(value, files), setup.get("at", AT)
 
 
