@@ -47,7 +47,8 @@ class PopulationCode(Group):
     """
 
     Params = CodeParams
-    ports = {"input": Port("input", doc="the value, shape (1,)")}
+    ports = {"input": Port("input", multiple=True, doc="the value, shape (1,) (several links are summed: "
+                                                   "a reading plus its noise)")}
     outputs = ("out",)
     shape_params = ("size",)
 

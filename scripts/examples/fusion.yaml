@@ -4,8 +4,8 @@
 # an .npy file (`init: {file: ...}`, the sum of the three codes: [I I I], made by
 # `np.save('fusion_weights.npy', np.hstack([np.eye(36)] * 3))`) feeds a neural field whose
 # lateral excitation and slow time constant integrate the votes over time into one stable bump;
-# `select` takes the field's sector 30-90 degrees (neurons 3-8) for a "facing north-east" detector.
-# Repeated blocks (the three sensors, their codes) are `templates:`. Shows: noise, concat, select
+# `select` takes the field's sector 30-80 degrees (neurons 3-8) for a "facing north-east" detector.
+# Repeated blocks (the three noises, the three codes) are `templates:`. Shows: noise, concat, select
 # with range, init from .npy, templates.
 #
 #   neurosim run scripts/examples/fusion.yaml
@@ -16,7 +16,7 @@ seed: 0
 
 templates:
   noise: &noise {type: noise, dist: gaussian, std: 30.0}           # degrees
-  sensor: &sensor {type: neurons, size: 1}                         # true heading + noise (summed)
+  # each compass: the heading plus its noise (two links into one port are summed), coded
   code: &code {type: population_code, size: 36, sigma: 20.0, circular: true}
 
 groups:
@@ -24,9 +24,6 @@ groups:
   noise1: *noise
   noise2: *noise
   noise3: *noise
-  compass1: *sensor
-  compass2: *sensor
-  compass3: *sensor
   code1: *code
   code2: *code
   code3: *code
@@ -45,15 +42,12 @@ groups:
   facing_ne: {type: neurons, size: 1, transfer: threshold, threshold: 0.5}
 
 links:
-  - {from: heading, to: compass1}
-  - {from: noise1, to: compass1}
-  - {from: heading, to: compass2}
-  - {from: noise2, to: compass2}
-  - {from: heading, to: compass3}
-  - {from: noise3, to: compass3}
-  - {from: compass1, to: code1}
-  - {from: compass2, to: code2}
-  - {from: compass3, to: code3}
+  - {from: heading, to: code1}
+  - {from: noise1, to: code1}
+  - {from: heading, to: code2}
+  - {from: noise2, to: code2}
+  - {from: heading, to: code3}
+  - {from: noise3, to: code3}
   - {from: code1, to: votes, port: a}
   - {from: code2, to: votes, port: b}
   - {from: code3, to: votes, port: c}
@@ -64,6 +58,6 @@ links:
   - {from: field, to: sector}
   - {from: sector, to: facing_ne, kind: modulation, reduce: max}
 
-record: [compass1, estimate, one_compass, facing_ne, field]
+record: [estimate, one_compass, facing_ne, field]
 
 run: {steps: 300}

@@ -27,6 +27,12 @@ def test_circular_gaussian_code():
     np.testing.assert_allclose(code(CIRC4, [45.0])[0], [0.882497, 0.882497, 0.324652, 0.324652], atol=1e-6)
 
 
+def test_code_of_the_sum_of_several_links():
+    # 30 + 15 on two links: the code of 45 (a reading plus its noise needs no adder group)
+    out = drive("population_code", CIRC4, inputs={"input": np.array([[30.0]]), "input#2": np.array([[15.0]])})
+    np.testing.assert_allclose(out["out"][0, 0], [0.882497, 0.882497, 0.324652, 0.324652], atol=1e-6)
+
+
 def test_circular_code_wraps_around():
     # v = 350: d = 350 -> -10, 260 -> -100, 170, 80 (wrapped into (-180, 180]);
     # exp(-100/16200) = 0.993846, exp(-10000/16200) = 0.539408, exp(-28900/16200) = 0.167973,
