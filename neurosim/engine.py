@@ -18,7 +18,7 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
-from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.errors import InitError, Loc, NetworkError, ShapeError
 from neurosim.liveparams import LiveParams
 from neurosim.spec import NetworkSpec
 
@@ -182,6 +182,9 @@ class Engine(LiveParams):
     def _link_error(self, ls, exc: ShapeError) -> NetworkError:
         """A link that cannot join its source to its port, at the link's own line."""
         src, dst = self.groups[ls.src], self.groups[ls.dst]
+        if isinstance(exc, InitError):
+            return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} to {ls.dst}.{ls.port}: {exc}",
+                                ls.loc, key="init")
         return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} {src.shapes[ls.output]} to port "
                             f"{ls.port!r} of {ls.dst} ({dst.type_name}) does not fit: {exc}", ls.loc)
 

@@ -46,3 +46,7 @@ class DeviceStopped(NetworkError):
 
 class ShapeError(ValueError):
     """Raised by a group or link when the shapes it is given do not fit; the loader adds the place."""
+
+
+class InitError(ShapeError):
+    """Raised by a link whose ``init`` cannot give its weights (an unreadable file, a wrong shape)."""

@@ -42,7 +42,7 @@ class EdgeStyle:
     colour: str
     dashed: bool
     width: float
-    port_label: str               # drawn at the target: the port when it is not the first one, and the kind
+    port_label: str               # drawn at the target: the port (the first one only beside others of its role), the kind
     output_label: str             # drawn at the source: the output when it is not the first one
     lane_label: str               # drawn on a feedback lane: z^-k or "learn"
 
@@ -100,7 +100,10 @@ def edge_styles(spec: NetworkSpec) -> list[EdgeStyle]:
         learnable = bool(ls.params.learn)
         category = "learnable" if learnable else "modulation" if modulation else "plain"
         kind = ls.params.kind if ls.params.kind not in ("one_to_one", "modulation") else ""
-        port_label = " ".join(s for s in (kind, ls.port if ls.port != next(iter(cls.ports)) else "") if s)
+        first = next(iter(cls.ports))
+        # the first port goes unlabelled, unless another port has the same role (product's a, b ...)
+        same_role = sum(p.role == cls.ports[first].role for p in cls.ports.values()) > 1
+        port_label = " ".join(s for s in (kind, ls.port if ls.port != first or same_role else "") if s)
         output_label = ls.output if ls.output != spec.groups[ls.src].cls.outputs[0] else ""
         lane = f"z^-{ls.params.delay}" if ls.params.delay else ("learn" if port.at == "learn" else "")
         styles.append(EdgeStyle(i, ls.src, ls.output, ls.dst, ls.port, ls.params.kind, learnable, modulation,

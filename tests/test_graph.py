@@ -126,3 +126,15 @@ def test_draw_png_svg(load, tmp_path):
     assert (tmp_path / "g.png").read_bytes().startswith(b"\x89PNG")
     svg = (tmp_path / "g.svg").read_text()
     assert "<svg" in svg and "layer 3" in svg
+
+
+def test_the_first_port_is_labelled_beside_ports_of_the_same_role(tmp_path):
+    # concat's operands a, b have one role: both are labelled (the order matters); a place_cells
+    # input beside its vigilance (a modulation) is not
+    spec = load_network({"groups": {"x": {"type": "constant", "value": [1.0]},
+                                    "y": {"type": "constant", "value": [2.0]},
+                                    "c": {"type": "concat"}},
+                         "links": [{"from": "x", "to": "c", "port": "a"}, {"from": "y", "to": "c", "port": "b"}]},
+                        base_dir=tmp_path)
+    labels = sorted(st.port_label for st in edge_styles(spec))
+    assert labels == ["a", "b"]

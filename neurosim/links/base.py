@@ -19,7 +19,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from pydantic import model_validator
 
-from neurosim.errors import ShapeError
+from neurosim.errors import InitError, ShapeError
 from neurosim.params import Field, Params
 
 
@@ -117,9 +117,9 @@ class Link:
                 w = np.array(np.load(path, allow_pickle=False), dtype=float)
             except (OSError, ValueError) as exc:
                 reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-                raise ShapeError(f"cannot read {what}: {reason}") from None
+                raise InitError(f"cannot read {what}: {reason}") from None
         if w.shape != tuple(shape):
-            raise ShapeError(f"{what} has shape {w.shape}; the weights of this link have shape {tuple(shape)}")
+            raise InitError(f"{what} has shape {w.shape}; the weights of this link have shape {tuple(shape)}")
         return w
 
     @staticmethod

@@ -198,7 +198,8 @@ def test_init_file_errors_name_the_link_line(tmp_path, content, match):
     with pytest.raises(NetworkError, match=match) as info:
         Engine(load_network(path))
     assert info.value.loc.file == str(path) and info.value.loc.line == 6     # the link's line
-    assert "link from a.out (2,) to port 'input' of b" in info.value.message
+    assert "link from a.out to b.input" in info.value.message and "does not fit" not in info.value.message
+    assert info.value.key == "init"
 
 
 # -- one_to_neighborhood --------------------------------------------------------------------------
