@@ -147,6 +147,53 @@ def cmd_experiment(args) -> int:
     return teachers_command(args)
 
 
+def grid_arg(text: str) -> tuple[str, list]:
+    """``--grid KEY=V1,V2,...``: the key and its values, read as YAML (``[1, 2],[3]`` gives two lists)."""
+    from neurosim.yamlio import load_text
+
+    key, eq, values = text.partition("=")
+    if not eq or not key.strip():
+        raise NetworkError(f"expected KEY=V1,V2,..., got {text!r}", Loc("--grid"), key=text)
+    try:
+        parsed = load_text(f"[{values}]", f"--grid {key.strip()}")
+    except NetworkError as exc:
+        raise NetworkError(exc.message, Loc("--grid"), key=key.strip()) from None
+    return key.strip(), [_plain(v) for v in parsed]
+
+
+def _plain(value):
+    """A YAML value as plain Python (the loader's mappings and lists carry line numbers)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def shard_arg(text: str) -> tuple[int, int]:
+    i, _, n = text.partition("/")
+    try:
+        return int(i), int(n)
+    except ValueError:
+        raise NetworkError(f"expected i/n (e.g. 2/4), got {text!r}", Loc("--shard")) from None
+
+
+def cmd_sweep(args) -> int:
+    from neurosim.sweep import sweep
+
+    grid = [grid_arg(g) for g in args.grid]
+    worlds = [w for w in (args.worlds or "").split(",") if w]
+    try:
+        return sweep(args.file, grid, args.out, seeds=args.seeds, worlds=worlds, laps=args.laps, sets=args.sets,
+                     rank_by=args.rank_by, descending=args.descending,
+                     shard_of=shard_arg(args.shard) if args.shard else None, scheduler=args.scheduler,
+                     workers=args.workers, shared=args.shared, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the finished tasks are in {args.out}; the same command runs the others",
+              file=sys.stderr)
+        return 130
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="neurosim", description="Modular neural networks as YAML, stepped by a general engine.")
     ap.add_argument("--version", action="version", version=f"neurosim {__version__}")
@@ -191,6 +238,26 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
     p.set_defaults(func=cmd_basin)
+
+    p = sub.add_parser("sweep", help="runs over a grid of values, seeds and worlds (on a Dask cluster)")
+    p.add_argument("file", help="network file (YAML)")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a key --set accepts and its values, read as YAML (repeatable: the cartesian product)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds per grid point: the file's seed and the next ones")
+    p.add_argument("--worlds", metavar="F1,F2,...", help="world files for the run's device (default: its own)")
+    p.add_argument("--laps", type=float, help="training laps (the first phase's)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key in every task (repeatable)")
+    p.add_argument("--rank-by", help="metric that orders results.md and the figures (default: e_t)")
+    p.add_argument("--descending", action="store_true", help="rank the largest first")
+    p.add_argument("--shard", metavar="i/n", help="run only the i-th of n deterministic shares of the tasks")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--shared", action="store_true",
+                   help="workers write the run directories into --out themselves (a disk they all share)")
+    p.add_argument("--out", required=True, help="output directory (a rerun skips its complete tasks)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("experiment", help="experiments over seeds (teachers: the paper's Fig. 4)")
     esub = p.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")

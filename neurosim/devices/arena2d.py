@@ -104,7 +104,13 @@ class Arena2D(Device):
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
         self._pose[:, 2] %= 360.0
         self._desired = np.full(batch, np.nan)
-        self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
+        key = [int(seed), zlib.crc32(self.name.encode())]
+        self.rng = np.random.default_rng(np.random.SeedSequence(key))
+        # Given starts (the basin grid) have a noise stream each, keyed by the start itself: a start's
+        # trajectory does not depend on which other starts share the batch, so a grid split into
+        # chunks gives the same trajectories as the whole grid at once.
+        self._start_rngs = None if poses is None else [
+            np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(p.tobytes())])) for p in self._pose]
         self._laps = LapCounter(self._route, self._pose[:, :2])
 
     def sense(self) -> dict[str, np.ndarray]:
@@ -119,7 +125,10 @@ class Arena2D(Device):
         if per.max_range is not None:
             visible &= np.hypot(dx, dy) <= per.max_range
         if per.azimuth_noise > 0:
-            az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
+            if self._start_rngs is None:
+                az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
+            else:
+                az = az + np.stack([r.normal(0.0, per.azimuth_noise, az.shape[1]) for r in self._start_rngs])
         return {"azimuth": az % 360.0, "visible": visible.astype(float), "heading": h.copy()}
 
     def act(self, commands: dict) -> None:

@@ -1,0 +1,63 @@
+"""Where tasks run: a local Dask cluster, or a running one named by its scheduler's address.
+
+The local cluster is a ``dask.distributed.LocalCluster`` of worker processes (one thread each:
+a run is single-threaded Python), as many as cores unless told, listening on 127.0.0.1 with no
+dashboard. A task whose worker dies is given to another worker by the scheduler (up to its
+``distributed.scheduler.allowed-failures``, 3 by default); its result reaches the client once.
+"""
+from __future__ import annotations
+
+import logging
+import os
+from contextlib import contextmanager
+from typing import Callable, Iterable
+
+from tqdm import tqdm
+
+from neurosim.errors import Loc, NetworkError
+
+
+@contextmanager
+def client_for(scheduler: str | None = None, workers: int | None = None):
+    """A ``dask.distributed.Client``: on ``scheduler`` (``tcp://host:port``), else on a local cluster."""
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout="10s")
+        except (OSError, TimeoutError) as exc:
+            raise NetworkError(f"cannot reach the Dask scheduler at {scheduler}: {exc}", Loc("--scheduler")) from None
+        with client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+        yield client
+
+
+def describe(client) -> str:
+    """``"2 workers at tcp://127.0.0.1:8786"``."""
+    info = client.scheduler_info()
+    return f"{len(info.get('workers', {}))} workers at {info.get('address', '?')}"
+
+
+def run_all(client, fn: Callable, tasks: Iterable, on_result: Callable, desc: str = "tasks",
+            quiet: bool = False, **kwargs) -> None:
+    """Submit ``fn(task, **kwargs)`` for each task (keyed by ``task.key``) and hand each result, once,
+    in the order they finish, to ``on_result(task, result)``; a task whose workers all died gets
+    ``{"ok": False, "error": ...}``. A progress bar counts the tasks."""
+    from dask.distributed import as_completed
+
+    tasks = list(tasks)
+    futures = {client.submit(fn, t, key=t.key, **kwargs): t for t in tasks}
+    with tqdm(total=len(tasks), disable=quiet, unit="task", desc=desc, dynamic_ncols=True) as bar:
+        for fut in as_completed(list(futures)):
+            task = futures.pop(fut)
+            try:
+                result = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, a lost connection: reported, others kept
+                result = {"ok": False, "lost": True, "error": f"{type(exc).__name__}: {exc}"}
+            fut.release()
+            on_result(task, result)
+            bar.update(1)

@@ -1,0 +1,124 @@
+"""A sweep's summary: ``results.json``, ``results.md`` and a figure per swept key.
+
+Everything here is computed from the tasks' ``task.json`` files, in the tasks' fixed order, so the
+numbers do not depend on where or in which order the tasks ran (timings are kept apart, under
+``"timing"``).
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from neurosim.sweep.rundir import TIMING
+
+
+def numeric(metrics: dict) -> dict:
+    """The metrics that are numbers and say what a run did (not how fast it went)."""
+    return {k: float(v) for k, v in metrics.items()
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and k not in TIMING and k != "seed"}
+
+
+def stats(values: list[float]) -> dict:
+    a = np.asarray(values, float)
+    return {"mean": float(a.mean()), "std": float(a.std()), "min": float(a.min()), "max": float(a.max())}
+
+
+def summarise(tasks: list, records: dict) -> dict:
+    """``{"tasks": [...], "points": [...]}``: per task its metrics; per grid point and world the
+    mean, std, min and max over seeds of each metric, and its value per seed."""
+    rows, points = [], {}
+    for t in tasks:
+        rec = records.get(t.rel)
+        status = "missing" if rec is None else ("ok" if rec["ok"] else "failed")
+        row = {"rel": t.rel, "point": dict(t.point), "world": t.world, "seed": t.seed, "status": status}
+        if status == "ok":
+            row["metrics"] = numeric(rec["metrics"])
+        elif status == "failed":
+            row["error"] = rec.get("error")
+        rows.append(row)
+        points.setdefault((t.point, t.world), []).append(row)
+    summary = []
+    for (point, world), members in points.items():
+        ok = [r for r in members if r["status"] == "ok"]
+        names = [k for k in ok[0]["metrics"]] if ok else []
+        entry = {"point": dict(point), "world": world, "seeds": [r["seed"] for r in ok],
+                 "failed": [r["seed"] for r in members if r["status"] == "failed"],
+                 "missing": [r["seed"] for r in members if r["status"] == "missing"], "metrics": {}}
+        for k in names:
+            vals = [(r["seed"], r["metrics"][k]) for r in ok if k in r["metrics"]]
+            entry["metrics"][k] = {**stats([v for _, v in vals]), "per_seed": {str(s): v for s, v in vals}}
+        summary.append(entry)
+    return {"tasks": rows, "points": summary}
+
+
+def ranked(points: list[dict], metric: str, descending: bool = False) -> list[dict]:
+    """Grid points by their mean ``metric`` (those without it last)."""
+    have = [p for p in points if metric in p["metrics"]]
+    rest = [p for p in points if metric not in p["metrics"]]
+    return sorted(have, key=lambda p: p["metrics"][metric]["mean"], reverse=descending) + rest
+
+
+def markdown(data: dict, metric: str, descending: bool, columns: list[str]) -> str:
+    keys = list(data["grid"])
+    worlds = any(p["world"] for p in data["points"])
+    head = [*keys, *(["world"] if worlds else []), *columns, "seeds", "failed"]
+    lines = [f"# Sweep of `{Path(data['file']).name}`", "",
+             f"{len(data['tasks'])} tasks; grid points ranked by the mean of `{metric}` "
+             f"({'largest' if descending else 'smallest'} first); mean ± std over the seeds.", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for p in ranked(data["points"], metric, descending):
+        cells = [json.dumps(p["point"][k]) for k in keys] + ([Path(p["world"]).stem if p["world"] else "–"]
+                                                              if worlds else [])
+        for c in columns:
+            m = p["metrics"].get(c)
+            cells.append("–" if m is None else f"{m['mean']:.4g} ± {m['std']:.2g}")
+        cells += [str(len(p["seeds"])), str(len(p["failed"]) + len(p["missing"]))]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
+    """``metric`` against the values of ``key`` (pooled over the other keys' values), error bars
+    one standard deviation over the seeds, one line per world."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    values = data["grid"][key]
+    numeric_x = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    xs = values if numeric_x else list(range(len(values)))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for world in dict.fromkeys(r["world"] for r in data["tasks"]):
+        means, stds = [], []
+        for v in values:
+            vals = [r["metrics"][metric] for r in data["tasks"] if r["world"] == world and r["status"] == "ok"
+                    and r["point"][key] == v and metric in r["metrics"]]
+            means.append(np.mean(vals) if vals else np.nan)
+            stds.append(np.std(vals) if vals else np.nan)
+        ax.errorbar(xs, means, yerr=stds, marker="o", capsize=4, label=Path(world).stem if world else "default world")
+    if not numeric_x:
+        ax.set_xticks(xs, [json.dumps(v) if not isinstance(v, str) else v for v in values])
+    ax.set_xlabel(key)
+    ax.set_ylabel(metric)
+    ax.set_title(f"{metric} against {key} (mean ± std over seeds)", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write(out: Path, data: dict, metric: str, descending: bool) -> list[Path]:
+    """results.json, results.md and ``fig_<key>.png`` per swept key; the paths written."""
+    names = list(dict.fromkeys(k for p in data["points"] for k in p["metrics"]))
+    columns = [metric] + [k for k in ("e_t", "e_p", "places", "basin_fraction") if k in names and k != metric]
+    (out / "results.json").write_text(json.dumps(data, indent=2))
+    (out / "results.md").write_text(markdown(data, metric, descending, columns))
+    written = [out / "results.json", out / "results.md"]
+    if metric in names:
+        for key in data["grid"]:
+            path = out / f"fig_{key.removeprefix('groups.')}.png"
+            key_figure(data, key, metric, path)
+            written.append(path)
+    return written

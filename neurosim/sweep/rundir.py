@@ -1,0 +1,125 @@
+"""One task on a worker, and its run directory on the machine that owns the sweep.
+
+A worker runs its task into a private temporary directory (an ordinary run directory, see
+:mod:`neurosim.run`, plus ``basin.json``/``basin.png`` when asked, and ``task.json`` written last)
+and returns its files as bytes with the metrics: workers need to see the network and world files,
+not the output directory. The client alone writes ``OUT/<rel>/``, atomically: the files go to a
+staging directory under ``OUT/.partial/`` that is then renamed. So a run directory either does not
+exist or is whole, and a task is **complete** when its ``task.json`` says it succeeded and names
+the same network (the same hash). With ``shared=True`` (a disk every worker and the client
+share) the worker does that rename itself and returns no files.
+
+A task run twice (its worker died after finishing, and another ran it again) gives the same files
+and the second rename finds the directory there: it is dropped, nothing is counted twice.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+import traceback
+from pathlib import Path
+
+from neurosim.errors import Loc, NetworkError
+from neurosim.sweep.tasks import Task
+
+#: metrics that say how fast a run went on its machine, not what it did (kept out of the comparisons)
+TIMING = ("wall_s", "ticks_per_s", "realtime_factor", "perception_hz_wall", "overruns")
+
+
+def execute(task: Task, out: Path) -> dict:
+    """Run ``task`` into the directory ``out``; never raises (a failure is reported in the result)."""
+    from neurosim.network import load_network
+    from neurosim.run import Run
+
+    try:
+        spec = load_network(task.file, task.sets)
+        run = Run(spec, out=out, laps=task.laps, quiet=True, seed=task.seed)
+        if run.spec.digest() != task.digest:
+            raise NetworkError(f"the network changed since the sweep started (hash {run.spec.digest()}, "
+                               f"expected {task.digest}): do the workers see the same files?", Loc(task.file))
+        run.execute()
+        metrics = dict(run.metrics_cache)
+        if task.basin is not None:
+            from neurosim.analysis.basin import basin_analysis, write_basin
+
+            grid, headings, steps = task.basin
+            basin = basin_analysis(run.spec, out / "weights.npz", grid=grid, headings=headings, steps=steps)
+            write_basin(basin, out, *basin["_world"])
+            metrics.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic")})
+            metrics["basin_counts"] = basin["counts"]
+        return {"ok": True, "metrics": metrics, "error": None}
+    except Exception as exc:  # noqa: BLE001 - a failing task is reported, the others are kept
+        return {"ok": False, "metrics": None, "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc()}
+
+
+def run_task(task: Task, shared_out: str | None = None) -> dict:
+    """The function a worker runs: the task's result, with its files unless ``shared_out`` is given."""
+    tmp = Path(tempfile.mkdtemp(prefix="neurosim-task-"))
+    try:
+        result = execute(task, tmp)
+        record = {**task.describe(), **result}
+        (tmp / "task.json").write_text(json.dumps(record, indent=2, default=float))   # last: says it is whole
+        result["rel"] = task.rel
+        if shared_out is not None:
+            result["committed"] = commit(Path(shared_out), task, _pack(tmp))
+            result["files"] = None
+        else:
+            result["files"] = _pack(tmp)
+        return result
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _pack(folder: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def read_record(folder: Path) -> dict | None:
+    """The task.json of a run directory (None when there is none, or it cannot be read)."""
+    try:
+        return json.loads((folder / "task.json").read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def state(out: Path, task: Task) -> str:
+    """``"done"``, ``"failed"`` (to be run again) or ``"missing"``; raises if the directory holds another network."""
+    folder = out / task.rel
+    if not folder.exists():
+        return "missing"
+    rec = read_record(folder)
+    if rec is None:
+        raise NetworkError(f"{folder} exists but is not a task's run directory (no task.json); "
+                           "remove it or choose another --out", Loc("--out"))
+    if rec.get("digest") != task.digest:
+        raise NetworkError(f"{folder} holds a run of another network (hash {rec.get('digest')}, this sweep's "
+                           f"is {task.digest}): remove it or choose another --out", Loc("--out"))
+    return "done" if rec.get("ok") else "failed"
+
+
+def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:
+    """Write a task's files to ``out/<rel>/`` atomically; False if a whole copy was already there."""
+    final = out / task.rel
+    if final.exists():
+        if state(out, task) == "done":
+            return False
+        shutil.rmtree(final)                           # a failed run, being replaced by this one
+    staging = out / ".partial"
+    staging.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix="task-", dir=staging))
+    try:
+        for name, data in files.items():
+            path = stage / name
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(data)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            os.rename(stage, final)
+        except OSError:                                # another copy of the task got there first
+            return False
+        return True
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
