@@ -237,6 +237,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--headings", type=int, default=None, help="headings per grid point (default: run.basin)")
     p.add_argument("--steps", type=int, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
+    p.add_argument("--chunk", type=int, help="evaluate the starts as Dask tasks of this many starts each")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "
+                                                                  "(default: a local cluster)")
+    p.add_argument("--jobs", type=int, help="with --chunk: local worker processes (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_basin)
 
     p = sub.add_parser("sweep", help="runs over a grid of values, seeds and worlds (on a Dask cluster)")
@@ -268,7 +273,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--laps", type=float, default=None, help="training laps")
     e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
     e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    e.add_argument("--jobs", type=int, default=None, help="local worker processes (default: one per core)")
+    e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
     e.add_argument("--basin-grid", type=int, help="basin starts per side (default: the file's run.basin)")

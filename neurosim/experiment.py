@@ -3,49 +3,22 @@
 For each teaching strategy and each seed: train and test the network (its own ``run:`` phases,
 with ``groups.<teacher>.strategy`` set), then analyse the basins of what was learned. Runs go to
 ``OUT/<strategy>/seed_<k>/``; the summary to ``results.json``, ``results.md`` (beside the paper's
-figures) and ``fig4.png``. Runs are spread over processes; a failing run is reported and the
-others are kept.
+figures) and ``fig4.png``. It is a sweep (:mod:`neurosim.sweep`) over the strategies and the seeds:
+the runs go to local Dask worker processes or to a cluster (``--scheduler``), a rerun skips the
+complete ones, and a failing run is reported while the others are kept.
 """
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
-import os
-import time
-import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 import numpy as np
-from tqdm import tqdm
 
 from neurosim.errors import Loc, NetworkError
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
         "teacher_active_fraction")
-
-
-def one_run(file: str, sets: list[str], strategy: str, seed: int, laps, out: str, teacher: str,
-            basin_grid: int, basin_headings: int, basin_steps: int) -> dict:
-    """Train and test one (strategy, seed), then its basin analysis; never raises."""
-    from neurosim.analysis.basin import basin_analysis, write_basin
-    from neurosim.network import load_network
-    from neurosim.run import Run
-
-    try:
-        spec = load_network(file, [*sets, f"groups.{teacher}.strategy={strategy}"])
-        run = Run(spec, out=out, laps=laps, quiet=True, seed=seed).execute()
-        m = dict(run.metrics_cache)
-        basin = basin_analysis(spec, Path(out) / "weights.npz", grid=basin_grid, headings=basin_headings,
-                               steps=basin_steps)
-        write_basin(basin, Path(out), *basin["_world"])
-        m.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic")})
-        m["basin_counts"] = basin["counts"]
-        return {"strategy": strategy, "seed": seed, "ok": True, "metrics": m, "out": out}
-    except BaseException as exc:  # noqa: BLE001 - a failing seed is reported, the others are kept
-        return {"strategy": strategy, "seed": seed, "ok": False, "out": out,
-                "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
 
 
 def summarise(results: list[dict], strategies: list[str]) -> dict:
@@ -133,46 +106,35 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
 
 
 def teachers_command(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
-    file = str(Path(args.file).resolve())
-    sets = list(args.sets)
     from neurosim.network import load_network
+    from neurosim.sweep import expand, run_tasks
+    from neurosim.sweep.rundir import read_record
 
-    probe = load_network(file, sets)                     # fail early, with the file's line, on a bad file
+    out = Path(args.out)
+    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
+    probe = load_network(args.file, args.sets)           # fail early, with the file's line, on a bad file
     teacher = next((n for n, g in probe.groups.items() if g.cls.type_name == "teacher"), None)
     if teacher is None:
-        raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(file))
-    if args.world:
-        dev = probe.run.device or next(iter(probe.devices))
-        sets.append(f"devices.{dev}.file={json.dumps(str(Path(args.world).resolve()))}")
-        load_network(file, sets)
+        raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(args.file))
     b = probe.run.basin.given(args.basin_grid, args.basin_headings, args.basin_steps)
-    jobs = args.jobs or os.cpu_count() or 1
-    tasks = [(s, k) for s in strategies for k in range(args.seeds)]
-    t0 = time.perf_counter()
+    # the experiment is a sweep over the teacher's strategy and the seeds, each run then analysed
+    tasks = expand(args.file, [(f"groups.{teacher}.strategy", strategies)], args.seeds,
+                   [args.world] if args.world else [], args.sets, args.laps, basin=(b.grid, b.headings, b.steps),
+                   name=lambda point, world, seed: f"{point[0][1]}/seed_{seed - probe.seed}")
+    report = run_tasks(tasks, out, scheduler=args.scheduler, workers=args.jobs, quiet=args.quiet, desc="teachers")
     results = []
-    ctx = mp.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
-        futures = [pool.submit(one_run, file, sets, s, probe.seed + k, args.laps, str(out / s / f"seed_{k}"),
-                               teacher, b.grid, b.headings, b.steps)
-                   for s, k in tasks]
-        with tqdm(total=len(futures), disable=args.quiet, unit="run", desc="teachers") as bar:
-            for fut in as_completed(futures):
-                r = fut.result()
-                results.append(r)
-                if not r["ok"]:
-                    tqdm.write(f"{r['strategy']} seed {r['seed']} failed: {r['error']}")
-                bar.update(1)
-    wall = time.perf_counter() - t0
+    for t in tasks:
+        rec = read_record(out / t.rel) or {"ok": False, "error": "not run", "metrics": None}
+        results.append({"strategy": t.point[0][1], "seed": t.seed, "ok": rec["ok"], "metrics": rec["metrics"],
+                        "out": str(out / t.rel), "error": rec.get("error")})
     summary = summarise(results, strategies)
     world = args.world or "the network's default world"
-    data = {"file": file, "world": world, "seeds": args.seeds, "laps": args.laps, "wall_s": round(wall, 2),
-            "jobs": jobs, "strategies": summary,
-            "runs": [{k: v for k, v in r.items() if k != "traceback"} for r in results]}
+    data = {"file": tasks[0].file, "world": world, "seeds": args.seeds, "laps": args.laps,
+            "wall_s": report["wall_s"], "where": report["where"], "ran": report["ran"],
+            "strategies": summary, "runs": results}
     (out / "results.json").write_text(json.dumps(data, indent=2, default=float))
-    md = markdown(summary, world, args.seeds, args.laps) + f"\nWall time: {wall:.1f} s on {jobs} processes.\n"
+    md = markdown(summary, world, args.seeds, args.laps) + \
+        f"\nWall time: {report['wall_s']:.1f} s for {len(report['ran'])} runs on {report['where'] or 'no worker'}.\n"
     (out / "results.md").write_text(md)
     figure(results, strategies, out / "fig4.png")
     print(md)

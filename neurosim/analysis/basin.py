@@ -105,13 +105,8 @@ def evaluation_settings(spec: NetworkSpec) -> dict:
     return phases[-1].set if phases else {}
 
 
-def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4, steps: int = 2000,
-                   window: int | None = None, merge_tol: float | None = None,
-                   route_tol: float | None = None, device: str | None = None) -> dict:
-    """Run the learned network from a grid of starts and classify where each settles.
-
-    Returns a dict ready for ``basin.json`` (plus arrays under ``"_arrays"`` for figures).
-    """
+def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
+    """The learned network, learning off, with the evaluation phase's settings; and its device."""
     eng = Engine(spec, batch=1, learning=False)
     eng.load(weights)
     for gname, changes in evaluation_settings(spec).items():
@@ -119,11 +114,50 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
             setattr(eng.groups[gname].p, k, v)
     dev_name = device or spec.run.device or next(iter(eng.devices), None)
     if dev_name is None:
+        eng.close()
         raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
     dev = eng.devices[dev_name]
-    route = dev.route()
-    if route is None:
+    if dev.route() is None:
+        eng.close()
         raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
+    return eng, dev
+
+
+def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int) -> np.ndarray:
+    """Run the starts ``poses`` for ``steps`` ticks; their last ``window`` positions, every 5th: (B, W/5, 2).
+
+    A start's trajectory does not depend on the other starts of the batch, so a grid can be run
+    in chunks (see :func:`chunk_windows`)."""
+    eng.reset(batch=len(poses), poses=poses)
+    keep = np.empty((window, len(poses), 2))
+    for t in range(steps):
+        eng.step()
+        if t >= steps - window:
+            keep[t - (steps - window)] = dev.pose()[:, :2]
+    return keep.transpose(1, 0, 2)[:, ::5]
+
+
+def chunk_windows(net: str, sets: list[str], weights: str, poses: np.ndarray, steps: int, window: int) -> np.ndarray:
+    """:func:`settle` for some of the starts, from the files (what a Dask worker runs for a chunk)."""
+    spec = load_network(net, sets)
+    eng, dev = _learned_engine(spec, weights)
+    try:
+        return settle(eng, dev, poses, steps, window)
+    finally:
+        eng.close()
+
+
+def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4, steps: int = 2000,
+                   window: int | None = None, merge_tol: float | None = None,
+                   route_tol: float | None = None, device: str | None = None, run_starts=None) -> dict:
+    """Run the learned network from a grid of starts and classify where each settles.
+
+    ``run_starts(poses, steps, window)`` gives the windows of the starts (default: :func:`settle`
+    here, all starts at once; :func:`basin_command` passes one that runs them in chunks on Dask).
+    Returns a dict ready for ``basin.json`` (plus arrays under ``"_arrays"`` for figures).
+    """
+    eng, dev = _learned_engine(spec, weights, device)
+    route = dev.route()
     summary = dev.summary()
     lo, hi = bounds(summary, route)
     poses = free_starts(start_grid(lo, hi, grid, headings), summary)
@@ -132,21 +166,18 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     route_tol = route_tol if route_tol is not None else 0.125 * diag
     window = window or steps // 2
     t0 = time.perf_counter()
-    eng.reset(batch=len(poses), poses=poses)
-    keep = np.empty((window, len(poses), 2))
-    for t in range(steps):
-        eng.step()
-        if t >= steps - window:
-            keep[t - (steps - window)] = dev.pose()[:, :2]
+    try:
+        windows = (run_starts or (lambda p, s, w: settle(eng, dev, p, s, w)))(poses, steps, window)
+    finally:
+        eng.close()
     wall = time.perf_counter() - t0
-    windows = keep.transpose(1, 0, 2)[:, ::5]                       # (B, W/5, 2)
     outside = np.any((windows < lo) | (windows > hi), axis=2).mean(axis=1)
     left = outside > 0.5
     labels, attractors = classify(windows, left, route, merge_tol, route_tol, fixed_extent=0.03 * diag,
                                   dt=spec.dt)
     route_ids = [j for j, a in enumerate(attractors) if a["route"]]
     on_route = np.isin(labels, route_ids)
-    result = {
+    return {
         "starts": int(len(poses)), "grid": grid, "headings": headings, "steps": steps, "window": window,
         "counts": {"route": int(on_route.sum()), "other": int(((labels >= 0) & ~on_route).sum()),
                    "left": int(left.sum())},
@@ -162,8 +193,6 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
         "_arrays": {"poses": poses, "labels": labels, "on_route": on_route, "left": left,
                     "windows": [a["window"] for a in attractors], "route_flags": [a["route"] for a in attractors]},
     }
-    eng.close()
-    return result
 
 
 def basin_figure(result: dict, summary: dict, route, path: Path, ax=None) -> None:
@@ -223,7 +252,12 @@ def basin_command(args) -> int:
         sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
     spec = load_network(net, sets)
     b = spec.run.basin.given(args.grid, args.headings, args.steps)
-    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps)
+    run_starts = None
+    if args.chunk:
+        from neurosim.sweep.chunks import chunked
+
+        run_starts = chunked(str(net), sets, str(weights), args.chunk, args.scheduler, args.jobs, args.quiet)
+    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps, run_starts=run_starts)
     write_basin(result, out, *result["_world"])
     c = result["counts"]
     print(f"{result['starts']} starts x {b.steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
