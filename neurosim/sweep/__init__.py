@@ -56,6 +56,10 @@ def run_tasks(tasks: list[Task], out: Path, scheduler: str | None = None, worker
         run_all(client, run_task, todo, on_result, desc=desc, quiet=quiet,
                 shared_out=str(out.resolve()) if shared else None)
     report["wall_s"] = round(time.perf_counter() - t0, 3)
+    try:
+        (out / ".partial").rmdir()                # the staging area, when nothing was left in it
+    except OSError:
+        pass
     return report
 
 

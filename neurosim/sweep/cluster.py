@@ -1,8 +1,8 @@
 """Where tasks run: a local Dask cluster, or a running one named by its scheduler's address.
 
 The local cluster is a ``dask.distributed.LocalCluster`` of worker processes (one thread each:
-a run is single-threaded Python), as many as cores unless told, listening on 127.0.0.1 with no
-dashboard. A task whose worker dies is given to another worker by the scheduler (up to its
+a run is single-threaded Python), as many as cores unless told, listening on 127.0.0.1 only (its
+HTTP server, and the dashboard when bokeh is installed, on a free loopback port). A task whose worker dies is given to another worker by the scheduler (up to its
 ``distributed.scheduler.allowed-failures``, 3 by default); its result reaches the client once.
 """
 from __future__ import annotations
@@ -32,7 +32,7 @@ def client_for(scheduler: str | None = None, workers: int | None = None):
         return
     n = workers or os.cpu_count() or 1
     with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None, silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         yield client
 
 

@@ -1,0 +1,217 @@
+"""`neurosim sweep` on a real Dask cluster: a scheduler and two workers started here as processes
+on 127.0.0.1 (free ports, killed at the end), the 2-D network with short phases.
+
+Checked: the cluster's results.json has the numbers of the same sweep on a local cluster; a worker
+killed while it runs a task: the sweep completes with every task once; an interrupted sweep rerun
+runs only the missing tasks; a bad --grid key exits with status 2 before anything runs; the basin
+grid in chunks gives the attractors of the whole grid.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from neurosim.cli import main
+from neurosim.sweep import expand, shard, sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+NET = ROOT / "scripts" / "perac_2d.yaml"
+TEST = "{name: test, steps: %d, learning: false, evaluate: true, set: {teacher: {strategy: none}}}"
+
+
+def phases(train: int, test: int) -> str:
+    return f"run.phases=[{{name: train, steps: {train}}}, {TEST % test}]"
+
+
+SHORT = [phases(250, 150)]                      # ~0.2 s a run on this machine
+GRID = [("groups.vigilance.tP_plus", [0.9, 0.95])]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+
+
+def start(args: list[str], name: str, tmp: Path) -> subprocess.Popen:
+    log = open(tmp / f"{name}.log", "w")
+    return subprocess.Popen([sys.executable, "-m", "dask", *args], env=ENV, stdout=log, stderr=subprocess.STDOUT)
+
+
+def wait_for(predicate, timeout: float, what: str):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.1)
+    raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+class Cluster:
+    """A scheduler and its workers, each a ``dask`` process on 127.0.0.1."""
+
+    def __init__(self, tmp: Path):
+        self.tmp, self.procs, self.workers = tmp, [], {}
+        file = tmp / "scheduler.json"
+        self.procs.append(start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                 "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(file), "--idle-timeout", "300"], "scheduler", tmp))
+        self.address = wait_for(lambda: file.exists() and json.loads(file.read_text() or "{}").get("address"),
+                                30, "the scheduler")
+
+    def add_worker(self, name: str) -> subprocess.Popen:
+        proc = start(["worker", self.address, "--no-nanny", "--nthreads", "1", "--name", name, "--host", "127.0.0.1",
+                      "--no-dashboard", "--death-timeout", "60"], name, self.tmp)
+        self.procs.append(proc)
+        self.workers[name] = proc
+        return proc
+
+    def wait_workers(self, n: int) -> None:
+        from dask.distributed import Client
+
+        with Client(self.address, timeout="10s") as c:
+            c.wait_for_workers(n, timeout=60)
+
+    def stop(self) -> None:
+        for p in self.procs:
+            if p.poll() is None:
+                p.kill()
+        for p in self.procs:
+            p.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    c = Cluster(tmp_path_factory.mktemp("dask"))
+    try:
+        c.add_worker("w1")
+        c.add_worker("w2")
+        c.wait_workers(2)
+        yield c
+    finally:
+        c.stop()
+
+
+def numbers(out: Path) -> dict:
+    """What results.json says about the runs (not how long they took, nor where)."""
+    data = json.loads((out / "results.json").read_text())
+    return {k: data[k] for k in ("tasks", "points", "grid", "seeds")}
+
+
+def test_bad_grid_key_exits_2_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    status = main(["sweep", str(NET), "--grid", "groups.vigilance.tP_plus=0.9,0.95",
+                   "--grid", "groups.vigilance.tP_plux=1,2", "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert err.startswith("--grid groups.vigilance.tP_plus=0.9 groups.vigilance.tP_plux=1: error: 'tP_plux': "
+                          "unknown parameter of group 'vigilance'")
+    assert "did you mean 'tP_plus'" in err
+    assert not out.exists()                     # nothing ran, not even the output directory
+    status = main(["sweep", str(NET), "--grid", "groups.vigilance.tP_plus=0.9,high", "--out", str(out)])
+    assert status == 2 and "(got 'high')" in capsys.readouterr().err and not out.exists()
+
+
+def test_tasks_and_shards_are_deterministic():
+    tasks = expand(NET, GRID + [("groups.places.capacity", [100, 200, 300])], seeds=2, sets=SHORT)
+    assert len(tasks) == 2 * 3 * 2 and len({t.rel for t in tasks}) == 12
+    assert tasks[0].rel == "vigilance.tP_plus=0.9,places.capacity=100/seed_1"
+    assert [t.seed for t in tasks[:2]] == [1, 2]
+    parts = [shard(tasks, i, 3) for i in (1, 2, 3)]
+    assert sorted(t.rel for p in parts for t in p) == sorted(t.rel for t in tasks)
+    assert [t.rel for t in parts[1]] == [t.rel for t in shard(expand(NET, GRID + [("groups.places.capacity",
+                                                                                    [100, 200, 300])], 2,
+                                                                     sets=SHORT), 2, 3)]
+
+
+def test_cluster_gives_the_local_numbers_and_a_rerun_runs_nothing(cluster, tmp_path, capsys):
+    local, remote = tmp_path / "local", tmp_path / "remote"
+    assert sweep(NET, GRID, local, seeds=2, sets=SHORT, workers=2, quiet=True) == 0
+    assert sweep(NET, GRID, remote, seeds=2, sets=SHORT, scheduler=cluster.address, quiet=True) == 0
+    assert numbers(local) == numbers(remote)
+    data = json.loads((remote / "results.json").read_text())
+    assert len(data["timing"]["ran"]) == 4 and all(t["status"] == "ok" for t in data["tasks"])
+    assert {json.dumps(p["point"]) for p in data["points"]} == {'{"groups.vigilance.tP_plus": 0.9}',
+                                                                '{"groups.vigilance.tP_plus": 0.95}'}
+    e_t = data["points"][0]["metrics"]["e_t"]
+    assert e_t["min"] <= e_t["mean"] <= e_t["max"] and set(e_t["per_seed"]) == {"1", "2"}
+    run = remote / "vigilance.tP_plus=0.9" / "seed_2"   # an ordinary run directory, from the workers' bytes
+    assert json.loads((run / "metrics.json").read_text())["seed"] == 2
+    assert "tP_plus: 0.9" in (run / "network.yaml").read_text()
+    assert (remote / "fig_vigilance.tP_plus.png").stat().st_size > 0
+    assert "| 0.9 |" in (remote / "results.md").read_text()
+    assert sweep(NET, GRID, remote, seeds=2, sets=SHORT, scheduler=cluster.address, quiet=True) == 0
+    assert json.loads((remote / "results.json").read_text())["timing"]["ran"] == []
+    assert numbers(remote) == numbers(local)
+    shared = tmp_path / "shared"                  # the workers write the run directories themselves
+    assert sweep(NET, GRID, shared, seeds=2, sets=SHORT, scheduler=cluster.address, shared=True, quiet=True) == 0
+    assert numbers(shared) == numbers(local) and not (shared / ".partial").exists()
+
+
+def test_basin_in_chunks_gives_the_whole_grids_attractors(cluster, tmp_path):
+    from neurosim.analysis.basin import basin_analysis
+    from neurosim.network import load_network
+    from neurosim.sweep.chunks import chunked
+
+    out = tmp_path / "one"
+    assert sweep(NET, [], out, sets=SHORT, scheduler=cluster.address, quiet=True) == 0
+    run = out / "run" / "seed_1"
+    spec = load_network(run / "network.yaml")
+    kw = dict(grid=4, headings=2, steps=200)
+    whole = basin_analysis(spec, run / "weights.npz", **kw)
+    parts = basin_analysis(spec, run / "weights.npz", **kw, run_starts=chunked(
+        str(run / "network.yaml"), [], str(run / "weights.npz"), 5, scheduler=cluster.address, quiet=True))
+    assert whole["starts"] == 32                         # 7 chunks, the last of 2 starts
+    for k in ("counts", "n_attractors", "n_parasitic", "attractors", "basin_fraction"):
+        assert parts[k] == whole[k], k
+
+
+def test_a_killed_worker_task_is_run_elsewhere_once(cluster, tmp_path):
+    from dask.distributed import Client
+
+    doomed = cluster.add_worker("doomed")
+    cluster.wait_workers(3)
+    out, grid = tmp_path / "kill", [("groups.vigilance.tP_plus", [0.9, 0.92, 0.95])]
+    sets = [phases(1500, 300)]                      # ~1 s a run: the worker dies in the middle of one
+    codes = []
+    thread = threading.Thread(target=lambda: codes.append(
+        sweep(NET, grid, out, seeds=2, sets=sets, scheduler=cluster.address, quiet=True)))
+    with Client(cluster.address, timeout="10s") as c:
+        addr = next(a for a, w in c.scheduler_info()["workers"].items() if w["name"] == "doomed")
+        thread.start()
+        key = wait_for(lambda: c.processing([addr]).get(addr), 60, "a task on the doomed worker")[0]
+        doomed.kill()
+        doomed.wait(timeout=10)
+    thread.join(timeout=120)
+    assert not thread.is_alive() and codes == [0]
+    data = json.loads((out / "results.json").read_text())
+    rels = [t["rel"] for t in data["tasks"]]
+    assert len(rels) == 6 and sorted(data["timing"]["ran"]) == sorted(rels)        # each once
+    assert all(t["status"] == "ok" for t in data["tasks"])
+    assert any(key.endswith(r) for r in rels)          # the killed task was among them, and finished
+    assert len(list(out.glob("*/seed_*/task.json"))) == 6
+
+
+def test_an_interrupted_sweep_resumes_with_the_missing_tasks(cluster, tmp_path):
+    out, sets = tmp_path / "resume", [phases(1000, 200)]
+    args = [sys.executable, "-m", "neurosim.cli", "sweep", str(NET), "--grid", "groups.vigilance.tP_plus=0.9,0.95",
+            "--seeds", "3", "--set", sets[0], "--scheduler", cluster.address, "--quiet", "--out", str(out)]
+    proc = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for(lambda: list(out.glob("*/seed_*/task.json")), 60, "a first finished task")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130 and "the same command runs the others" in err
+    first = {str(p.parent.relative_to(out)): p.stat().st_mtime_ns for p in out.glob("*/seed_*/task.json")}
+    assert 1 <= len(first) < 6
+    assert sweep(NET, GRID, out, seeds=3, sets=sets, scheduler=cluster.address, quiet=True) == 0
+    data = json.loads((out / "results.json").read_text())
+    assert sorted(data["timing"]["ran"]) == sorted(set(t["rel"] for t in data["tasks"]) - set(first))
+    assert data["timing"]["skipped"] == len(first)
+    assert {r: (out / r / "task.json").stat().st_mtime_ns for r in first} == first   # not rewritten
+    assert all(t["status"] == "ok" for t in data["tasks"])
