@@ -10,10 +10,9 @@ Run:  .venv/bin/python benchmarks/sweep.py [--seeds 10] [--basin-grid G --basin-
    Both give the same numbers (checked).
 2. ``--overhead-runs`` short runs (a few hundred ticks each) executed in a plain loop in this
    process, then as tasks on one local worker (the same function, `neurosim.sweep.rundir.execute`):
-   The difference between N tasks and 1 task, per further task, minus a loop run, is what a task
-   costs beyond its run (submitting, pickling its files back, the atomic write of its directory);
-   the 1-task sweep gives the one-time cost (cluster start and stop, the worker's imports). The
-   metrics of both are checked to be equal.
+   on one warmed-up local worker: (tasks - loop) / runs is what a task costs beyond its run
+   (submitting, sending its files back, the atomic write of its directory). Best of 3,
+   interleaved; the cluster's start is given apart. The metrics of both are checked to be equal.
 """
 from __future__ import annotations
 
@@ -66,29 +65,32 @@ def teachers(seeds: int, grid, headings, steps, tmp: Path) -> None:
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
 
 
-def overhead(runs: int, tmp: Path) -> None:
+def overhead(runs: int, tmp: Path, repeats: int = 3) -> None:
     tasks = expand(NET, [], runs, sets=[SHORT])
-    with tempfile.TemporaryDirectory() as d:
-        execute(tasks[0], Path(d))                     # warm up: the loop's first run imports matplotlib
     t0 = time.perf_counter()
-    loop = {}
-    for t in tasks:
+    with client_for(workers=1) as client:
+        t_start = time.perf_counter() - t0
+        run_tasks(tasks[:1], tmp / "warm", client=client, quiet=True)     # the worker's imports
         with tempfile.TemporaryDirectory() as d:
-            loop[t.rel] = numeric(execute(t, Path(d))["metrics"])
-    t_loop = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    run_tasks(tasks[:1], tmp / "first", workers=1, quiet=True)     # start, the worker's imports, one run
-    t_one = time.perf_counter() - t0
-    out = tmp / "overhead"
-    t0 = time.perf_counter()
-    run_tasks(tasks, out, workers=1, quiet=True)
-    t_sweep = time.perf_counter() - t0
-    assert metrics_of(out, tasks) == loop, "the sweep's runs differ from the loop's"
-    per = (t_sweep - t_one) / (runs - 1) - t_loop / runs
-    print(f"overhead: {runs} runs of 400 ticks; plain loop {t_loop:.2f} s ({1e3 * t_loop / runs:.0f} ms a run); "
-          f"as tasks on 1 local worker {t_sweep:.2f} s; the same with 1 run: {t_one:.2f} s (cluster start and "
-          f"stop, worker imports); so each further task costs {1e3 * per:+.0f} ms beyond its run "
-          f"({100 * per / (t_loop / runs):+.0f} %); same metrics: checked; load average {os.getloadavg()[0]:.1f}")
+            execute(tasks[0], Path(d))                                       # and this process's
+        best_loop = best_sweep = float("inf")
+        for rep in range(repeats):                                           # interleaved: a shared machine
+            t0 = time.perf_counter()
+            loop = {}
+            for t in tasks:
+                with tempfile.TemporaryDirectory() as d:
+                    loop[t.rel] = numeric(execute(t, Path(d))["metrics"])
+            best_loop = min(best_loop, time.perf_counter() - t0)
+            out = tmp / f"overhead_{rep}"
+            t0 = time.perf_counter()
+            run_tasks(tasks, out, client=client, quiet=True)
+            best_sweep = min(best_sweep, time.perf_counter() - t0)
+            assert metrics_of(out, tasks) == loop, "the sweep's runs differ from the loop's"
+    per = (best_sweep - best_loop) / runs
+    print(f"overhead: {runs} runs of 400 ticks, best of {repeats}: plain loop {best_loop:.2f} s "
+          f"({1e3 * best_loop / runs:.0f} ms a run), as tasks on 1 local worker {best_sweep:.2f} s: "
+          f"{1e3 * per:+.0f} ms a task ({100 * per / (best_loop / runs):+.0f} % of a run); starting the "
+          f"cluster: {t_start:.1f} s once; same metrics: checked; load average {os.getloadavg()[0]:.1f}")
 
 
 def main(argv=None) -> int:

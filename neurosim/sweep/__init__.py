@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from contextlib import nullcontext
 from pathlib import Path
 
 from tqdm import tqdm
@@ -23,10 +24,12 @@ __all__ = ["Task", "expand", "shard", "run_tasks", "sweep"]
 
 
 def run_tasks(tasks: list[Task], out: Path, scheduler: str | None = None, workers: int | None = None,
-              shared: bool = False, quiet: bool = False, desc: str = "sweep") -> dict:
+              shared: bool = False, quiet: bool = False, desc: str = "sweep", client=None) -> dict:
     """Run the tasks not yet complete in ``out``; what happened: ``{"ran", "skipped", "where", "wall_s"}``.
 
-    A directory that holds another network's run stops everything before a task starts.
+    The tasks go to ``client`` (a ``dask.distributed.Client``) if given, else to the scheduler at
+    ``scheduler``, else to a local cluster of ``workers`` processes started for them. A directory
+    that holds another network's run stops everything before a task starts.
     """
     out.mkdir(parents=True, exist_ok=True)
     states = {t.rel: state(out, t) for t in tasks}
@@ -49,7 +52,7 @@ def run_tasks(tasks: list[Task], out: Path, scheduler: str | None = None, worker
             tqdm.write(f"{task.rel} failed: {result.get('error')}")
 
     t0 = time.perf_counter()
-    with client_for(scheduler, workers) as client:
+    with (nullcontext(client) if client is not None else client_for(scheduler, workers)) as client:
         report["where"] = describe(client)
         if not quiet:
             print(f"{len(todo)} of {len(tasks)} tasks to run ({report['skipped']} complete) on {report['where']}")
