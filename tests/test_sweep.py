@@ -58,7 +58,8 @@ class Cluster:
         self.tmp, self.procs, self.workers = tmp, [], {}
         file = tmp / "scheduler.json"
         self.procs.append(start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                 "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(file), "--idle-timeout", "300"], "scheduler", tmp))
+                                 "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(file),
+                                 "--idle-timeout", "300"], "scheduler", tmp))
         self.address = wait_for(lambda: file.exists() and json.loads(file.read_text() or "{}").get("address"),
                                 30, "the scheduler")
 

@@ -82,7 +82,7 @@ def sweep(file, grid: list[tuple[str, list]], out, seeds: int = 1, worlds: list[
     report = run_tasks(mine, out, scheduler, workers, shared, quiet)
     records = {t.rel: read_record(out / t.rel) for t in tasks if (out / t.rel).is_dir()}
     records = {k: v for k, v in records.items() if v is not None}
-    data = {"file": str(Path(file).resolve()), "grid": {k: v for k, v in grid}, "seeds": sorted({t.seed for t in tasks}),
+    data = {"file": str(Path(file).resolve()), "grid": dict(grid), "seeds": sorted({t.seed for t in tasks}),
             "worlds": list(worlds), "laps": laps, "sets": list(sets), **results.summarise(tasks, records),
             "timing": {**report, "shard": list(shard_of) if shard_of else None,
                        "task_wall_s": {r: rec["metrics"].get("wall_s") for r, rec in records.items()

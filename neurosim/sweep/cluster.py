@@ -2,7 +2,8 @@
 
 The local cluster is a ``dask.distributed.LocalCluster`` of worker processes (one thread each:
 a run is single-threaded Python), as many as cores unless told, listening on 127.0.0.1 only (its
-HTTP server, and the dashboard when bokeh is installed, on a free loopback port). A task whose worker dies is given to another worker by the scheduler (up to its
+HTTP server, and the dashboard when bokeh is installed, on a free loopback port). A task whose
+worker dies is given to another worker by the scheduler (up to its
 ``distributed.scheduler.allowed-failures``, 3 by default); its result reaches the client once.
 """
 from __future__ import annotations

@@ -118,6 +118,8 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
     file = str(Path(file).resolve())
     sets = tuple(sets)
     base = load_network(file, sets)                        # the user's own mistakes keep their place
+    if seeds < 1:
+        raise NetworkError(f"expected at least one seed, got {seeds}", Loc("--seeds"))
     keys = [k for k, _ in grid]
     for k in {k for k in keys if keys.count(k) > 1}:
         raise NetworkError("swept twice; give all its values in one --grid", Loc("--grid"), key=k)
