@@ -106,7 +106,7 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
 
 
 def teachers_command(args) -> int:
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
     from neurosim.sweep import expand, run_tasks
     from neurosim.sweep.rundir import read_record
 

@@ -30,7 +30,7 @@ TIMING = ("wall_s", "ticks_per_s", "realtime_factor", "perception_hz_wall", "ove
 
 def execute(task: Task, out: Path) -> dict:
     """Run ``task`` into the directory ``out``; never raises (a failure is reported in the result)."""
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
     from neurosim.run import Run
 
     try:

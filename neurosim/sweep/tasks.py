@@ -113,7 +113,7 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
     name : callable
         ``name(point, world, seed) -> str``: a task's run directory under the output directory.
     """
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
 
     file = str(Path(file).resolve())
     sets = tuple(sets)
@@ -153,7 +153,7 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
 
 def _load_point(file, sets, point_sets, world_sets):
     """Load one grid point's network; a mistake in a --grid value is reported as the --grid's."""
-    from neurosim.network import load_network
+    from neurosim.loader import load_network
 
     try:
         return load_network(file, (*sets, *point_sets, *world_sets))
