@@ -100,7 +100,8 @@ class Arena2D(Device):
     # -- the device contract ----------------------------------------------------------------------
     def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
         super().reset(seed, batch, poses)
-        poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
+        given = poses is not None
+        poses = np.asarray(poses, float).reshape(-1, 3) if given else self.start[None]
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
         self._pose[:, 2] %= 360.0
         self._desired = np.full(batch, np.nan)
@@ -109,7 +110,7 @@ class Arena2D(Device):
         # Given starts (the basin grid) have a noise stream each, keyed by the start itself: a start's
         # trajectory does not depend on which other starts share the batch, so a grid split into
         # chunks gives the same trajectories as the whole grid at once.
-        self._start_rngs = None if poses is None else [
+        self._start_rngs = None if not given else [
             np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(p.tobytes())])) for p in self._pose]
         self._laps = LapCounter(self._route, self._pose[:, :2])
 

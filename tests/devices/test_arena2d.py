@@ -1,4 +1,5 @@
 import textwrap
+import zlib
 
 import numpy as np
 import pytest
@@ -156,6 +157,24 @@ def test_noise_is_seeded(tmp_path):
     err = (a - np.array([0, 90, 225, 30]) + 180) % 360 - 180
     assert abs(err.mean()) < 0.05 and err.std() == pytest.approx(2.0, rel=0.05)
     assert np.all((a >= 0) & (a < 360))
+
+
+def test_given_starts_have_noise_of_their_own(tmp_path):
+    # a start's noise does not depend on the other starts of the batch (the basin grid in chunks);
+    # without given starts, the batch draws from the device's one stream, as before
+    dev = make(tmp_path, **{"azimuth_noise: 0.0": "azimuth_noise: 2.0"})
+    poses = np.array([[100.0, 100, 30], [120, 100, 0], [100, 100, 90]])   # the 1st and 3rd see the same
+    dev.reset(7, 3, poses)
+    together = [dev.sense()["azimuth"] for _ in range(3)]
+    dev.reset(7, 1, poses[1:2])
+    alone = [dev.sense()["azimuth"] for _ in range(3)]
+    for a, b in zip(together, alone):
+        assert np.array_equal(a[1:2], b)
+    assert not np.array_equal(together[0][0], together[0][2])      # same place, streams of their own
+    dev.reset(7, 1)
+    rng = np.random.default_rng(np.random.SeedSequence([7, zlib.crc32(b"world")]))
+    clean = np.array([0, 90, 225, 30])
+    assert np.allclose(dev.sense()["azimuth"], (clean + rng.normal(0.0, 2.0, (1, 4))) % 360.0)
 
 
 def test_loop_written_back_to_its_first_point(tmp_path):
