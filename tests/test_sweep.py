@@ -128,6 +128,15 @@ def test_tasks_and_shards_are_deterministic():
                                                                      sets=SHORT), 2, 3)]
 
 
+def test_worlds_are_a_dimension_of_the_grid():
+    worlds = [str(ROOT / "robots" / "worlds" / w) for w in ("arena_loop.yaml", "arena_square.yaml")]
+    tasks = expand(NET, GRID, seeds=1, worlds=worlds, sets=SHORT)
+    assert [t.rel for t in tasks] == [f"vigilance.tP_plus={v}/{w}/seed_1" for v in (0.9, 0.95)
+                                      for w in ("arena_loop", "arena_square")]
+    assert tasks[1].sets[-1] == f'devices.world.file="{worlds[1]}"' and tasks[1].world == worlds[1]
+    assert tasks[0].digest != tasks[1].digest                    # another world, another network
+
+
 def test_cluster_gives_the_local_numbers_and_a_rerun_runs_nothing(cluster, tmp_path, capsys):
     local, remote = tmp_path / "local", tmp_path / "remote"
     assert sweep(NET, GRID, local, seeds=2, sets=SHORT, workers=2, quiet=True) == 0

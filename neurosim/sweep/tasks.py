@@ -132,7 +132,7 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
         world_sets = []
         for w in worlds:
             if not Path(w).is_file():
-                raise NetworkError(f"world file not found: {w}", Loc("--worlds"), key=str(w))
+                raise NetworkError("no such world file", Loc("--worlds"), key=str(w))
             world_sets.append((str(w), (f"devices.{dev}.file={json.dumps(str(Path(w).resolve()))}",)))
     tasks, rels = [], set()
     for values in product(*(v for _, v in grid)):
