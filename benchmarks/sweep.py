@@ -74,18 +74,23 @@ def overhead(runs: int, tmp: Path, repeats: int = 3) -> None:
         with tempfile.TemporaryDirectory() as d:
             execute(tasks[0], Path(d))                                       # and this process's
         best_loop = best_sweep = float("inf")
+        run_loop = run_task = float("inf")                                   # the runs' own wall_s, summed
         for rep in range(repeats):                                           # interleaved: a shared machine
             t0 = time.perf_counter()
-            loop = {}
+            loop, walls = {}, 0.0
             for t in tasks:
                 with tempfile.TemporaryDirectory() as d:
-                    loop[t.rel] = numeric(execute(t, Path(d))["metrics"])
-            best_loop = min(best_loop, time.perf_counter() - t0)
+                    m = execute(t, Path(d))["metrics"]
+                loop[t.rel], walls = numeric(m), walls + m["wall_s"]
+            best_loop, run_loop = min(best_loop, time.perf_counter() - t0), min(run_loop, walls)
             out = tmp / f"overhead_{rep}"
             t0 = time.perf_counter()
             run_tasks(tasks, out, client=client, quiet=True)
             best_sweep = min(best_sweep, time.perf_counter() - t0)
             assert metrics_of(out, tasks) == loop, "the sweep's runs differ from the loop's"
+            run_task = min(run_task, sum(read_record(out / t.rel)["metrics"]["wall_s"] for t in tasks))
+    print(f"  the runs themselves (Run's wall_s, summed): {run_loop:.2f} s in the loop, {run_task:.2f} s on the "
+          f"worker")
     per = (best_sweep - best_loop) / runs
     print(f"overhead: {runs} runs of 400 ticks, best of {repeats}: plain loop {best_loop:.2f} s "
           f"({1e3 * best_loop / runs:.0f} ms a run), as tasks on 1 local worker {best_sweep:.2f} s: "

@@ -28,7 +28,7 @@ def client_for(scheduler: str | None = None, workers: int | None = None):
     if scheduler:
         try:
             client = Client(scheduler, timeout="10s")
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:      # ValueError: not an address
             raise NetworkError(f"cannot reach the Dask scheduler at {scheduler}: {exc}", Loc("--scheduler")) from None
         with client:
             yield client

@@ -34,12 +34,11 @@ def execute(task: Task, out: Path) -> dict:
     from neurosim.run import Run
 
     try:
-        spec = load_network(task.file, task.sets)
-        run = Run(spec, out=out, laps=task.laps, quiet=True, seed=task.seed)
-        if run.spec.digest() != task.digest:
-            raise NetworkError(f"the network changed since the sweep started (hash {run.spec.digest()}, "
+        spec = load_network(task.file, task.sets).with_seed(task.seed)
+        if spec.digest() != task.digest:
+            raise NetworkError(f"the network changed since the sweep started (hash {spec.digest()}, "
                                f"expected {task.digest}): do the workers see the same files?", Loc(task.file))
-        run.execute()
+        run = Run(spec, out=out, laps=task.laps, quiet=True).execute()
         metrics = dict(run.metrics_cache)
         if task.basin is not None:
             from neurosim.analysis.basin import basin_analysis, write_basin
