@@ -12,7 +12,8 @@ Run:  .venv/bin/python benchmarks/sweep.py [--seeds 10] [--basin-grid G --basin-
    process, then as tasks on one local worker (the same function, `neurosim.sweep.rundir.execute`):
    on one warmed-up local worker: (tasks - loop) / runs is what a task costs beyond its run
    (submitting, sending its files back, the atomic write of its directory). Best of 3,
-   interleaved; the cluster's start is given apart. The metrics of both are checked to be equal.
+   interleaved; the loop runs with no cluster in the process (a LocalCluster's scheduler thread
+   would slow it); the cluster's start is given apart. The metrics of both are checked equal.
 """
 from __future__ import annotations
 
@@ -65,37 +66,44 @@ def teachers(seeds: int, grid, headings, steps, tmp: Path) -> None:
           f"{os.cpu_count()} cores, load average {os.getloadavg()[0]:.1f}")
 
 
+def _nothing(i):
+    return i
+
+
 def overhead(runs: int, tmp: Path, repeats: int = 3) -> None:
     tasks = expand(NET, [], runs, sets=[SHORT])
-    t0 = time.perf_counter()
-    with client_for(workers=1) as client:
-        t_start = time.perf_counter() - t0
-        run_tasks(tasks[:1], tmp / "warm", client=client, quiet=True)     # the worker's imports
-        with tempfile.TemporaryDirectory() as d:
-            execute(tasks[0], Path(d))                                       # and this process's
-        best_loop = best_sweep = float("inf")
-        run_loop = run_task = float("inf")                                   # the runs' own wall_s, summed
-        for rep in range(repeats):                                           # interleaved: a shared machine
-            t0 = time.perf_counter()
-            loop, walls = {}, 0.0
-            for t in tasks:
-                with tempfile.TemporaryDirectory() as d:
-                    m = execute(t, Path(d))["metrics"]
-                loop[t.rel], walls = numeric(m), walls + m["wall_s"]
-            best_loop, run_loop = min(best_loop, time.perf_counter() - t0), min(run_loop, walls)
+    with tempfile.TemporaryDirectory() as d:
+        execute(tasks[0], Path(d))                          # warm up: this process's imports
+    best_loop = best_sweep = run_loop = run_task = best_start = float("inf")
+    for rep in range(repeats):                              # interleaved: a shared machine
+        t0 = time.perf_counter()                            # the loop runs with no cluster in this process
+        loop, walls = {}, 0.0
+        for t in tasks:
+            with tempfile.TemporaryDirectory() as d:
+                m = execute(t, Path(d))["metrics"]
+            loop[t.rel], walls = numeric(m), walls + m["wall_s"]
+        best_loop, run_loop = min(best_loop, time.perf_counter() - t0), min(run_loop, walls)
+        t0 = time.perf_counter()
+        with client_for(workers=1) as client:
+            best_start = min(best_start, time.perf_counter() - t0)
+            run_tasks(tasks[:1], tmp / f"warm_{rep}", client=client, quiet=True)     # the worker's imports
             out = tmp / f"overhead_{rep}"
             t0 = time.perf_counter()
             run_tasks(tasks, out, client=client, quiet=True)
             best_sweep = min(best_sweep, time.perf_counter() - t0)
-            assert metrics_of(out, tasks) == loop, "the sweep's runs differ from the loop's"
-            run_task = min(run_task, sum(read_record(out / t.rel)["metrics"]["wall_s"] for t in tasks))
-    print(f"  the runs themselves (Run's wall_s, summed): {run_loop:.2f} s in the loop, {run_task:.2f} s on the "
-          f"worker")
+            t0 = time.perf_counter()
+            for fut in client.map(_nothing, range(200), pure=False):   # Dask's own cost per task
+                fut.result()
+            empty = (time.perf_counter() - t0) / 200
+        assert metrics_of(out, tasks) == loop, "the sweep's runs differ from the loop's"
+        run_task = min(run_task, sum(read_record(out / t.rel)["metrics"]["wall_s"] for t in tasks))
     per = (best_sweep - best_loop) / runs
     print(f"overhead: {runs} runs of 400 ticks, best of {repeats}: plain loop {best_loop:.2f} s "
           f"({1e3 * best_loop / runs:.0f} ms a run), as tasks on 1 local worker {best_sweep:.2f} s: "
-          f"{1e3 * per:+.0f} ms a task ({100 * per / (best_loop / runs):+.0f} % of a run); starting the "
-          f"cluster: {t_start:.1f} s once; same metrics: checked; load average {os.getloadavg()[0]:.1f}")
+          f"{1e3 * per:+.0f} ms a task ({100 * per / (best_loop / runs):+.0f} % of a run); the ticks alone "
+          f"(Run's wall_s, summed): {run_loop:.2f} s in the loop, {run_task:.2f} s on the worker; 200 empty "
+          f"tasks: {1e3 * empty:.1f} ms each; starting the cluster: {best_start:.1f} s once; same metrics: "
+          f"checked; load average {os.getloadavg()[0]:.1f}")
 
 
 def main(argv=None) -> int:
