@@ -19,6 +19,7 @@ import networkx as nx
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.liveparams import LiveParams
 from neurosim.spec import NetworkSpec
 
 
@@ -42,12 +43,16 @@ class _Delay:
         self.view[self.output] = self.buf[0]
 
 
+#: How the engine gathers a group's inputs: no link, one link, several ports, a port fed by several.
+_NONE, _ONE, _MANY, _SUMMED = range(4)
+
+
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
     """Each group's and link's RNG: from the network seed and its own name (stable under edits)."""
     return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
 
 
-class Engine:
+class Engine(LiveParams):
     """A built network, ready to step.
 
     Parameters
@@ -80,10 +85,16 @@ class Engine:
             self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
             self.groups[name].base_dir = str(spec.base_dir)
         self.links = []
+        count = {}
         for ls in spec.links:
-            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
+            count[ls.name] = count.get(ls.name, 0) + 1
+        seen = {}
+        for ls in spec.links:
+            # its ends, and which of the links with those ends it is: a link added elsewhere changes nothing
+            k = seen[ls.name] = seen.get(ls.name, -1) + 1
+            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.name}#{k}"))
             link = ls.cls(ls.params, ls.params, rng)
-            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+            link.name = ls.name if count[ls.name] == 1 else f"{ls.name}#{k}"
             link.base_dir = str(spec.base_dir)
             self.links.append(link)
         self._infer_shapes()
@@ -106,6 +117,7 @@ class Engine:
 
     def _infer_shapes(self) -> None:
         spec = self.spec
+        self._inputs: dict[str, dict[str, list]] = {}
         built = [False] * len(spec.links)
         pending = list(spec.groups)
         while pending:
@@ -122,21 +134,18 @@ class Engine:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
                         except ShapeError as exc:
-                            raise NetworkError(f"link {ls.src}.{ls.output} {src.shapes[ls.output]} -> "
-                                               f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc,
-                                               key="kind") from None
+                            raise self._link_error(ls, exc) from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape if built[i] else None)
                 try:
                     shapes = g.output_shapes(ins)
                 except ShapeError as exc:
-                    raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
-                                       spec.groups[gname].loc, key=gname) from None
+                    raise self._group_error(gname, exc, built) from None
                 if shapes is None:
                     continue
                 missing = [o for o in g.outputs if o not in shapes]
                 if missing:
-                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {missing}",
+                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {', '.join(missing)}",
                                        spec.groups[gname].loc, key=gname)
                 g.shapes = {k: tuple(int(n) for n in v) for k, v in shapes.items()}
                 pending.remove(gname)
@@ -155,21 +164,37 @@ class Engine:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
                         except ShapeError as exc:
-                            raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc,
-                                               key="kind") from None
+                            raise self._link_error(ls, exc) from None
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape)
             try:
                 final = g.output_shapes(ins)
             except ShapeError as exc:
-                raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
-                                   spec.groups[gname].loc, key=gname) from None
+                raise self._group_error(gname, exc, built) from None
             if final is not None and {k: tuple(v) for k, v in final.items()} != g.shapes:
                 raise NetworkError(f"group {gname!r}: its shapes depend on inputs that arrive through a loop",
                                    spec.groups[gname].loc, key=gname)
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     g.links[ls.port].append(self.links[i])
+            self._inputs[gname] = ins           # to check that a parameter change keeps the shapes
+
+    def _link_error(self, ls, exc: ShapeError) -> NetworkError:
+        """A link that cannot join its source to its port, at the link's own line."""
+        src, dst = self.groups[ls.src], self.groups[ls.dst]
+        return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} {src.shapes[ls.output]} to port "
+                            f"{ls.port!r} of {ls.dst} ({dst.type_name}) does not fit: {exc}", ls.loc)
+
+    def _group_error(self, gname: str, exc: ShapeError, built: list) -> NetworkError:
+        """A group whose inputs do not fit together, naming each link, what it delivers and its line."""
+        g = self.groups[gname]
+        feeds = [f"{ls.src}.{ls.output} gives "
+                 + (f"{self.links[i].out_shape}" if built[i] else "a shape not known yet")
+                 + f" to port {ls.port!r}" + (f" (line {ls.loc.line})" if ls.loc.line else "")
+                 for i, ls in enumerate(self.spec.links) if ls.dst == gname]
+        return NetworkError(f"group {gname!r} ({g.type_name}): {exc}"
+                            + (f"; its links: {', '.join(feeds)}" if feeds else ""),
+                            self.spec.groups[gname].loc, key=gname)
 
     def _order(self) -> list[str]:
         graph = nx.DiGraph()
@@ -226,20 +251,25 @@ class Engine:
             at = self.groups[ls.dst].ports[ls.port].at
             feeds[ls.dst][at].append((ls.port, link.forward, source, ls.output))
 
-        def plan(items):
+        self._feeds = feeds
+        self._schedule()
+        self._actuators = [g for g in self.groups.values() if g.actuator]
+        for g in self.groups.values():
+            g._x = {}
+
+    def _schedule(self) -> None:
+        """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
+        def plan(items):                 # the feeds, and how to gather them (see step)
             ports = [port for port, *_ in items]
-            return tuple(items), len(set(ports)) != len(ports)
+            return tuple(items), _SUMMED if len(set(ports)) != len(ports) else min(len(items), _MANY)
 
         self._plan = []
         self._learners = []
         for name in self.order:
             g = self.groups[name]
-            self._plan.append((g, g.p.every, g.p.phase, *plan(feeds[name]["update"])))
+            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
             if g.learn is not None:
-                self._learners.append((g, g.p.every, g.p.phase, *plan(feeds[name]["learn"])))
-        self._actuators = [g for g in self.groups.values() if g.actuator]
-        for g in self.groups.values():
-            g._x = {}
+                self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
 
     @property
     def learning(self) -> bool:
@@ -269,25 +299,27 @@ class Engine:
         gather_sum = self._gather_sum
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, summed in self._plan:
+        for g, every, phase, feeds, gather in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            if summed:
-                x = gather_sum(feeds)
-            elif len(feeds) == 1:                      # the common case, without a comprehension's frame
+            if gather == _ONE:                         # the common case, without a comprehension's frame
                 port, fwd, src, key = feeds[0]
                 x = {port: fwd(src[key])}
-            else:
+            elif gather == _NONE:
+                x = {}
+            elif gather == _MANY:
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
+            else:
+                x = gather_sum(feeds)
             g._x = x
             g.update(x)
         if self._learning:
-            for g, every, phase, feeds, summed in self._learners:
+            for g, every, phase, feeds, gather in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
                     continue
                 x = g._x
                 if feeds:
-                    x = {**x, **(gather_sum(feeds) if summed else
+                    x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
                                  {port: fwd(src[key]) for port, fwd, src, key in feeds})}
                 g.learn(x)
         for g in self._actuators:

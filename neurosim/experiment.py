@@ -77,7 +77,7 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
         out = Path(ok[0]["out"])
         rec = np.load(out / "record.npz", allow_pickle=False)
         meta = json.loads((out / "metrics.json").read_text())
-        poses = rec["pose"] if "pose" in rec.files else None
+        poses = rec["pose"][:, 0] if "pose" in rec.files else None    # (T, B, 3): the one robot
         route = json.loads((out / "basin.json").read_text())
         ticks = [ph["ticks"] for ph in meta["phases"]]
         bounds = np.cumsum([0, *ticks])

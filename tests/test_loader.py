@@ -378,7 +378,7 @@ def test_shapes_that_do_not_fit_the_link_kind(error):
       - {from: a, to: b}
     """, build=True)
     assert (e.loc.line, e.loc.col) == (5, 5)
-    assert e.key == "kind"
+    assert e.key is None                                   # the link's line, not a key it does not have
     assert "one_to_one needs equal shapes" in e.message and "(2,)" in e.message and "(3,)" in e.message
 
 
@@ -390,7 +390,7 @@ def test_dense_link_into_a_port_without_a_size(error):
     links:
       - {from: a, to: b, kind: one_to_all}
     """, build=True)
-    assert e.loc.line == 5 and e.key == "kind"
+    assert e.loc.line == 5 and e.key is None
     assert "one_to_all link needs a target port with a declared size" in e.message
 
 
@@ -477,7 +477,7 @@ def test_unknown_parameter_in_a_phase(error):
       phases:
         - {name: train, steps: 10, set: {a: {sise: 3}}}
     """)
-    assert e.key == "run.phases" and e.loc.line == 4
+    assert e.key == "sise" and e.loc.line == 5 and e.loc.col == 42     # the phase's own key
     assert "unknown parameter 'sise'" in e.message and "did you mean 'size'?" in e.message
 
 
@@ -490,7 +490,7 @@ def test_bad_value_set_by_a_phase(error):
         - {name: train, steps: 10}
         - {name: test, steps: 10, set: {a: {bias: abc}}}
     """)
-    assert e.key == "bias" and e.loc.line == 4
+    assert e.key == "bias" and e.loc.line == 6 and e.loc.col == 41     # the phase's own key
     assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
 
 

@@ -111,8 +111,7 @@ def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
     eng = Engine(spec, batch=1, learning=False)
     eng.load(weights)
     for gname, changes in evaluation_settings(spec).items():
-        for k, v in changes.items():
-            setattr(eng.groups[gname].p, k, v)
+        eng.set_params(gname, changes)
     dev_name = device or spec.run.device or next(iter(eng.devices), None)
     if dev_name is None:
         eng.close()

@@ -114,6 +114,7 @@ class Select(Group):
 
     ports = {"input": Port("input", multiple=True, doc="the activity to select from (any shape)")}
     outputs = ("out",)
+    shape_params = ("flatten",)          # the rank of the output
 
     def _key(self):
         """What to take along ``axis``: a slice, an int or an index array (read from the parameters
@@ -177,6 +178,7 @@ class Noise(Group):
             return self
 
     outputs = ("out",)
+    shape_params = ("size",)
 
     def output_shapes(self, inputs):
         return {"out": (self.p.size,)}

@@ -38,13 +38,12 @@ def execute(task: Task, out: Path) -> dict:
         if spec.digest() != task.digest:
             raise NetworkError(f"the network changed since the sweep started (hash {spec.digest()}, "
                                f"expected {task.digest}): do the workers see the same files?", Loc(task.file))
-        run = Run(spec, out=out, laps=task.laps, quiet=True).execute()
-        metrics = dict(run.metrics_cache)
+        metrics = dict(Run(spec, out=out, laps=task.laps, quiet=True).execute())
         if task.basin is not None:
             from neurosim.analysis.basin import basin_analysis, write_basin
 
             grid, headings, steps = task.basin
-            basin = basin_analysis(run.spec, out / "weights.npz", grid=grid, headings=headings, steps=steps)
+            basin = basin_analysis(spec, out / "weights.npz", grid=grid, headings=headings, steps=steps)
             write_basin(basin, out, *basin["_world"])
             metrics.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic")})
             metrics["basin_counts"] = basin["counts"]
