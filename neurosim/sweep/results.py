@@ -102,7 +102,8 @@ def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
         ax.set_xticks(xs, [json.dumps(v) if not isinstance(v, str) else v for v in values])
     ax.set_xlabel(key)
     ax.set_ylabel(metric)
-    ax.set_title(f"{metric} against {key} (mean ± std over seeds)", fontsize=9)
+    over = "seeds" if len(data["grid"]) == 1 else "seeds and the other keys' values"
+    ax.set_title(f"{metric} against {key} (mean ± std over {over})", fontsize=9)
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
