@@ -15,7 +15,9 @@ usually one of them) and implements:
 * ``advance(dt)`` — move the world on;
 * ``pose()`` — ground truth ``(B, 3)``, for metrics and simulated teachers only;
 * ``route()`` — the reference route as ``(points (P, 2), closed)``, or ``None``;
-* ``close()``.
+* ``close()``;
+* ``files()`` — the files it read, ``{role: path}`` with the world file as ``"world"``: a run
+  directory keeps a copy of each and a weights file their hashes (docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -71,6 +73,9 @@ class Device:
 
     def close(self) -> None:
         pass
+
+    def files(self) -> dict:
+        return {}
 
     def summary(self) -> dict:
         """Facts for metrics and plots (world size, landmarks ...)."""

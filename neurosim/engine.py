@@ -9,8 +9,7 @@ The engine knows nothing about what the groups compute.
 """
 from __future__ import annotations
 
-import os
-import tempfile
+import sys
 import zlib
 from collections import deque
 from pathlib import Path
@@ -18,7 +17,10 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
+from neurosim import weights as weights_file
 from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.fileio import save_npz
+from neurosim.limits import check_bytes, footprint
 from neurosim.spec import NetworkSpec
 
 
@@ -73,22 +75,27 @@ class Engine:
         self.t = 0
         self._learning = False
         self.devices = devices if devices is not None else self._make_devices(spec)
-        self.groups = {}
-        for name, gs in spec.groups.items():
-            rng = np.random.default_rng(group_seed(self.seed, name))
-            dev = self.devices[gs.params.device] if gs.params.device else None
-            self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
-            self.groups[name].base_dir = str(spec.base_dir)
-        self.links = []
-        for ls in spec.links:
-            rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
-            link = ls.cls(ls.params, ls.params, rng)
-            link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
-            self.links.append(link)
-        self._infer_shapes()
-        self.order = self._order()
-        self.reset(batch)
-        self.learning = learning
+        try:
+            self.groups = {}
+            for name, gs in spec.groups.items():
+                rng = np.random.default_rng(group_seed(self.seed, name))
+                dev = self.devices[gs.params.device] if gs.params.device else None
+                self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev)
+                self.groups[name].base_dir = str(spec.base_dir)
+            self.links = []
+            for ls in spec.links:
+                rng = np.random.default_rng(group_seed(self.seed, f"link:{ls.index}:{ls.name}"))
+                link = ls.cls(ls.params, ls.params, rng)
+                link.name = ls.name if sum(o.name == ls.name for o in spec.links) == 1 else f"{ls.name}#{ls.index}"
+                self.links.append(link)
+            self._infer_shapes()
+            self.order = self._order()
+            self.reset(batch)
+            self.learning = learning
+        except BaseException:          # a network refused (or Ctrl-C) while building leaves no device open
+            if devices is None:
+                self.close()
+            raise
 
     # -- building -------------------------------------------------------------------------------
     @staticmethod
@@ -97,8 +104,10 @@ class Engine:
         for name, (cls, params, loc) in spec.devices.items():
             try:
                 devices[name] = cls(name, params, str(spec.base_dir))
-            except NetworkError as exc:
-                if exc.loc.line:            # an error inside the device's own file: it names its line
+            except BaseException as exc:    # the devices already made are closed
+                for dev in devices.values():
+                    dev.close()
+                if not isinstance(exc, NetworkError) or exc.loc.line:  # an error in the device's file names its line
                     raise
                 raise NetworkError(f"device {name!r}: {exc.message} ({exc.loc})", loc, key=exc.key) from None
         return devices
@@ -120,7 +129,7 @@ class Engine:
                         try:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
-                        except ShapeError as exc:
+                        except (ShapeError, MemoryError) as exc:
                             raise NetworkError(f"link {ls.src}.{ls.output} {src.shapes[ls.output]} -> "
                                                f"{gname}.{ls.port} ({ls.params.kind}): {exc}", ls.loc,
                                                key="kind") from None
@@ -153,7 +162,7 @@ class Engine:
                         try:
                             self.links[i].out_shape = tuple(self.links[i].build(
                                 self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
-                        except ShapeError as exc:
+                        except (ShapeError, MemoryError) as exc:
                             raise NetworkError(f"link {ls.name} ({ls.params.kind}): {exc}", ls.loc,
                                                key="kind") from None
                         built[i] = True
@@ -188,13 +197,14 @@ class Engine:
         if batch is not None:
             self.batch = batch
         self.t = 0
+        self._check_memory()
         for name, dev in self.devices.items():
             dev.reset(self.seed, self.batch, poses)
         for name, g in self.groups.items():
             g.rng = np.random.default_rng(group_seed(self.seed, name))   # a reset run repeats exactly
             try:
                 g.reset(self.batch)
-            except ShapeError as exc:
+            except (ShapeError, MemoryError) as exc:
                 raise NetworkError(f"group {name!r} ({g.type_name}): {exc}", self.spec.groups[name].loc,
                                    key=name) from None
             except NetworkError as exc:
@@ -203,6 +213,29 @@ class Engine:
                 raise NetworkError(f"group {name!r} ({g.type_name}): {exc.message}",
                                    self.spec.groups[name].loc, key=name) from None
         self._compile()
+        self._check_memory(built=True)
+
+    def _check_memory(self, built: bool = False) -> None:
+        """Refuse a network over the memory limit (neurosim/limits.py): its outputs for the batch
+        before they are allocated, everything it holds once built; the error points at the largest part."""
+        if built:
+            sizes = footprint(self)
+        else:
+            sizes = {f"group:{n}": 8 * self.batch * sum(int(np.prod(s)) for s in g.shapes.values())
+                     for n, g in self.groups.items()}
+        part = max(sizes, key=sizes.get)
+        kind, _, name = part.partition(":")
+        ls = self.spec.links[int(name)] if kind == "link" else None
+        try:
+            check_bytes(sum(sizes.values()), f"this network (batch {self.batch}; the largest part: "
+                                             f"{ls.name if ls else 'group ' + repr(name)})")
+        except ShapeError as exc:
+            raise NetworkError(str(exc), ls.loc if ls else self.spec.groups[name].loc,
+                               key="links" if ls else name) from None
+
+    def memory(self) -> int:
+        """Bytes held by the built network's arrays (what :mod:`neurosim.limits` checks)."""
+        return sum(footprint(self).values())
 
     def _compile(self) -> None:
         """Prepare the per-tick plan: for each group, its period and what feeds each of its ports.
@@ -353,36 +386,23 @@ class Engine:
                     raise NetworkError(f"weights do not fit group {name!r}: {exc}", Loc(source)) from None
 
     def save(self, path: str | Path) -> Path:
-        """Write :meth:`state_dict` to ``path`` (npz, no pickle), atomically."""
-        state = self.state_dict()
-        state["meta:network"] = np.array(self.spec.name)
-        return save_npz_atomic(path, state)
+        """Write :meth:`state_dict` and what it was trained on (neurosim/weights.py) to ``path``, atomically."""
+        return save_npz_atomic(path, {**self.state_dict(), **weights_file.provenance(self)})
 
     def load(self, path: str | Path) -> None:
-        path = Path(path)
-        try:
-            with np.load(path, allow_pickle=False) as f:
-                state = {k: f[k] for k in f.files}
-        except (OSError, ValueError) as exc:
-            raise NetworkError(f"cannot read weights: {exc}", Loc(str(path))) from None
+        """Start from a weights file; a warning when it was trained on another network file or world."""
+        state = weights_file.read(path)
         self.load_state_dict(state, str(path))
+        for msg in weights_file.mismatches(state, self):
+            print(f"warning: {path}: {msg}", file=sys.stderr)
         self.reset()
 
     def close(self) -> None:
-        for dev in self.devices.values():
+        """Close every device (a PyBullet client is disconnected); safe to call twice."""
+        for dev in getattr(self, "devices", {}).values():
             dev.close()
 
 
 def save_npz_atomic(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
-    """``np.savez`` to a temporary file beside ``path``, then rename it over ``path``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name, suffix=".tmp.npz", dir=path.parent)
-    os.close(fd)
-    try:
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    """``np.savez`` to a temporary file beside ``path``, then rename it over ``path`` (mode 0644)."""
+    return save_npz(path, arrays)

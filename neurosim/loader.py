@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import copy
 import importlib
+import math
 from pathlib import Path
 from collections.abc import Mapping
 from typing import Any
@@ -189,7 +190,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     name = data.get("name", "network" if path.name == MAPPING else path.stem)
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
-    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or dt <= 0:
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
         raise NetworkError(f"dt must be a positive number (got {dt!r})", loc_of(data, "dt", top), key="dt")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise NetworkError(f"seed must be a non-negative integer (got {seed!r})", loc_of(data, "seed", top), key="seed")

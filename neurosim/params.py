@@ -7,8 +7,9 @@ checks a mapping read from YAML against such a model and turns any problem into 
 """
 from __future__ import annotations
 
+import types
 import typing
-from typing import Any
+from typing import Any, Literal
 
 import pydantic
 from pydantic import BaseModel, ConfigDict, Field  # noqa: F401  (Field re-exported for declarations)
@@ -18,9 +19,71 @@ from neurosim.yamlio import LocDict, LocList, closest, loc_of
 
 
 class Params(BaseModel):
-    """Base of every parameter model: unknown keys are errors, values are checked on assignment."""
+    """Base of every parameter model: unknown keys are errors, values are checked on assignment,
+    NaN and infinity are refused wherever a number is read (docs/reliability.md)."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False)
+
+
+def _scalar_mismatch(annotation, value) -> tuple[tuple, str] | None:
+    """Where in a YAML ``value`` a scalar does not match ``annotation`` strictly, and what it should be.
+
+    Pydantic's lax mode turns ``"36"`` and ``true`` into integers and ``"1.5"`` into a float; a
+    file's value must have the type the JSON Schema says. Only scalars are checked here (inside
+    lists, tuples and unions too); everything else is left to pydantic. Returns ``(path inside
+    value, expected)`` or None.
+    """
+    origin = typing.get_origin(annotation)
+    if origin is typing.Annotated:
+        return _scalar_mismatch(typing.get_args(annotation)[0], value)
+    if origin in (typing.Union, types.UnionType):
+        found = [_scalar_mismatch(a, value) for a in typing.get_args(annotation)]
+        if any(f is None for f in found):
+            return None
+        deepest = max(found, key=lambda f: len(f[0]))[0]   # the member that got furthest into the value
+        return deepest, " or ".join(dict.fromkeys(f[1] for f in found if f[0] == deepest))
+    expected = {bool: "a valid boolean", int: "a valid integer", float: "a valid number", str: "a valid string",
+                type(None): "null"}.get(annotation)
+    if expected is not None:
+        ok = (isinstance(value, bool) if annotation is bool else
+              isinstance(value, int) and not isinstance(value, bool) if annotation is int else
+              isinstance(value, (int, float)) and not isinstance(value, bool) if annotation is float else
+              isinstance(value, str) if annotation is str else value is None)
+        return None if ok else ((), expected)
+    if origin in (list, tuple) and isinstance(value, (list, tuple)):
+        args = typing.get_args(annotation)
+        fixed = origin is tuple and Ellipsis not in args
+        for i, v in enumerate(value):
+            if fixed and i >= len(args):
+                break
+            found = _scalar_mismatch(args[i] if fixed else args[0], v) if args else None
+            if found:
+                return (i, *found[0]), found[1]
+    return None  # Literal, Any, a mapping, a model: pydantic checks them
+
+
+def _strict_path(model: type[BaseModel], data: Any, path: tuple = ()) -> tuple[tuple, str] | None:
+    """The first key path in ``data`` whose scalar does not have its declared type, with what was expected."""
+    if not isinstance(data, dict):
+        return None
+    fields = {(f.alias or n): f for n, f in model.model_fields.items()}
+    for key, value in data.items():
+        f = fields.get(key)
+        if f is None:
+            continue
+        sub, origin = _submodel(f.annotation), typing.get_origin(f.annotation)
+        if sub is not None and origin is dict and isinstance(value, dict):
+            found = next((r for k, v in value.items() if (r := _strict_path(sub, v, (*path, key, k)))), None)
+        elif sub is not None and origin is list and isinstance(value, list):
+            found = next((r for i, v in enumerate(value) if (r := _strict_path(sub, v, (*path, key, i)))), None)
+        elif sub is not None and isinstance(value, dict):
+            found = _strict_path(sub, value, (*path, key))
+        else:
+            m = None if origin is Literal else _scalar_mismatch(f.annotation, value)
+            found = ((*path, key, *m[0]), m[1]) if m else None
+        if found:
+            return found
+    return None
 
 
 def _describe_expected(err: dict) -> str:
@@ -77,6 +140,13 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
             raise NetworkError(
                 f"unknown parameter of {what}{closest(key, fields) or '; parameters: ' + ', '.join(fields)}",
                 loc_of(data, key, base), key=str(key))
+    strict = _strict_path(model, data)
+    if strict is not None:
+        path, expected = strict
+        keys, loc, _ = _follow(data, path, base)
+        got = _value_at(data, path)
+        raise NetworkError(f"{what}: input should be {expected} (got {got!r})", loc,
+                           key=".".join(str(p) for p in keys) or None)
     try:
         return model.model_validate(dict(data))
     except pydantic.ValidationError as exc:
@@ -96,6 +166,12 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
             hint = closest(keys[-1], names) or (f"; keys: {', '.join(names)}" if names else "")
             raise NetworkError(f"{what}: unknown key{hint}", loc, key=".".join(str(p) for p in keys)) from None
         raise NetworkError(f"{what}: {expected}{got_s}", loc, key=".".join(str(p) for p in keys) or None) from None
+
+
+def _value_at(data: Any, path: tuple) -> Any:
+    for part in path:
+        data = data[part]
+    return data
 
 
 def _submodel(annotation):

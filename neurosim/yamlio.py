@@ -13,6 +13,9 @@ import yaml
 
 from neurosim.errors import Loc, NetworkError
 
+#: Most nodes a file may expand to once its aliases are followed (a "billion laughs" file is refused).
+MAX_NODES = 1_000_000
+
 
 class LocDict(dict):
     """A dict that knows the location of itself (``loc``) and of each key (``key_locs``)."""
@@ -71,11 +74,59 @@ _LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _cons
 _LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
 
 
+def _line_col(text: str, index: int) -> tuple[int, int]:
+    """1-based line and column of character ``index`` of ``text``."""
+    line = text.count("\n", 0, index) + 1
+    return line, index - (text.rfind("\n", 0, index) + 1) + 1
+
+
+def _check_expansion(node: yaml.Node, filename: str) -> None:
+    """Refuse a document whose aliases expand to more than MAX_NODES nodes, or refer to themselves."""
+    sizes: dict[int, int] = {}
+    open_: set[int] = set()
+
+    def size(n: yaml.Node) -> int:
+        key = id(n)
+        if key in sizes:
+            return sizes[key]
+        if key in open_:
+            raise NetworkError("an alias refers to the node that contains it (a recursive structure)",
+                               _loc(filename, n))
+        open_.add(key)
+        children = n.value if isinstance(n, yaml.SequenceNode) else (
+            [c for pair in n.value for c in pair] if isinstance(n, yaml.MappingNode) else [])
+        total = 1 + sum(size(c) for c in children)
+        open_.discard(key)
+        sizes[key] = total
+        if total > MAX_NODES:
+            raise NetworkError(f"the aliases of this file expand to more than {MAX_NODES:,} values "
+                               "(an alias bomb?); write the values out", _loc(filename, n))
+        return total
+
+    size(node)
+
+
 def load_text(text: str, filename: str = "<string>") -> Any:
-    """Parse YAML text safely; a syntax error becomes a NetworkError with its line."""
+    """Parse YAML text safely; a syntax error becomes a NetworkError with its line.
+
+    Aliases are followed only up to :data:`MAX_NODES` values, so that a small file cannot expand
+    into an enormous one; a character YAML does not allow is reported with its line and column.
+    """
     loader_cls = type("_Loader", (_LocLoader,), {"filename": filename})
     try:
-        return yaml.load(text, Loader=loader_cls)  # noqa: S506 - _LocLoader derives from SafeLoader
+        loader = loader_cls(text)
+        try:
+            node = loader.get_single_node()
+            if node is None:
+                return None
+            _check_expansion(node, filename)
+            return loader.construct_document(node)  # noqa: S506 - _LocLoader derives from SafeLoader
+        finally:
+            loader.dispose()
+    except yaml.reader.ReaderError as exc:
+        line, col = _line_col(text, exc.position)
+        code = exc.character if isinstance(exc.character, int) else ord(exc.character)
+        raise NetworkError(f"control character U+{code:04X} is not allowed in a YAML file", Loc(filename, line, col)) from None
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         loc = Loc(filename, mark.line + 1, mark.column + 1) if mark else Loc(filename)
@@ -85,16 +136,29 @@ def load_text(text: str, filename: str = "<string>") -> Any:
         raise NetworkError(f"YAML syntax error: {exc.problem or exc}", loc) from None
     except yaml.YAMLError as exc:
         raise NetworkError(f"YAML error: {exc}", Loc(filename)) from None
+    except RecursionError:
+        raise NetworkError("the file nests too deeply to be read", Loc(filename)) from None
+
+
+def read_text_file(path: str | Path) -> str:
+    """The UTF-8 text of ``path``; a missing file or one that is not UTF-8 is a NetworkError with its place."""
+    path = Path(path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise NetworkError(f"cannot read file: {exc.strerror or exc}", Loc(str(path))) from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        col = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        raise NetworkError(f"the file is not UTF-8 text: byte 0x{raw[exc.start]:02x} at byte offset {exc.start} "
+                           "(save it as UTF-8)", Loc(str(path), line, col)) from None
 
 
 def load_file(path: str | Path) -> Any:
-    """Read a YAML file with locations; a missing file is a NetworkError."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise NetworkError(f"cannot read file: {exc.strerror}", Loc(str(path))) from None
-    return load_text(text, str(path))
+    """Read a YAML file with locations; a missing or non-UTF-8 file is a NetworkError."""
+    return load_text(read_text_file(path), str(path))
 
 
 def loc_of(obj: Any, key: Any = None, default: Loc | None = None) -> Loc | None:

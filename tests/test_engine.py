@@ -396,7 +396,7 @@ def test_state_round_trip_through_weights_npz(engine, tmp_path):
     path = eng.save(tmp_path / "weights.npz")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["net.yaml", "weights.npz"]   # no temporary left
     with np.load(path, allow_pickle=False) as f:
-        assert set(f.files) == {WKEY, "group:l:memory", "group:l:count", "meta:network"}
+        assert set(f.files) == {WKEY, "group:l:memory", "group:l:count", "meta:network", "meta:network_hash"}
         assert np.array_equal(f[WKEY], np.full((3, 2), 5.0))
     fresh = engine(STATE_NET)
     fresh.load(path)

@@ -98,6 +98,9 @@ class Arena2D(Device):
         self.reset(0, 1)
 
     # -- the device contract ----------------------------------------------------------------------
+    def files(self) -> dict:
+        return {"world": self.path}
+
     def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
         super().reset(seed, batch, poses)
         poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)

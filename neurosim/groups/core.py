@@ -175,14 +175,18 @@ class Signal(Group):
         try:
             if path.suffix.lower() == ".npy":
                 data = np.load(path, allow_pickle=False)
+                if not isinstance(data, np.ndarray):
+                    raise ValueError("not a .npy array (an .npz archive?)")
             else:
                 rows = [r for r in path.read_text().splitlines() if r.strip() and not r.lstrip().startswith("#")]
                 if rows and not _is_numbers(rows[0]):
                     rows = rows[1:]  # a header line
                 data = np.loadtxt(rows, delimiter=",", ndmin=2)
-        except (OSError, ValueError) as exc:
+            data = np.asarray(data, dtype=float)
+        except (OSError, ValueError, TypeError, EOFError) as exc:
             raise ShapeError(f"cannot read signal file {str(path)!r}: {exc}") from None
-        data = np.asarray(data, dtype=float)
+        if not np.all(np.isfinite(data)):
+            raise ShapeError(f"signal file {str(path)!r} holds NaN or infinite values")
         if data.ndim == 1:
             data = data[:, None]
         if len(data) == 0:

@@ -18,6 +18,7 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from neurosim.errors import ShapeError
+from neurosim.limits import check_shape
 from neurosim.params import Field, Params
 
 
@@ -73,7 +74,8 @@ class Link:
         raise NotImplementedError
 
     def init_weights(self, shape: tuple) -> np.ndarray:
-        """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG."""
+        """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG (refused above the memory limit)."""
+        check_shape(shape, f"its weights {tuple(int(n) for n in shape)}")
         init = self.spec.init
         if init is None:
             init = InitSpec(dist="zeros" if self.spec.learn else "constant")

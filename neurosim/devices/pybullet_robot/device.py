@@ -208,6 +208,9 @@ class PyBulletRobot(Device):
         """(B,) progress along the route since the reset, in route lengths (1.0 = one lap)."""
         return self._laps.laps()
 
+    def files(self) -> dict:
+        return {"world": self.path, "robot": self.robot_path}
+
     def summary(self) -> dict:
         w = self.world
         return {"size": list(w.room.size),

@@ -1,0 +1,73 @@
+"""How much memory a network may take (docs/reliability.md).
+
+A size of 10⁹ in a network file must not reach numpy and die with a MemoryError: the engine
+refuses, with the place in the file, any network whose arrays (group outputs for the batch, link
+weights, group state, delay buffers) add up to more than :func:`memory_limit`. The limit is
+``NEUROSIM_MAX_MEMORY`` (bytes, or a number with ``K``, ``M``, ``G`` or ``T``), which
+``neurosim --max-memory`` sets; the default is 4 GB.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+
+import numpy as np
+
+from neurosim.errors import ShapeError
+
+ENV = "NEUROSIM_MAX_MEMORY"
+DEFAULT = 4 * 1024 ** 3
+_UNITS = {"": 1, "K": 1024, "M": 1024 ** 2, "G": 1024 ** 3, "T": 1024 ** 4}
+
+
+def parse_size(text: str) -> int:
+    """``'512M'`` -> 536870912; a ValueError for anything that is not a positive finite size."""
+    m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([KMGT]?)B?\s*", str(text), flags=re.IGNORECASE)
+    if not m:
+        raise ValueError(f"not a size: {text!r} (e.g. 2G, 512M, 1000000)")
+    value = float(m.group(1)) * _UNITS[m.group(2).upper()]
+    if not math.isfinite(value) or value < 1:
+        raise ValueError(f"not a size: {text!r}")
+    return int(value)
+
+
+def memory_limit() -> int:
+    """The limit in bytes: ``NEUROSIM_MAX_MEMORY`` or 4 GB (a bad value is ignored with the default)."""
+    try:
+        return parse_size(os.environ[ENV])
+    except (KeyError, ValueError):
+        return DEFAULT
+
+
+def human(nbytes: float) -> str:
+    """``1536`` -> ``'1.5 KB'``."""
+    for unit in ("B", "KB", "MB", "GB", "TB"):
+        if nbytes < 1024 or unit == "TB":
+            return f"{nbytes:.0f} B" if unit == "B" else f"{nbytes:.1f} {unit}"
+        nbytes /= 1024
+    return f"{nbytes:.1f} PB"
+
+
+def check_bytes(nbytes: float, what: str) -> None:
+    """A ShapeError when ``nbytes`` is over the limit (the caller adds the place in the file)."""
+    limit = memory_limit()
+    if nbytes > limit:
+        raise ShapeError(f"{what} would take {human(nbytes)}, more than the limit of {human(limit)} "
+                         f"(raise it with --max-memory or {ENV})")
+
+
+def check_shape(shape: tuple, what: str, itemsize: int = 8) -> None:
+    """:func:`check_bytes` for an array of ``shape`` (before it is allocated)."""
+    check_bytes(float(np.prod([float(n) for n in shape])) * itemsize, what)
+
+
+def footprint(engine) -> dict[str, int]:
+    """Bytes held by each group (outputs for the batch and state) and each link (weights) of a built engine."""
+    sizes: dict[str, int] = {}
+    for name, g in engine.groups.items():
+        arrays = [*g.out.values(), *g.state_dict().values()]
+        sizes[f"group:{name}"] = sum(int(np.asarray(a).nbytes) for a in arrays)
+    for ls, link in zip(engine.spec.links, engine.links):
+        sizes[f"link:{ls.index}"] = int(link.W.nbytes) if link.W is not None else 0
+    return sizes

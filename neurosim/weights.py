@@ -1,0 +1,85 @@
+"""Weights files (``weights.npz``): reading them safely and saying what they were trained on.
+
+A weights file holds :meth:`Engine.state_dict` (numeric arrays) and ``meta:`` strings: the
+network's name and hash, and for each device the names and SHA-256 of the files it read (its
+world, its robot). :func:`read` refuses, with a NetworkError naming the file, anything that is
+not such an archive (truncated, a bad CRC, a ``.npy``, pickled objects, strings or NaN where
+numbers belong); :func:`mismatches` lists what differs from the network it is loaded into, for a
+warning (the shapes are checked by :meth:`Engine.load_state_dict`).
+"""
+from __future__ import annotations
+
+import hashlib
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import sha256
+
+
+def network_hash(spec) -> str:
+    """Hash of the resolved network without what a run may change freely (its seed, its devices' files)."""
+    data = {k: v for k, v in spec.data.items() if k != "seed"}
+    data["devices"] = {n: {k: v for k, v in (d or {}).items() if k != "file"}
+                       for n, d in (data.get("devices") or {}).items()}
+    return hashlib.sha256(repr(data).encode()).hexdigest()[:16]
+
+
+def device_files(engine) -> dict[str, dict[str, Path]]:
+    """``{device: {name: path}}`` of the files each device read (:meth:`Device.files`)."""
+    return {name: dict(dev.files()) for name, dev in engine.devices.items()}
+
+
+def provenance(engine) -> dict[str, np.ndarray]:
+    """The ``meta:`` entries saved with the weights: network name and hash, each device's files and hashes."""
+    meta = {"meta:network": np.array(engine.spec.name), "meta:network_hash": np.array(network_hash(engine.spec))}
+    for dev, files in device_files(engine).items():
+        for name, path in files.items():
+            meta[f"meta:device:{dev}:{name}"] = np.array(sha256(path))
+    return meta
+
+
+def read(path: str | Path) -> dict[str, np.ndarray]:
+    """The arrays of a weights file, checked: a NetworkError (file named) for anything else."""
+    path = Path(path)
+    where = Loc(str(path))
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            if not isinstance(f, np.lib.npyio.NpzFile):
+                raise NetworkError("not a weights file: a single .npy array, expected an .npz archive "
+                                   "(as `neurosim run` writes weights.npz)", where)
+            state = {k: f[k] for k in f.files}
+    except NetworkError:
+        raise
+    except AttributeError:          # np.load gave a bare array (its context manager is missing)
+        raise NetworkError("not a weights file: a single .npy array, expected an .npz archive "
+                           "(as `neurosim run` writes weights.npz)", where) from None
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, KeyError) as exc:
+        raise NetworkError(f"cannot read weights (truncated or corrupt?): {exc}", where) from None
+    for key, arr in state.items():
+        if key.startswith("meta:"):
+            if arr.dtype.kind != "U":
+                raise NetworkError("a meta: entry must be a string", where, key=key)
+        elif arr.dtype.kind not in "biuf":
+            raise NetworkError(f"weights must be numbers, got dtype {arr.dtype}", where, key=key)
+        elif arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+            raise NetworkError("weights hold NaN or infinite values", where, key=key)
+    return state
+
+
+def mismatches(state: dict[str, np.ndarray], engine) -> list[str]:
+    """What the weights were trained on that differs from ``engine`` (empty when all agree or unknown)."""
+    out = []
+    saved = state.get("meta:network_hash")
+    if saved is not None and str(saved) != network_hash(engine.spec):
+        out.append(f"they were trained with another network file ({state.get('meta:network', '?')}, "
+                   f"hash {saved}; this one {network_hash(engine.spec)})")
+    for dev, files in device_files(engine).items():
+        for name, p in files.items():
+            key = f"meta:device:{dev}:{name}"
+            if key in state and str(state[key]) != sha256(p):
+                out.append(f"device {dev!r}: they were trained on another {name} (sha256 {str(state[key])[:12]}; "
+                           f"{p} has {sha256(p)[:12]}): the same shapes, another world")
+    return out
