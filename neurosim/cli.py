@@ -1,13 +1,18 @@
 """The ``neurosim`` command line (docs/architecture.md §6).
 
 A mistake in a file or an argument prints ``file:line:col: error: ...`` and exits with status 2;
-Ctrl-C during a run saves what it has, says where, and exits with status 130.
+Ctrl-C (or SIGTERM) during a run saves what it has, says where, and exits with status 130 (143).
+Output closed early (``neurosim schema | head``) ends quietly. See docs/reliability.md.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
 
@@ -15,6 +20,33 @@ from neurosim import __version__
 from neurosim.errors import Loc, NetworkError
 
 CLI = Loc("command line")
+
+
+def _number(kind, low: float, what: str):
+    """An argparse type: a finite ``kind`` (int or float) >= ``low``, with a clear message otherwise."""
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
+        if not math.isfinite(value) or value < low:
+            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
+        return value
+    parse.__name__ = what            # argparse names the type in some messages
+    return parse
+
+
+COUNT = _number(int, 0, "an integer >= 0")
+POSITIVE = _number(int, 1, "an integer >= 1")
+LAPS = _number(float, 0, "a finite number >= 0")
+
+
+def _size(text: str) -> int:
+    from neurosim.limits import parse_size
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def _add_network_args(p: argparse.ArgumentParser) -> None:
@@ -53,13 +85,13 @@ def cmd_run(args) -> int:
 
     spec = load(args)
     run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
-              realtime=args.realtime, seed=args.seed)
+              realtime=args.realtime, seed=args.seed, force=args.force)
     try:
         run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
-        return 130
+        return 128 + (run.signum or signal.SIGINT)
     m = run.metrics_cache
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
                         "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
@@ -74,6 +106,8 @@ def cmd_check(args) -> int:
     from neurosim.engine import Engine
 
     spec = load(args)
+    from neurosim.limits import human, memory_limit
+
     eng = Engine(spec)
     try:
         print(f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
@@ -99,6 +133,7 @@ def cmd_check(args) -> int:
             print(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
                   + (f" ({', '.join(extra)})" if extra else ""))
         print("order: " + " -> ".join(eng.order))
+        print(f"memory: {human(eng.memory())} (limit {human(memory_limit())}, --max-memory)")
     finally:
         eng.close()
     return 0
@@ -107,10 +142,13 @@ def cmd_check(args) -> int:
 def cmd_graph(args) -> int:
     from neurosim.graph import draw
 
-    spec = load(args)
+    from neurosim.fileio import check_output
+
     out = Path(args.output)
     if out.suffix.lower() not in (".svg", ".png", ".dot"):
         raise NetworkError("the output must end in .svg, .png or .dot", CLI, key="-o")
+    check_output(out, "-o")
+    spec = load(args)
     draw(spec, out)
     print(f"wrote {out}")
     return 0
@@ -124,11 +162,14 @@ def cmd_groups(args) -> int:
 
 
 def cmd_schema(args) -> int:
+    from neurosim.fileio import check_output, write_text
     from neurosim.schema import network_schema
 
+    if args.output:
+        check_output(args.output, "-o")
     text = json.dumps(network_schema(), indent=2)
     if args.output:
-        Path(args.output).write_text(text)
+        write_text(args.output, text)
         print(f"wrote {args.output}")
     else:
         print(text)
@@ -150,14 +191,17 @@ def cmd_experiment(args) -> int:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="neurosim", description="Modular neural networks as YAML, stepped by a general engine.")
     ap.add_argument("--version", action="version", version=f"neurosim {__version__}")
+    ap.add_argument("--max-memory", type=_size, metavar="SIZE",
+                    help="refuse networks whose arrays would take more (e.g. 8G; default 4G or $NEUROSIM_MAX_MEMORY)")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("run", help="run a network into a run directory")
     _add_network_args(p)
-    p.add_argument("--steps", type=int, help="ticks to run (with phases: a cap on the total)")
-    p.add_argument("--laps", type=float, help="laps of the first (training) phase")
-    p.add_argument("--seed", type=int, help="override the network's seed")
-    p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    p.add_argument("--steps", type=COUNT, help="ticks to run (with phases: a cap on the total)")
+    p.add_argument("--laps", type=LAPS, help="laps of the first (training) phase")
+    p.add_argument("--seed", type=COUNT, help="override the network's seed")
+    p.add_argument("--out", help="run directory (default runs/<name>-<time>); one run per directory")
+    p.add_argument("--force", action="store_true", help="clear --out first if it holds an earlier run")
     p.add_argument("--load", help="start from a weights.npz")
     p.add_argument("--realtime", action="store_true", help="pace ticks to wall-clock dt and count overruns")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -186,9 +230,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     p.add_argument("--world", help="replace the world file of the run's device")
     p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)
-    p.add_argument("--grid", type=int, default=None, help="starts per side of the grid (default: run.basin)")
-    p.add_argument("--headings", type=int, default=None, help="headings per grid point (default: run.basin)")
-    p.add_argument("--steps", type=int, default=None, help="ticks each start is run (default: run.basin)")
+    p.add_argument("--grid", type=POSITIVE, default=None, help="starts per side of the grid (default: run.basin)")
+    p.add_argument("--headings", type=POSITIVE, default=None, help="headings per grid point (default: run.basin)")
+    p.add_argument("--steps", type=POSITIVE, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
     p.set_defaults(func=cmd_basin)
 
@@ -197,22 +241,33 @@ def build_parser() -> argparse.ArgumentParser:
     e = esub.add_parser("teachers", help="train with each teaching strategy, test, and analyse basins")
     e.add_argument("file", help="network file")
     e.add_argument("--world", help="replace the world file")
-    e.add_argument("--seeds", type=int, default=10)
-    e.add_argument("--laps", type=float, default=None, help="training laps")
+    e.add_argument("--seeds", type=POSITIVE, default=10)
+    e.add_argument("--laps", type=LAPS, default=None, help="training laps")
     e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
     e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    e.add_argument("--jobs", type=POSITIVE, default=None, help="processes (default: all cores)")
     e.add_argument("--out", required=True, help="output directory")
+    e.add_argument("--force", action="store_true", help="replace the runs already in --out")
     e.add_argument("--quiet", action="store_true")
-    e.add_argument("--basin-grid", type=int, help="basin starts per side (default: the file's run.basin)")
-    e.add_argument("--basin-headings", type=int, help="basin headings per start (default: run.basin)")
-    e.add_argument("--basin-steps", type=int, help="basin ticks per start (default: run.basin)")
+    e.add_argument("--basin-grid", type=POSITIVE, help="basin starts per side (default: the file's run.basin)")
+    e.add_argument("--basin-headings", type=POSITIVE, help="basin headings per start (default: run.basin)")
+    e.add_argument("--basin-steps", type=POSITIVE, help="basin ticks per start (default: run.basin)")
     e.set_defaults(func=cmd_experiment)
     return ap
 
 
+def _on_sigterm(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv=None) -> int:
+    """Run a command; SIGTERM is Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
     args = build_parser().parse_args(argv)
+    if args.max_memory:
+        from neurosim.limits import ENV
+        os.environ[ENV] = str(args.max_memory)
+    in_main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
         return args.func(args)
     except NetworkError as exc:
@@ -221,6 +276,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        try:                           # nothing more can be written there, and Python's last flush must not fail
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+        return 141
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

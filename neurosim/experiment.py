@@ -20,6 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import check_output, save_figure, write_text
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
@@ -27,7 +28,7 @@ KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction",
 
 
 def one_run(file: str, sets: list[str], strategy: str, seed: int, laps, out: str, teacher: str,
-            basin_grid: int, basin_headings: int, basin_steps: int) -> dict:
+            basin_grid: int, basin_headings: int, basin_steps: int, force: bool = False) -> dict:
     """Train and test one (strategy, seed), then its basin analysis; never raises."""
     from neurosim.analysis.basin import basin_analysis, write_basin
     from neurosim.loader import load_network
@@ -35,7 +36,7 @@ def one_run(file: str, sets: list[str], strategy: str, seed: int, laps, out: str
 
     try:
         spec = load_network(file, [*sets, f"groups.{teacher}.strategy={strategy}"])
-        run = Run(spec, out=out, laps=laps, quiet=True, seed=seed).execute()
+        run = Run(spec, out=out, laps=laps, quiet=True, seed=seed, force=force).execute()
         m = dict(run.metrics_cache)
         basin = basin_analysis(spec, Path(out) / "weights.npz", grid=basin_grid, headings=basin_headings,
                                steps=basin_steps)
@@ -128,14 +129,19 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
             row[2].imshow(imread(traj_png))
     # draw the route on the trajectory panels from the first successful run's basin figure world
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
 def teachers_command(args) -> int:
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_output(args.out, "--out", directory=True)
     strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
+    used = [p for s in strategies for k in range(args.seeds) if (p := out / s / f"seed_{k}").is_dir() and any(p.iterdir())]
+    if used and not args.force:
+        raise NetworkError(f"{out} already holds runs ({', '.join(str(p.relative_to(out)) for p in used[:3])}"
+                           f"{' ...' if len(used) > 3 else ''}); give another --out, or --force to replace them",
+                           Loc("--out"))
+    out.mkdir(parents=True, exist_ok=True)
     file = str(Path(args.file).resolve())
     sets = list(args.sets)
     from neurosim.loader import load_network
@@ -156,7 +162,7 @@ def teachers_command(args) -> int:
     ctx = mp.get_context("spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx) as pool:
         futures = [pool.submit(one_run, file, sets, s, probe.seed + k, args.laps, str(out / s / f"seed_{k}"),
-                               teacher, b.grid, b.headings, b.steps)
+                               teacher, b.grid, b.headings, b.steps, args.force)
                    for s, k in tasks]
         with tqdm(total=len(futures), disable=args.quiet, unit="run", desc="teachers") as bar:
             for fut in as_completed(futures):
@@ -171,9 +177,9 @@ def teachers_command(args) -> int:
     data = {"file": file, "world": world, "seeds": args.seeds, "laps": args.laps, "wall_s": round(wall, 2),
             "jobs": jobs, "strategies": summary,
             "runs": [{k: v for k, v in r.items() if k != "traceback"} for r in results]}
-    (out / "results.json").write_text(json.dumps(data, indent=2, default=float))
+    write_text(out / "results.json", json.dumps(data, indent=2, default=float))
     md = markdown(summary, world, args.seeds, args.laps) + f"\nWall time: {wall:.1f} s on {jobs} processes.\n"
-    (out / "results.md").write_text(md)
+    write_text(out / "results.md", md)
     figure(results, strategies, out / "fig4.png")
     print(md)
     print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {out / 'fig4.png'}")

@@ -19,26 +19,26 @@ from neurosim.errors import Loc, NetworkError
 MODE = 0o644
 
 
-def check_output(path: str | Path, key: str, directory: bool = False) -> Path:
+def check_output(path: str | Path, key: str, directory: bool = False, what: str = "directory") -> Path:
     """``path`` if it can be written (as a file, or with ``directory`` as a directory), else a NetworkError.
 
-    The nearest existing ancestor must be a directory (and ``path`` itself, when it exists, a
-    directory if ``directory``, a regular file or absent otherwise).
+    The nearest existing ancestor must be a writable directory, and ``path`` itself, when it
+    exists, a directory if ``directory`` (``what`` names it in messages), else not a directory.
+    The error is reported at the command-line option ``key`` (``-o``, ``--out``).
     """
     path = Path(path)
-    where = Loc("command line")
+    action = f"cannot create the {what} {path}" if directory else f"cannot write {path}"
     if path.exists():
-        if directory and not path.is_dir():
-            raise NetworkError(f"{path} is a file, not a directory", where, key=key)
-        if not directory and path.is_dir():
-            raise NetworkError(f"{path} is a directory, not a file", where, key=key)
+        if directory != path.is_dir():
+            kind = "a file, not a directory" if directory else "a directory"
+            raise NetworkError(f"{action}: it is {kind}", Loc(key))
         return path
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():
-                raise NetworkError(f"cannot write {path}: {parent} is a file, not a directory", where, key=key)
+                raise NetworkError(f"{action}: {parent} is a file, not a directory", Loc(key))
             if not os.access(parent, os.W_OK | os.X_OK):
-                raise NetworkError(f"cannot write {path}: {parent} is not writable", where, key=key)
+                raise NetworkError(f"{action}: {parent} is not writable", Loc(key))
             break
     return path
 

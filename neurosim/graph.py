@@ -11,6 +11,7 @@ from pathlib import Path
 import networkx as nx
 import numpy as np
 
+from neurosim.fileio import save_figure, write_text
 from neurosim.spec import NetworkSpec
 
 
@@ -76,7 +77,7 @@ def to_dot(spec: NetworkSpec) -> str:
 def draw(spec: NetworkSpec, out: Path) -> None:
     out = Path(out)
     if out.suffix.lower() == ".dot":
-        out.write_text(to_dot(spec))
+        write_text(out, to_dot(spec))
         return
     import matplotlib
     matplotlib.use("Agg")
@@ -118,5 +119,5 @@ def draw(spec: NetworkSpec, out: Path) -> None:
     ax.set_title(f"{spec.name}: solid = link, thick red = learnable, dashed = modulation, z^-k = delay",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(out, dpi=130)
+    save_figure(fig, out, dpi=130)
     plt.close(fig)

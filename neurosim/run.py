@@ -4,7 +4,10 @@ A run directory holds the resolved network file with its hash (``network.yaml``)
 ``metrics.json``, ``record.npz`` (the ``record:`` outputs each tick, with tick times),
 ``weights.npz`` (:meth:`Engine.state_dict`), where a device has a route, ``trajectory.png``, and with
 ``run.snapshot``, ``panorama.png`` (the last image output with its points marked).
-Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered is saved.
+``inputs/`` holds copies of the files the devices read (``inputs.json``: their hashes).
+Whatever happens — the end, Ctrl-C, SIGTERM or an error mid-way — what was gathered is saved,
+each file atomically and ``metrics.json`` last, with the signals deferred until the save is done
+(docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -19,7 +22,8 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
-from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import save_figure, write_text
+from neurosim.rundir import RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
 
@@ -66,19 +70,30 @@ class Run:
         A ``weights.npz`` to start from.
     seed : int, optional
         Overrides the network's seed (in the run directory's network.yaml too).
+    force : bool
+        Clear ``out`` first if it holds an earlier run (else such a directory is refused).
     """
 
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
-                 load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None):
+                 load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None,
+                 force: bool = False):
         if seed is not None:
             spec = spec.with_seed(seed)      # network.yaml and the hash say the seed that ran
         self.spec = spec
         self.out = Path(out) if out else default_run_dir(spec)
         self.quiet = quiet
         self.realtime = realtime
+        self.force = force
+        self.signum: int | None = None      # the signal that stopped the run, if one did
         self.engine = Engine(spec)
         if load:
-            self.engine.load(load)
+            try:
+                self.engine.load(load)
+            except BaseException:
+                self.engine.close()
+                raise
         run = spec.run
         self.phases = [ph.model_copy() for ph in run.phases] or [PhaseParams(name="run", steps=run.steps)]
         if laps is not None:
@@ -122,22 +137,33 @@ class Run:
         return out
 
     def execute(self) -> "Run":
-        """Run every phase; always save what was gathered, then re-raise an error or Ctrl-C."""
+        """Run every phase; always save what was gathered, then re-raise an error or Ctrl-C.
+
+        From the moment the run directory is created until its last file is written, SIGINT and
+        SIGTERM only ask the run to stop between two ticks (a second one, while ticking, stops
+        the tick at once); during the save they are deferred. The devices are closed at the end.
+        """
+        previous = self._catch_signals()
         try:
-            self.out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise NetworkError(f"cannot create the run directory {self.out}: {exc.strerror}", Loc("--out")) from None
-        (self.out / "network.yaml").write_text(
-            f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+            lock = RunDir(self.out, self.force).acquire()
+        except BaseException:
+            self._restore_signals(previous)
+            self.engine.close()
+            raise
         eng = self.engine
-        has_pose = self._has_pose()
-        total_budget = sum((ph.steps or 0) for ph in self.phases)
-        bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
-                   desc=self.spec.name, mininterval=0.5)
+        bar = None
         t0 = self._t0 = time.perf_counter()
-        self.status = "running"
-        previous = self._catch_sigint()
         try:
+            write_text(self.out / "network.yaml",
+                       f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+            copy_inputs(self.out, eng)
+            has_pose = self._has_pose()
+            total_budget = sum((ph.steps or 0) for ph in self.phases)
+            bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
+                       desc=self.spec.name, mininterval=0.5)
+            t0 = self._t0 = time.perf_counter()
+            self.status = "running"
+            self._ticking = True
             for ph in self.phases:
                 for gname, changes in ph.set.items():
                     for k, v in changes.items():
@@ -191,25 +217,37 @@ class Run:
             self.status = "failed"
             raise
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
-            self.wall = time.perf_counter() - t0
-            bar.close()
-            self.save()
+            self._ticking = False               # from here a signal is only noted: the save is never cut
+            try:
+                self.wall = time.perf_counter() - t0
+                if bar is not None:
+                    bar.close()
+                self.save()
+            finally:
+                self._restore_signals(previous)
+                lock.release()
+                self.engine.close()
         return self
 
-    def _catch_sigint(self):
-        """Ctrl-C stops the run between two ticks (a second Ctrl-C stops at once)."""
+    def _catch_signals(self) -> dict | None:
+        """SIGINT and SIGTERM stop the run between two ticks (a second one, while ticking, at once)."""
         self._stop = False
+        self._ticking = False
         if threading.current_thread() is not threading.main_thread():
             return None
 
-        def on_sigint(signum, frame):
-            if self._stop:
+        def on_signal(signum, frame):
+            if self._stop and self._ticking:
                 raise KeyboardInterrupt
             self._stop = True
+            self.signum = self.signum or signum
 
-        return signal.signal(signal.SIGINT, on_sigint)
+        return {sig: signal.signal(sig, on_signal) for sig in self.SIGNALS}
+
+    @staticmethod
+    def _restore_signals(previous: dict | None) -> None:
+        for sig, handler in (previous or {}).items():
+            signal.signal(sig, handler)
 
     def _postfix(self, ph, lap0) -> dict:
         """Progress-bar fields: phase, lap, the report figures so far, and the real-time factor."""
@@ -288,11 +326,12 @@ class Run:
         ax.set_xticks([])
         ax.set_yticks([])
         fig.tight_layout()
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, dpi=100)
         plt.close(fig)
 
     def save(self) -> None:
-        """Write weights, record, metrics and figures (each atomically, each even if another fails)."""
+        """Write weights, record, figures and, last, metrics.json (each atomically; a figure that fails
+        is skipped with a warning)."""
         self.engine.save(self.out / "weights.npz")
         poses = [p for lg in self.logs for p in lg.poses]
         # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
@@ -303,10 +342,6 @@ class Run:
             rec["pose"] = np.asarray(poses[:n])
         save_npz_atomic(self.out / "record.npz", rec)
         metrics = self.metrics()
-        tmp = self.out / "metrics.json.tmp"
-        tmp.write_text(json.dumps(metrics, indent=2))
-        tmp.replace(self.out / "metrics.json")
-        self.metrics_cache = metrics
         if self.route is not None and any(lg.poses for lg in self.logs):
             try:
                 from neurosim.analysis.plots import trajectory_figure
@@ -318,3 +353,5 @@ class Run:
                 self.snapshot(self.out / "panorama.png")
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
                 print(f"warning: panorama.png not written: {exc}")
+        write_text(self.out / "metrics.json", json.dumps(metrics, indent=2))   # last: the run is complete
+        self.metrics_cache = metrics

@@ -286,7 +286,8 @@ def test_check_prints_groups_shapes_links_and_order(cli, write):
     assert "  l: tst_learner -> out (3,)" in lines
     assert "  a.out -> b.input [one_to_one]" in lines
     assert "  b.out -> l.input [one_to_all W(3, 2)] (learnable, delay 1)" in lines
-    assert lines[-1] == "order: a -> b -> l"
+    assert lines[-2] == "order: a -> b -> l"
+    assert lines[-1].startswith("memory: ")
 
 
 @pytest.mark.parametrize("suffix", ["svg", "png", "dot"])

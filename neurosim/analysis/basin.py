@@ -24,7 +24,9 @@ import numpy as np
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import check_output, save_figure, write_text
 from neurosim.loader import load_network
+from neurosim.rundir import input_overrides
 from neurosim.spec import NetworkSpec
 
 
@@ -114,56 +116,59 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     Returns a dict ready for ``basin.json`` (plus arrays under ``"_arrays"`` for figures).
     """
     eng = Engine(spec, batch=1, learning=False)
-    eng.load(weights)
-    for gname, changes in evaluation_settings(spec).items():
-        for k, v in changes.items():
-            setattr(eng.groups[gname].p, k, v)
-    dev_name = device or spec.run.device or next(iter(eng.devices), None)
-    if dev_name is None:
-        raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
-    dev = eng.devices[dev_name]
-    route = dev.route()
-    if route is None:
-        raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
-    summary = dev.summary()
-    lo, hi = bounds(summary, route)
-    poses = free_starts(start_grid(lo, hi, grid, headings), summary)
-    diag = float(np.hypot(*(hi - lo)))
-    merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
-    route_tol = route_tol if route_tol is not None else 0.125 * diag
-    window = window or steps // 2
-    t0 = time.perf_counter()
-    eng.reset(batch=len(poses), poses=poses)
-    keep = np.empty((window, len(poses), 2))
-    for t in range(steps):
-        eng.step()
-        if t >= steps - window:
-            keep[t - (steps - window)] = dev.pose()[:, :2]
-    wall = time.perf_counter() - t0
-    windows = keep.transpose(1, 0, 2)[:, ::5]                       # (B, W/5, 2)
-    outside = np.any((windows < lo) | (windows > hi), axis=2).mean(axis=1)
-    left = outside > 0.5
-    labels, attractors = classify(windows, left, route, merge_tol, route_tol, fixed_extent=0.03 * diag,
-                                  dt=spec.dt)
-    route_ids = [j for j, a in enumerate(attractors) if a["route"]]
-    on_route = np.isin(labels, route_ids)
-    result = {
-        "starts": int(len(poses)), "grid": grid, "headings": headings, "steps": steps, "window": window,
-        "counts": {"route": int(on_route.sum()), "other": int(((labels >= 0) & ~on_route).sum()),
-                   "left": int(left.sum())},
-        "basin_fraction": round(float(on_route.mean()), 4),
-        "n_attractors": len(attractors),
-        "n_parasitic": sum(1 for a in attractors if not a["route"]),
-        "attractors": [{k: v for k, v in a.items() if k != "window"} for a in attractors],
-        "route_attractor": next(({k: v for k, v in a.items() if k != "window"}
-                                 for a in attractors if a["route"]), None),
-        "tolerances": {"merge": merge_tol, "route": route_tol},
-        "wall_s": round(wall, 3),
-        "_world": (summary, route),
-        "_arrays": {"poses": poses, "labels": labels, "on_route": on_route, "left": left,
-                    "windows": [a["window"] for a in attractors], "route_flags": [a["route"] for a in attractors]},
-    }
-    eng.close()
+    try:
+        eng.load(weights)
+        for gname, changes in evaluation_settings(spec).items():
+            for k, v in changes.items():
+                setattr(eng.groups[gname].p, k, v)
+        dev_name = device or spec.run.device or next(iter(eng.devices), None)
+        if dev_name is None:
+            raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
+        dev = eng.devices[dev_name]
+        route = dev.route()
+        if route is None:
+            raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
+        summary = dev.summary()
+        lo, hi = bounds(summary, route)
+        poses = free_starts(start_grid(lo, hi, grid, headings), summary)
+        diag = float(np.hypot(*(hi - lo)))
+        merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
+        route_tol = route_tol if route_tol is not None else 0.125 * diag
+        window = window or steps // 2
+        t0 = time.perf_counter()
+        eng.reset(batch=len(poses), poses=poses)
+        keep = np.empty((window, len(poses), 2))
+        for t in range(steps):
+            eng.step()
+            if t >= steps - window:
+                keep[t - (steps - window)] = dev.pose()[:, :2]
+        wall = time.perf_counter() - t0
+        windows = keep.transpose(1, 0, 2)[:, ::5]                       # (B, W/5, 2)
+        outside = np.any((windows < lo) | (windows > hi), axis=2).mean(axis=1)
+        left = outside > 0.5
+        labels, attractors = classify(windows, left, route, merge_tol, route_tol, fixed_extent=0.03 * diag,
+                                      dt=spec.dt)
+        route_ids = [j for j, a in enumerate(attractors) if a["route"]]
+        on_route = np.isin(labels, route_ids)
+        result = {
+            "starts": int(len(poses)), "grid": grid, "headings": headings, "steps": steps, "window": window,
+            "counts": {"route": int(on_route.sum()), "other": int(((labels >= 0) & ~on_route).sum()),
+                       "left": int(left.sum())},
+            "basin_fraction": round(float(on_route.mean()), 4),
+            "n_attractors": len(attractors),
+            "n_parasitic": sum(1 for a in attractors if not a["route"]),
+            "attractors": [{k: v for k, v in a.items() if k != "window"} for a in attractors],
+            "route_attractor": next(({k: v for k, v in a.items() if k != "window"}
+                                     for a in attractors if a["route"]), None),
+            "tolerances": {"merge": merge_tol, "route": route_tol},
+            "wall_s": round(wall, 3),
+            "_world": (summary, route),
+            "_arrays": {"poses": poses, "labels": labels, "on_route": on_route, "left": left,
+                        "windows": [a["window"] for a in attractors], "route_flags": [a["route"] for a in attractors]},
+        }
+
+    finally:
+        eng.close()
     return result
 
 
@@ -195,14 +200,14 @@ def basin_figure(result: dict, summary: dict, route, path: Path, ax=None) -> Non
                  f"{result['n_parasitic']} parasitic", fontsize=8)
     if own:
         fig.tight_layout()
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, dpi=120)
         plt.close(fig)
 
 
 def write_basin(result: dict, out: Path, summary: dict, route) -> None:
-    out.mkdir(parents=True, exist_ok=True)
+    check_output(out, "--out", directory=True)
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    (out / "basin.json").write_text(json.dumps(data, indent=2))
+    write_text(out / "basin.json", json.dumps(data, indent=2))
     basin_figure(result, summary, route, out / "basin.png")
 
 
@@ -214,12 +219,16 @@ def basin_command(args) -> int:
             if not f.exists():
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
         out = Path(args.out) if args.out else target
+        # the run's own copies of its world and robot files (a warning if the originals changed since)
+        sets = [] if args.world else input_overrides(target)
     else:
         if not args.load:
             raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")
         net, weights = target, Path(args.load)
         out = Path(args.out) if args.out else weights.parent
-    sets = list(args.sets)
+        sets = []
+    check_output(out, "--out", directory=True)
+    sets += list(args.sets)
     if args.world:
         sets.append(f"devices.{_first_device(net)}.file={json.dumps(str(Path(args.world).resolve()))}")
     spec = load_network(net, sets)

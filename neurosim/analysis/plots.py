@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from neurosim.fileio import save_figure
+
 
 def place_centres(poses: np.ndarray, winners: np.ndarray) -> np.ndarray:
     """Mean position of the robot while each place was the winner: ``(n_places, 2)`` (NaN rows if never)."""
@@ -67,7 +69,7 @@ def trajectory_figure(run, path: Path) -> None:
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
     ax.set_title(f"{run.spec.name}: route, training and autonomous laps")
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     plt.close(fig)
 
 
