@@ -188,6 +188,9 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     _import_plugins(data.get("plugins"), loc_of(data, "plugins", top))
 
     name = data.get("name", "network" if path.name == MAPPING else path.stem)
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise NetworkError(f"{key} must be a string, got {kind_of(data[key])}", loc_of(data, key, top), key=key)
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
     if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:

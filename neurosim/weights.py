@@ -15,8 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim.errors import Loc, NetworkError
+from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import sha256
+from neurosim.limits import check_bytes
 
 
 def network_hash(spec) -> str:
@@ -46,17 +47,21 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     where = Loc(str(path))
     try:
-        with np.load(path, allow_pickle=False) as f:
-            if not isinstance(f, np.lib.npyio.NpzFile):
-                raise NetworkError("not a weights file: a single .npy array, expected an .npz archive "
-                                   "(as `neurosim run` writes weights.npz)", where)
-            state = {k: f[k] for k in f.files}
-    except NetworkError:
-        raise
-    except AttributeError:          # np.load gave a bare array (its context manager is missing)
+        f = np.load(path, allow_pickle=False)
+    except OSError as exc:
+        raise NetworkError(f"cannot read weights: {exc.strerror or exc}", where) from None
+    except (ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise NetworkError(f"cannot read weights (truncated or corrupt?): {exc}", where) from None
+    if not isinstance(f, np.lib.npyio.NpzFile):
         raise NetworkError("not a weights file: a single .npy array, expected an .npz archive "
-                           "(as `neurosim run` writes weights.npz)", where) from None
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile, KeyError) as exc:
+                           "(as `neurosim run` writes weights.npz)", where)
+    try:
+        with f:
+            check_bytes(sum(i.file_size for i in f.zip.infolist()), "reading this weights file")
+            state = {k: f[k] for k in f.files}
+    except ShapeError as exc:
+        raise NetworkError(str(exc), where) from None
+    except (OSError, ValueError, EOFError, MemoryError, zipfile.BadZipFile, KeyError) as exc:
         raise NetworkError(f"cannot read weights (truncated or corrupt?): {exc}", where) from None
     for key, arr in state.items():
         if key.startswith("meta:"):

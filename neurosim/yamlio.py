@@ -56,6 +56,8 @@ def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:
         key = loader.construct_object(key_node, deep=True)
         if not isinstance(key, (str, int, float, bool)) or key is None:
             raise NetworkError("a mapping key must be a plain scalar", _loc(loader.filename, key_node))
+        if isinstance(key, float) and key != key or key in (float("inf"), float("-inf")):
+            raise NetworkError(f"a mapping key cannot be {key}", _loc(loader.filename, key_node))
         if key in out:
             raise NetworkError(f"duplicate key '{key}'", _loc(loader.filename, key_node), key=str(key))
         out[key] = loader.construct_object(value_node, deep=True)

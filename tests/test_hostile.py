@@ -1,0 +1,296 @@
+"""Hostile inputs, one kind of mistake each (docs/reliability.md): numbers (NaN, infinity, quoted
+or boolean integers, sizes too large to allocate, bad flags), text (not UTF-8, control
+characters, alias bombs), weights files, output paths, run directories' copies of their worlds.
+Each must give ``file:line:col: error:`` (or the option's name) and exit status 2, no traceback.
+"""
+from __future__ import annotations
+
+import io
+import contextlib
+import json
+import stat
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from neurosim import limits
+from neurosim.cli import main
+from neurosim.errors import NetworkError
+from neurosim.loader import load_network
+from neurosim.run import Run
+
+ROOT = Path(__file__).resolve().parents[1]
+NET2D = ROOT / "scripts" / "perac_2d.yaml"
+WORLD = ROOT / "robots" / "worlds" / "arena_loop.yaml"
+
+SMALL = """\
+name: small
+groups:
+  a: {type: constant, value: [1, 2]}
+  b: {type: neurons, size: 2}
+  c: {type: neurons, size: 3}
+links:
+  - {from: a, to: b}
+  - {from: b, to: c, kind: one_to_all, init: {dist: normal, std: 0.1}}
+"""
+
+
+def run_cli(*args):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            status = main([str(a) for a in args])
+        except SystemExit as exc:
+            status = exc.code
+    return status, out.getvalue(), err.getvalue()
+
+
+def write(tmp_path, text, name="net.yaml", encoding="utf-8"):
+    p = tmp_path / name
+    p.write_bytes(text.encode(encoding) if isinstance(text, str) else text)
+    return p
+
+
+def error_of(tmp_path, text, **kw):
+    with pytest.raises(NetworkError) as info:
+        load_network(write(tmp_path, text, **kw))
+    return info.value
+
+
+# -- numbers ----------------------------------------------------------------------------------------
+@pytest.mark.parametrize("old, new, key, line", [
+    ("size: 2}", "size: .nan}", "size", 4),                        # an integer parameter
+    ("std: 0.1}", "std: .inf}", "init.std", 8),                     # a link's init
+    ("value: [1, 2]", "value: [1, -.inf]", "value.1", 3),            # an item of a list
+])
+def test_nan_and_infinity_are_refused_where_they_are(tmp_path, old, new, key, line):
+    e = error_of(tmp_path, SMALL.replace(old, new))
+    assert (e.key, e.loc.line) == (key, line), str(e)
+
+
+@pytest.mark.parametrize("dt", [".nan", ".inf", "-.inf"])
+def test_dt_must_be_finite(tmp_path, dt):
+    e = error_of(tmp_path, f"dt: {dt}\n" + SMALL)
+    assert (e.key, e.loc.line) == ("dt", 1)
+
+
+def test_world_file_nan_is_refused_with_the_world_files_line(tmp_path):
+    world = write(tmp_path, WORLD.read_text().replace("size: [", "size: [.nan, ", 1).replace(", 400]", "]", 1),
+                  "world.yaml")
+    status, _, err = run_cli("check", NET2D, "--world", world)
+    assert status == 2 and err.startswith(f"{world}:3:") and "finite number" in err, err
+
+
+@pytest.mark.parametrize("value, expected", [('"2"', "valid integer"), ("true", "valid integer"),
+                                             ("2.0", "valid integer")])
+def test_an_integer_is_an_integer(tmp_path, value, expected):
+    """A quoted number, a boolean or a float is not an integer (as the JSON Schema says)."""
+    e = error_of(tmp_path, SMALL.replace("b: {type: neurons, size: 2}", f"b: {{type: neurons, size: {value}}}"))
+    assert (e.key, e.loc.line, e.loc.col) == ("size", 4, 22) and expected in e.message, str(e)
+
+
+def test_size_true_points_at_the_groups_own_key(tmp_path):
+    """Not at the link whose shapes would not fit 20 lines later, as when `true` was taken for 1."""
+    e = error_of(tmp_path, SMALL.replace("c: {type: neurons, size: 3}", "c: {type: neurons, size: true}"))
+    assert (e.key, e.loc.line) == ("size", 5)
+
+
+def test_a_quoted_number_is_not_a_number_nor_yes_a_boolean(tmp_path):
+    assert "valid number" in error_of(tmp_path, SMALL.replace("std: 0.1", 'std: "0.1"')).message
+    e = error_of(tmp_path, SMALL.replace("init: {dist: normal, std: 0.1}", "learn: 'yes'"))
+    assert e.key == "learn" and "valid boolean" in e.message
+
+
+def test_the_shipped_networks_and_worlds_still_load():
+    for net in sorted((ROOT / "scripts").glob("*.yaml")):
+        load_network(net)
+    from neurosim.devices.arena2d import read_world as read_2d
+    from neurosim.devices.pybullet_robot.schema import read_world as read_pb
+    for world in sorted((ROOT / "robots" / "worlds").glob("*.yaml")):
+        (read_pb if "type: pybullet" in world.read_text() else read_2d)(world)
+
+
+def test_a_network_too_large_to_allocate_is_refused_at_its_line(tmp_path):
+    for size, line, expected in ((10 ** 9, 8, "its weights (1000000000, 2) would take 14.9 GB"),
+                                 (3 * 10 ** 8, 8, "its weights (300000000, 2) would take 4.5 GB")):
+        with pytest.raises(NetworkError) as info:
+            load_network_and_build(write(tmp_path, SMALL.replace("size: 3}", f"size: {size}}}")))
+        e = info.value
+        assert e.loc.line == line and expected in e.message and "limit of 4.0 GB" in e.message, str(e)
+    net = write(tmp_path, SMALL.replace("  c: {", "  s: {type: signal, waveform: sine, size: 600000000}\n  c: {"))
+    status, _, err = run_cli("check", net)                          # s's outputs: 600e6 x 8 B = 4.5 GB
+    assert status == 2 and err.startswith(f"{net}:5:") and "the largest part: group 's'" in err, err
+
+
+def test_the_memory_limit_can_be_raised_or_lowered(tmp_path, monkeypatch):
+    net = write(tmp_path, SMALL.replace("size: 3}", "size: 1000}"))   # W (1000, 2): 16000 B
+    monkeypatch.setenv(limits.ENV, "10K")
+    with pytest.raises(NetworkError, match=r"would take 15.6 KB, more than the limit of 10.0 KB"):
+        load_network_and_build(net)
+    status, out, err = run_cli("--max-memory", "1M", "check", net)
+    assert status == 0 and "(limit 1.0 MB, --max-memory)" in out, err
+    status, _, err = run_cli("--max-memory", "lots", "check", net)
+    assert status == 2 and "--max-memory: not a size: 'lots'" in err
+    assert [limits.parse_size(s) for s in ("2G", "512M", "1000", "1.5K")] == [2 << 30, 512 << 20, 1000, 1536]
+
+
+def load_network_and_build(path):
+    from neurosim.engine import Engine
+    Engine(load_network(path)).close()
+
+
+@pytest.mark.parametrize("flag, value, expected", [
+    ("--steps", "-5", "an integer >= 0"), ("--steps", "1.5", "an integer >= 0"), ("--laps", "nan", "finite"),
+    ("--laps", "inf", "finite"), ("--laps", "-1", ">= 0"), ("--seed", "-1", "an integer >= 0"),
+])
+def test_bad_flags_exit_2_with_the_flag_named(tmp_path, flag, value, expected):
+    status, _, err = run_cli("run", write(tmp_path, SMALL), flag, value, "--out", tmp_path / "run")
+    assert status == 2 and f"argument {flag}: expected" in err and expected in err, err
+    assert not (tmp_path / "run").exists()
+
+
+def test_bad_basin_and_experiment_counts_exit_2(tmp_path):
+    assert run_cli("basin", tmp_path, "--grid", "0")[0] == 2
+    assert run_cli("experiment", "teachers", NET2D, "--out", tmp_path, "--seeds", "-3")[0] == 2
+
+
+# -- text -------------------------------------------------------------------------------------------
+def test_a_file_that_is_not_utf8_names_its_line_and_byte(tmp_path):
+    e = error_of(tmp_path, SMALL.replace("name: small", "name: sm\xe9ll"), encoding="latin-1")
+    assert (e.loc.line, e.loc.col) == (1, 9) and "not UTF-8" in e.message and "0xe9" in e.message
+
+
+def test_a_control_character_names_its_line(tmp_path):
+    e = error_of(tmp_path, SMALL.replace("b: {type", "b: {\x07type"))
+    assert (e.loc.line, e.loc.col) == (4, 7) and "U+0007" in e.message
+
+
+def test_an_alias_bomb_is_refused_quickly(tmp_path):
+    bomb = "description: &z\n" + "".join(
+        f"  - &{c} [{', '.join([f'*{p}'] * 9) if p else ', '.join(['lol'] * 9)}]\n"
+        for p, c in zip([None, "a", "b", "c", "d", "e", "f", "g"], "abcdefgh"))
+    t0 = time.perf_counter()
+    e = error_of(tmp_path, bomb + SMALL)
+    assert time.perf_counter() - t0 < 2.0
+    assert "alias bomb" in e.message and e.loc.line > 1
+
+
+def test_a_recursive_alias_is_refused(tmp_path):
+    assert "recursive" in error_of(tmp_path, "description: &a [1, *a]\n" + SMALL).message
+
+
+def test_a_signal_file_with_nan_or_strings_is_refused(tmp_path):
+    np.save(tmp_path / "sig.npy", np.array([1.0, np.nan]))
+    np.save(tmp_path / "txt.npy", np.array(["a", "b"]))
+    for name, expected in (("sig.npy", "NaN"), ("txt.npy", "cannot read signal file")):
+        net = write(tmp_path, f"groups:\n  s: {{type: signal, file: {name}}}\n")
+        status, _, err = run_cli("check", net)
+        assert status == 2 and err.startswith(f"{net}:2:") and expected in err, err
+
+
+# -- weights files ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    d = tmp_path_factory.mktemp("trained")
+    net = write(d, SMALL)
+    Run(load_network(net), out=d / "run", steps=3, quiet=True).execute()
+    return net, d / "run" / "weights.npz"
+
+
+def _bad_weights(kind: str, good: Path, tmp_path: Path) -> Path:
+    raw = good.read_bytes()
+    with np.load(good) as f:
+        state = {k: f[k] for k in f.files}
+    p = tmp_path / f"{kind}.npz"
+    if kind == "truncated":
+        p.write_bytes(raw[: len(raw) // 2])
+    elif kind == "crc":
+        i = raw.index(b"\x93NUMPY") + 130               # inside the first array's data (after its header)
+        p.write_bytes(raw[:i] + bytes([raw[i] ^ 0xFF]) + raw[i + 1:])
+    elif kind == "npy":
+        p = tmp_path / "w.npy"
+        np.save(p, next(v for k, v in state.items() if k.startswith("link:")))
+    elif kind == "strings":
+        np.savez(p, **{k: v.astype(str) if k.startswith("link:") else v for k, v in state.items()})
+    elif kind == "nan":
+        np.savez(p, **{k: v * np.nan if k.startswith("link:") else v for k, v in state.items()})
+    elif kind == "names":
+        np.savez(p, **{k.replace("link:", "lnk:"): v for k, v in state.items()})
+    elif kind == "shapes":
+        np.savez(p, **{k: v[:1] if k.startswith("link:") else v for k, v in state.items()})
+    elif kind == "empty":
+        p.write_bytes(b"")
+    return p
+
+
+@pytest.mark.parametrize("kind, expected", [
+    ("truncated", "truncated or corrupt"), ("crc", "Bad CRC-32"), ("npy", "a single .npy array"),
+    ("strings", "weights must be numbers"), ("nan", "NaN"), ("names", "do not fit this network"),
+    ("shapes", "has shape (1, 2), expected (3, 2)"), ("empty", "truncated or corrupt"),
+])
+def test_a_bad_weights_file_exits_2_naming_it(trained, tmp_path, kind, expected):
+    net, good = trained
+    bad = _bad_weights(kind, good, tmp_path)
+    status, _, err = run_cli("run", net, "--load", bad, "--out", tmp_path / "run", "--quiet")
+    assert status == 2 and err.startswith(f"{bad}: error:") and expected in err, err
+    assert not (tmp_path / "run").exists()                                   # nothing written
+
+
+def test_weights_say_what_they_were_trained_on_and_warn_on_another_world(tmp_path, capsys):
+    world = write(tmp_path, WORLD.read_text(), "world.yaml")
+    out = tmp_path / "run"
+    assert run_cli("run", NET2D, "--world", world, "--steps", "5", "--quiet", "--out", out)[0] == 0
+    with np.load(out / "weights.npz", allow_pickle=False) as f:
+        assert str(f["meta:device:world:world"]) == json.loads((out / "inputs.json").read_text())["world"][0]["sha256"]
+    moved = WORLD.read_text().replace("[190, 0]", "[200, 0]")                  # the same landmarks, one moved
+    assert moved != WORLD.read_text()
+    world.write_text(moved)
+    status, _, err = run_cli("run", NET2D, "--world", world, "--steps", "2", "--quiet", "--load",
+                             out / "weights.npz", "--out", tmp_path / "again")
+    assert status == 0 and "warning:" in err and "trained on another world" in err, err
+
+
+# -- run directories and other commands --------------------------------------------------------------
+def test_every_file_of_a_run_directory_is_0644_and_no_temporary_is_left(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli("run", NET2D, "--steps", "5", "--quiet", "--out", out)[0] == 0
+    files = [p for p in out.rglob("*") if p.is_file()]
+    assert {p.name for p in files} >= {"weights.npz", "record.npz", "metrics.json", "network.yaml",
+                                       "trajectory.png", "inputs.json", "arena_loop.yaml"}
+    assert all(stat.S_IMODE(p.stat().st_mode) == 0o644 for p in files)
+    assert not [p for p in files if ".tmp" in p.name]
+
+
+def test_basin_uses_the_runs_copy_of_its_world_and_warns_when_the_original_changed(tmp_path):
+    world = write(tmp_path, WORLD.read_text(), "world.yaml")
+    out = tmp_path / "run"
+    assert run_cli("run", NET2D, "--world", world, "--steps", "5", "--quiet", "--out", out)[0] == 0
+    world.write_text(WORLD.read_text().replace("size: [", "size: [9", 1))   # the arena is now much wider
+    status, _, err = run_cli("basin", out, "--grid", "2", "--headings", "1", "--steps", "4")
+    assert status == 0 and "has changed since the run; using the run's copy" in err, err
+    basin = json.loads((out / "basin.json").read_text())
+    assert basin["starts"] == 4
+    (out / "inputs" / "world" / "worlds" / "world.yaml").write_text("type: arena2d\n")
+    status, _, err = run_cli("basin", out, "--grid", "2", "--headings", "1", "--steps", "4")
+    assert status == 2 and "was modified" in err
+
+
+@pytest.mark.parametrize("args", [
+    ("schema", "-o", "{f}/schema.json"), ("graph", str(NET2D), "-o", "{f}/net.dot"),
+    ("run", str(NET2D), "--steps", "1", "--out", "{f}/run"),
+])
+def test_an_output_under_a_regular_file_exits_2(tmp_path, args):
+    f = tmp_path / "file"
+    f.write_text("")
+    status, _, err = run_cli(*[a.format(f=f) for a in args])
+    assert status == 2 and f"{f} is a file, not a directory" in err, err
+
+
+def test_schema_into_a_closed_pipe_ends_without_a_traceback(tmp_path):
+    proc = subprocess.run(f"{sys.executable} -m neurosim.cli schema | head -c 10", shell=True, cwd=ROOT,
+                          capture_output=True, text=True, timeout=120, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert proc.stdout.startswith("{") and "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
