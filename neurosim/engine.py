@@ -20,7 +20,7 @@ import numpy as np
 from neurosim import weights as weights_file
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import save_npz
-from neurosim.limits import check_bytes, footprint
+from neurosim.limits import allocation_guard, check_bytes, explain, footprint
 from neurosim.spec import NetworkSpec
 
 
@@ -136,9 +136,10 @@ class Engine:
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape if built[i] else None)
                 try:
-                    shapes = g.output_shapes(ins)
-                except ShapeError as exc:
-                    raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
+                    with allocation_guard():
+                        shapes = g.output_shapes(ins)
+                except (ShapeError, MemoryError) as exc:
+                    raise NetworkError(f"group {gname!r} ({g.type_name}): {explain(exc)}; inputs {ins}",
                                        spec.groups[gname].loc, key=gname) from None
                 if shapes is None:
                     continue
@@ -168,9 +169,10 @@ class Engine:
                         built[i] = True
                     ins[ls.port].append(self.links[i].out_shape)
             try:
-                final = g.output_shapes(ins)
-            except ShapeError as exc:
-                raise NetworkError(f"group {gname!r} ({g.type_name}): {exc}; inputs {ins}",
+                with allocation_guard():
+                    final = g.output_shapes(ins)
+            except (ShapeError, MemoryError) as exc:
+                raise NetworkError(f"group {gname!r} ({g.type_name}): {explain(exc)}; inputs {ins}",
                                    spec.groups[gname].loc, key=gname) from None
             if final is not None and {k: tuple(v) for k, v in final.items()} != g.shapes:
                 raise NetworkError(f"group {gname!r}: its shapes depend on inputs that arrive through a loop",
@@ -203,9 +205,10 @@ class Engine:
         for name, g in self.groups.items():
             g.rng = np.random.default_rng(group_seed(self.seed, name))   # a reset run repeats exactly
             try:
-                g.reset(self.batch)
+                with allocation_guard():
+                    g.reset(self.batch)
             except (ShapeError, MemoryError) as exc:
-                raise NetworkError(f"group {name!r} ({g.type_name}): {exc}", self.spec.groups[name].loc,
+                raise NetworkError(f"group {name!r} ({g.type_name}): {explain(exc)}", self.spec.groups[name].loc,
                                    key=name) from None
             except NetworkError as exc:
                 if exc.loc.line:

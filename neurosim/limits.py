@@ -8,6 +8,7 @@ weights, group state, delay buffers) add up to more than :func:`memory_limit`. T
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import re
@@ -62,12 +63,62 @@ def check_shape(shape: tuple, what: str, itemsize: int = 8) -> None:
     check_bytes(float(np.prod([float(n) for n in shape])) * itemsize, what)
 
 
+def _held(obj) -> int:
+    """Bytes of the numpy arrays an object holds as attributes (in dicts and lists of them too), without copying."""
+    total, seen = 0, set()
+    stack = list(vars(obj).values())
+    while stack:
+        v = stack.pop()
+        if isinstance(v, np.ndarray):
+            if id(v) not in seen and v.base is None:
+                seen.add(id(v))
+                total += v.nbytes
+        elif isinstance(v, dict):
+            stack.extend(v.values())
+        elif isinstance(v, (list, tuple)) and len(v) < 10000:
+            stack.extend(v)
+    return total
+
+
 def footprint(engine) -> dict[str, int]:
     """Bytes held by each group (outputs for the batch and state) and each link (weights) of a built engine."""
     sizes: dict[str, int] = {}
     for name, g in engine.groups.items():
-        arrays = [*g.out.values(), *g.state_dict().values()]
-        sizes[f"group:{name}"] = sum(int(np.asarray(a).nbytes) for a in arrays)
+        sizes[f"group:{name}"] = _held(g)
     for ls, link in zip(engine.spec.links, engine.links):
         sizes[f"link:{ls.index}"] = int(link.W.nbytes) if link.W is not None else 0
     return sizes
+
+
+@contextlib.contextmanager
+def allocation_guard():
+    """Within this block, allocations beyond the limit fail at once with a MemoryError.
+
+    The process's address space is capped (``RLIMIT_AS``) at what it uses now plus the limit, so
+    that a group allocating its state for an absurd size fails fast instead of filling the memory;
+    where that is not possible (not Linux, or already capped lower) the block runs unguarded.
+    """
+    try:
+        import resource
+        with open("/proc/self/statm") as f:
+            used = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+        soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+        cap = used + memory_limit()
+        if (soft != resource.RLIM_INFINITY and soft <= cap) or (hard != resource.RLIM_INFINITY and hard < cap):
+            raise ValueError("already capped")
+        resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+    except (ImportError, OSError, ValueError):
+        yield
+        return
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
+def explain(exc: BaseException) -> str:
+    """The message of a ShapeError, or of a MemoryError with the limit and how to raise it."""
+    if isinstance(exc, MemoryError):
+        return (f"{exc or 'out of memory'} (the memory limit is {human(memory_limit())}; raise it with "
+                f"--max-memory or {ENV})")
+    return str(exc)
