@@ -161,7 +161,8 @@ def test_a_signal_during_the_save_does_not_cut_it(tmp_path, monkeypatch):
 
     monkeypatch.setattr(engine_module.Engine, "save", save_and_signal)
     before = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
-    run = Run(load_network(NET), out=tmp_path / "run", steps=20, quiet=True).execute()
+    run = Run(load_network(NET), out=tmp_path / "run", steps=20, quiet=True)
+    run.execute()
     assert run.status == "finished" and run.signum == signal.SIGINT
     assert assert_complete_or_absent(tmp_path / "run") == "finished"
     assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == before   # restored after
