@@ -55,6 +55,8 @@ class PhaseLog:
 
     def track(self) -> np.ndarray:
         """``(ticks, 3)``: the first robot's x, y and heading at each tick of the phase."""
+        if not self.poses:                     # a phase a cap or a signal left without a tick
+            return np.zeros((0, 3))
         return np.asarray(self.poses, dtype=float).reshape(len(self.poses), -1, 3)[:, 0]
 
 
