@@ -1,8 +1,8 @@
 """Weights files (``weights.npz``): reading them safely and saying what they were trained on.
 
 A weights file holds :meth:`Engine.state_dict` (numeric arrays) and ``meta:`` strings: the
-network's name and hash, and for each device the names and SHA-256 of the files it read (its
-world, its robot). :func:`read` refuses, with a NetworkError naming the file, anything that is
+network's name and hash, for each device the SHA-256 of the files it read (its world, its robot)
+and a hash of its layout (its summary: size, landmarks, objects, route). :func:`read` refuses, with a NetworkError naming the file, anything that is
 not such an archive (truncated, a bad CRC, a ``.npy``, pickled objects, strings or NaN where
 numbers belong); :func:`mismatches` lists what differs from the network it is loaded into, for a
 warning (the shapes are checked by :meth:`Engine.load_state_dict`).
@@ -10,6 +10,7 @@ warning (the shapes are checked by :meth:`Engine.load_state_dict`).
 from __future__ import annotations
 
 import hashlib
+import json
 import zipfile
 from pathlib import Path
 
@@ -39,7 +40,14 @@ def provenance(engine) -> dict[str, np.ndarray]:
     for dev, files in device_files(engine).items():
         for name, path in files.items():
             meta[f"meta:device:{dev}:{name}"] = np.array(sha256(path))
+    for dev, d in engine.devices.items():
+        meta[f"meta:device:{dev}:layout"] = np.array(layout_hash(d))
     return meta
+
+
+def layout_hash(device) -> str:
+    """Hash of what a device's world looks like to a network (its summary: size, landmarks, objects, route)."""
+    return hashlib.sha256(json.dumps(device.summary(), sort_keys=True, default=str).encode()).hexdigest()[:16]
 
 
 def read(path: str | Path) -> dict[str, np.ndarray]:
@@ -82,9 +90,13 @@ def mismatches(state: dict[str, np.ndarray], engine) -> list[str]:
         out.append(f"they were trained with another network file ({state.get('meta:network', '?')}, "
                    f"hash {saved}; this one {network_hash(engine.spec)})")
     for dev, files in device_files(engine).items():
+        layout = state.get(f"meta:device:{dev}:layout")
+        same_layout = layout is not None and str(layout) == layout_hash(engine.devices[dev])
         for name, p in files.items():
             key = f"meta:device:{dev}:{name}"
             if key in state and str(state[key]) != sha256(p):
-                out.append(f"device {dev!r}: they were trained on another {name} (sha256 {str(state[key])[:12]}; "
-                           f"{p} has {sha256(p)[:12]}): the same shapes, another world")
+                what = ("the same layout (size, landmarks, objects, route)" if same_layout and name == "world"
+                        else "the same shapes, another world")
+                out.append(f"device {dev!r}: they were trained on another {name} file (sha256 {str(state[key])[:12]}; "
+                           f"{p} has {sha256(p)[:12]}): {what}")
     return out

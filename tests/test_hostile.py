@@ -251,7 +251,12 @@ def test_weights_say_what_they_were_trained_on_and_warn_on_another_world(tmp_pat
     world.write_text(moved)
     status, _, err = run_cli("run", NET2D, "--world", world, "--steps", "2", "--quiet", "--load",
                              out / "weights.npz", "--out", tmp_path / "again")
-    assert status == 0 and "warning:" in err and "trained on another world" in err, err
+    assert status == 0 and "warning:" in err and "trained on another world file" in err, err
+    assert "the same shapes, another world" in err                           # the layout changed
+    world.write_text(WORLD.read_text() + "# a comment\n")                    # the same layout
+    status, _, err = run_cli("run", NET2D, "--world", world, "--steps", "2", "--quiet", "--load",
+                             out / "weights.npz", "--out", tmp_path / "third")
+    assert status == 0 and "the same layout" in err, err
 
 
 # -- run directories and other commands --------------------------------------------------------------
