@@ -34,13 +34,13 @@ def _check_one(source, rnd, tmp_path):
     assert not (status == 0 and nonfinite), f"NaN or infinity accepted in a mutant of {source.name}:\n{data!r}"
 
 
-@settings(max_examples=60, **SETTINGS)
+@settings(max_examples=100, **SETTINGS)
 @given(source=st.sampled_from(FAST), rnd=st.randoms(use_true_random=False))
 def test_mutants_of_2d_networks_and_worlds_exit_0_or_2(source, rnd, tmp_path):
     _check_one(source, rnd, tmp_path)
 
 
-@settings(max_examples=12, **SETTINGS)
+@settings(max_examples=20, **SETTINGS)
 @given(source=st.sampled_from(PYBULLET), rnd=st.randoms(use_true_random=False))
 def test_mutants_of_pybullet_networks_and_worlds_exit_0_or_2(source, rnd, tmp_path):
     _check_one(source, rnd, tmp_path)
