@@ -81,17 +81,23 @@ def load(args):
 
 
 def cmd_run(args) -> int:
+    from neurosim.errors import DeviceStopped
     from neurosim.run import Run
 
     spec = load(args)
     run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
-              realtime=args.realtime, seed=args.seed, force=args.force)
+              realtime=args.realtime, seed=args.seed, record_sensors=args.record_sensors, force=args.force)
     try:
         m = run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
         return 128 + (run.signum or signal.SIGINT)
+    except DeviceStopped as exc:
+        print(f"{exc.message}; saved weights, record and metrics in {run.out}", file=sys.stderr)
+        return 3
+    finally:
+        run.engine.close()                  # devices stop (a real robot gets a zero command)
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",
                         "teacher_active_fraction", "laps_trained", "laps_tested") if k in m]
     summary = ", ".join(f"{k} = {m[k]:.4g}" if isinstance(m[k], float) else f"{k} = {m[k]}" for k in keys)
@@ -104,11 +110,14 @@ def cmd_run(args) -> int:
 def cmd_check(args) -> int:
     from neurosim.engine import Engine
 
+    from neurosim.run import check_phases
+
     spec = load(args)
     from neurosim.limits import human, memory_limit
 
     eng = Engine(spec)
     try:
+        check_phases(eng, spec.run.phases)
         print(f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
               f"{len(spec.devices)} devices, dt = {spec.dt}, seed = {spec.seed}")
         if eng.devices:
@@ -184,6 +193,12 @@ def cmd_basin(args) -> int:
     return basin_command(args)
 
 
+def cmd_robot_sim(args) -> int:
+    from neurosim.devices.ros2.sim import robot_sim_command
+
+    return robot_sim_command(args)
+
+
 def cmd_experiment(args) -> int:
     from neurosim.experiment import teachers_command
 
@@ -205,9 +220,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="run directory (default runs/<name>-<time>); one run per directory")
     p.add_argument("--force", action="store_true", help="clear --out first if it holds an earlier run")
     p.add_argument("--load", help="start from a weights.npz")
-    p.add_argument("--realtime", action="store_true", help="pace ticks to wall-clock dt and count overruns")
+    p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
+                   help="pace ticks to wall-clock dt and count late ticks (default: on with a ros2 device)")
+    p.add_argument("--record-sensors", action="store_true",
+                   help="record what the devices give the network into sensors.npz (for the replay device)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("robot-sim", help="serve a simulated robot behind the rosbridge protocol (ROS 2)")
+    p.add_argument("world", help="a pybullet (robots/worlds/room_*.yaml) or arena2d world file")
+    p.add_argument("--port", type=int, default=9090, help="websocket port (default 9090, rosbridge's)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--rate", type=float, default=20.0, help="simulation steps (odometry, imu) per second")
+    p.add_argument("--camera-rate", type=float, default=5.0, help="camera frames per second")
+    p.add_argument("--cmd-timeout", type=float, default=0.5, help="s without /cmd_vel before the robot stops")
+    p.set_defaults(func=cmd_robot_sim)
 
     p = sub.add_parser("check", help="validate a network and print its groups, links and order")
     _add_network_args(p)

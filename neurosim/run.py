@@ -3,8 +3,12 @@
 A run directory holds the resolved network file with its hash (``network.yaml``),
 ``metrics.json``, ``record.npz`` (the ``record:`` outputs each tick, with tick times),
 ``weights.npz`` (:meth:`Engine.state_dict`), where a device has a route, ``trajectory.png``, and with
-``run.snapshot``, ``panorama.png`` (the last image output with its points marked).
+``run.snapshot``, ``panorama.png`` (the last image output with its points marked), and with
+``record_sensors``, ``sensors.npz`` (:mod:`neurosim.recording`, played back by the ``replay`` device).
 ``inputs/`` holds copies of the files the devices read (``inputs.json``: their hashes).
+In real time (the default with a device on the wall clock, such as ``ros2``) tick ``k`` is due at
+``k * dt`` after the start; a tick that ends after its due time is late (``late_ticks``), and the
+schedule then restarts from it rather than hurrying the next ones.
 Whatever happens — the end, Ctrl-C, SIGTERM or an error mid-way — what was gathered is saved,
 each file atomically and ``metrics.json`` last, with the signals deferred until the save is done
 (docs/reliability.md).
@@ -22,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
+from neurosim.errors import DeviceStopped
 from neurosim.fileio import save_figure, write_text
 from neurosim.rundir import RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
@@ -29,6 +34,26 @@ from neurosim.spec import NetworkSpec
 
 
 REDUCE = {"last": lambda a: a[-1], "mean": np.mean, "max": np.max, "sum": np.sum}
+
+
+def check_phases(engine: Engine, phases) -> None:
+    """Apply every phase's ``set:`` to the built network in turn, then put the parameters back.
+
+    The loader has checked each value; this also catches what only the built network knows (a
+    value that would change a shape, such as a list of another length for ``constant.value``),
+    so that such a phase stops the run before its first tick. Between the two, no tick runs.
+    """
+    saved = {}
+    try:
+        for ph in phases:
+            for gname, changes in ph.set.items():
+                saved.setdefault(gname, {})
+                for k in changes:
+                    saved[gname].setdefault(k, getattr(engine.groups[gname].p, k))
+                engine.set_params(gname, changes, ph.set_locs.get(gname))
+    finally:
+        for gname, values in saved.items():
+            engine.set_params(gname, values)
 
 
 def default_run_dir(spec: NetworkSpec) -> Path:
@@ -76,6 +101,10 @@ class Run:
         A ``weights.npz`` to start from.
     seed : int, optional
         Overrides the network's seed (in the run directory's network.yaml too).
+    realtime : bool, optional
+        Pace ticks to the wall clock (default: when a device asks for it).
+    record_sensors : bool
+        Record what the devices give the network into ``sensors.npz``.
     force : bool
         Clear ``out`` first if it holds an earlier run (else such a directory is refused).
     """
@@ -83,23 +112,33 @@ class Run:
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
-                 load=None, quiet: bool = False, realtime: bool = False, seed: int | None = None,
-                 force: bool = False):
+                 load=None, quiet: bool = False, realtime: bool | None = None, seed: int | None = None,
+                 record_sensors: bool = False, force: bool = False):
         if seed is not None:
             spec = spec.with_seed(seed)      # network.yaml and the hash say the seed that ran
         self.spec = spec
         self.out = Path(out) if out else default_run_dir(spec)
         self.quiet = quiet
-        self.realtime = realtime
         self.force = force
         self.signum: int | None = None      # the signal that stopped the run, if one did
-        self.engine = Engine(spec)
+        devices = None
+        if record_sensors:
+            from neurosim.recording import RecordingDevice
+            devices = {n: RecordingDevice(d) for n, d in Engine._make_devices(spec).items()}
+        self.record_sensors = record_sensors
+        self.engine = Engine(spec, devices=devices)
+        self.realtime = (any(getattr(d, "realtime", False) for d in self.engine.devices.values())
+                         if realtime is None else realtime)
+        try:
+            self._setup(load, steps, laps)
+        except BaseException:                   # a refused --load or phase leaves no device open
+            self.engine.close()
+            raise
+
+    def _setup(self, load, steps: int | None, laps: float | None) -> None:
+        spec = self.spec
         if load:
-            try:
-                self.engine.load(load)
-            except BaseException:
-                self.engine.close()
-                raise
+            self.engine.load(load)
         run = spec.run
         self.phases = [ph.model_copy() for ph in run.phases] or [PhaseParams(name="run", steps=run.steps)]
         if laps is not None:
@@ -108,6 +147,7 @@ class Run:
         if steps is not None and not run.phases:
             self.phases[0].steps = steps
         self.max_total = steps if (steps is not None and run.phases) else None
+        check_phases(self.engine, self.phases)
         dev_name = run.device or next(iter(self.engine.devices), None)
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None
@@ -119,6 +159,7 @@ class Run:
         self.overruns = 0
         self.wall = 0.0
         self.status = "not started"
+        self.stop_reason: str | None = None
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:
@@ -159,7 +200,7 @@ class Run:
             raise
         eng = self.engine
         bar = None
-        t0 = self._t0 = time.perf_counter()
+        t0 = self._t0 = due = time.perf_counter()
         try:
             write_text(self.out / "network.yaml",
                        f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
@@ -168,13 +209,12 @@ class Run:
             total_budget = sum((ph.steps or 0) for ph in self.phases)
             bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
                        desc=self.spec.name, mininterval=0.5)
-            t0 = self._t0 = time.perf_counter()
+            t0 = self._t0 = due = time.perf_counter()
             self.status = "running"
             self._ticking = True
             for ph in self.phases:
                 for gname, changes in ph.set.items():
-                    for k, v in changes.items():
-                        setattr(eng.groups[gname].p, k, v)
+                    eng.set_params(gname, changes, ph.set_locs.get(gname))
                 eng.learning = ph.learning
                 log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
                 self.logs.append(log)
@@ -192,7 +232,10 @@ class Run:
                         break
                     if self._stop:
                         raise KeyboardInterrupt
-                    tick_start = time.perf_counter()
+                    reason = next((r for r in (d.done() for d in eng.devices.values()) if r), None)
+                    if reason:
+                        self.stop_reason = reason
+                        raise DeviceStopped(reason, eng.t)
                     eng.step()
                     log.ticks += 1
                     if has_pose:
@@ -207,11 +250,13 @@ class Run:
                         self.centre_hits.append(int(np.argmax(eng.output(self.centres_ref)[0]))
                                                 if np.any(eng.output(self.centres_ref)[0]) else -1)
                     if self.realtime:
-                        lag = eng.dt - (time.perf_counter() - tick_start)
+                        due += eng.dt
+                        lag = due - time.perf_counter()
                         if lag > 0:
                             time.sleep(lag)
-                        else:
+                        else:                           # late: count it and restart the schedule here
                             self.overruns += 1
+                            due = time.perf_counter()
                     bar.update(1)
                     if eng.t % 50 == 0 and not self.quiet:
                         bar.set_postfix(self._postfix(ph, lap0), refresh=False)
@@ -220,12 +265,17 @@ class Run:
         except KeyboardInterrupt:
             self.status = "interrupted"
             raise
+        except DeviceStopped:
+            self.status = "stopped"
+            raise
         except BaseException:
             self.status = "failed"
             raise
         finally:
             self._ticking = False               # from here a signal is only noted: the save is never cut
             try:
+                for dev in eng.devices.values():         # a real robot stops before anything is saved
+                    dev.pause()
                 self.wall = time.perf_counter() - t0
                 if bar is not None:
                     bar.close()
@@ -279,8 +329,12 @@ class Run:
              "realtime_factor": round(ticks * self.engine.dt / self.wall, 3) if self.wall > 0 else None,
              "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": round(lg.laps, 3), "learning": lg.learning,
                          "evaluate": lg.evaluate} for lg in self.logs]}
+        if self.stop_reason:
+            m["stop_reason"] = self.stop_reason
         if self.realtime:
-            m["overruns"] = self.overruns
+            m["overruns"] = m["late_ticks"] = self.overruns
+            m["tick_rate_requested_hz"] = round(1.0 / self.engine.dt, 3)
+            m["tick_rate_hz"] = m["ticks_per_s"]
         for name, rep in self.spec.run.report.items():
             vals = [v for ph, v in self.report_vals[name] if rep.phases is None or ph in rep.phases]
             if vals:
@@ -298,6 +352,7 @@ class Run:
                 m.update(trajectory_metrics(test, self.route, self.engine.dt))
         if self.device is not None:
             m.update(self.device_metrics(m))
+            m.update(self.device.metrics())
         return m
 
     def device_metrics(self, m: dict) -> dict:
@@ -349,6 +404,9 @@ class Run:
         if poses:
             rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
         save_npz_atomic(self.out / "record.npz", rec)
+        if self.record_sensors:
+            from neurosim.recording import save as save_sensors
+            save_sensors(self.out / "sensors.npz", self.engine.devices)
         metrics = self.metrics()
         if self.route is not None and any(lg.poses for lg in self.logs):
             try:

@@ -2,6 +2,7 @@
 signal, wta."""
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 from typing import Literal
 
@@ -9,7 +10,7 @@ import numpy as np
 from pydantic import model_validator
 
 from neurosim.errors import ShapeError
-from neurosim.group import Group, GroupParams, Port
+from neurosim.group import NO_LEARNING, Group, GroupParams, Port
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -23,6 +24,9 @@ class Constant(Group):
         size: int = Field(1, ge=1, description="number of neurons when value is a number")
 
     outputs = ("out",)
+    shape_params = ("size",)
+    inert_params = {"learning": NO_LEARNING, "every": "the output never changes between runs",
+                    "phase": "the output never changes between runs"}
 
     def output_shapes(self, inputs):
         v = self.p.value
@@ -30,7 +34,11 @@ class Constant(Group):
 
     def reset(self, batch):
         super().reset(batch)
-        self.out["out"] = np.broadcast_to(np.asarray(self.p.value, float), (batch, *self.shapes["out"])).copy()
+        self.params_changed(frozenset({"value"}), 0)
+
+    def params_changed(self, keys, tick):
+        if "value" in keys:
+            self.out["out"] = np.broadcast_to(np.asarray(self.p.value, float), (self.batch, *self.shapes["out"])).copy()
 
     def update(self, x):
         pass
@@ -96,6 +104,7 @@ class Neurons(Group):
 
     ports = {"input": Port("input", required=False, multiple=True, doc="summed inputs")}
     outputs = ("out",)
+    shape_params = ("size",)
 
     def port_shape(self, port):
         return (self.p.size,)
@@ -105,15 +114,25 @@ class Neurons(Group):
 
     def reset(self, batch):
         super().reset(batch)
-        self._f = TRANSFER[self.p.transfer]
+        self.params_changed(frozenset({"transfer"}), 0)
+
+    def params_changed(self, keys, tick):
+        p = self.p
+        if p.transfer == "linear":
+            f = None
+        elif p.transfer == "tanh" and p.slope == 1.0:
+            f = np.tanh
+        else:
+            f = functools.partial(TRANSFER[p.transfer], p=p)
+        bias = p.bias
+        if not bias:
+            self._f = f or (lambda u: u)
+        else:
+            self._f = (lambda u: u + bias) if f is None else (lambda u: f(u + bias))
 
     def update(self, x):
         u = x.get("input")
-        if u is None:
-            u = np.full((self.batch, self.p.size), self.p.bias)
-        elif self.p.bias:
-            u = u + self.p.bias
-        self.out["out"] = self._f(u, self.p)
+        self.out["out"] = self._f(self.zeros((self.p.size,)) if u is None else u)
 
 
 def _phi(t, period):
@@ -144,7 +163,7 @@ class Signal(Group):
     """A time series: rows of a ``file`` (CSV or NPY) or a named ``waveform`` (periodic, a step or
     a pulse), one per tick.
 
-    For a waveform, with t the tick (``phase % every + n * every`` on the n-th update) and
+    For a waveform, with t the engine tick of the update (``phase + n * every`` on the n-th) and
     ``phi = (t mod period) / period``, ``out = offset + amplitude * w`` where w is
     ``sin(2 pi phi)`` (sine); ``+1`` for ``phi < 1/2`` else ``-1`` (square); the triangle in
     phase with the sine (0, up to 1 at ``phi = 1/4``, down to -1 at ``3/4``, back to 0);
@@ -186,9 +205,17 @@ class Signal(Group):
             return self
 
     outputs = ("out",)
+    shape_params = ("size",)
 
-    def _load(self) -> np.ndarray:
-        path = Path(self.base_dir) / self.p.file  # an absolute file stays as it is
+    def _load(self, file: str) -> np.ndarray:
+        """The rows of ``file`` (read once per file name)."""
+        cache = self.__dict__.setdefault("_files", {})
+        if file not in cache:
+            cache[file] = self._read(file)
+        return cache[file]
+
+    def _read(self, file: str) -> np.ndarray:
+        path = Path(self.base_dir) / file  # an absolute file stays as it is
         try:
             if path.suffix.lower() == ".npy":
                 data = np.load(path, allow_pickle=False)
@@ -213,13 +240,20 @@ class Signal(Group):
     def output_shapes(self, inputs):
         if self.p.file is None:
             return {"out": (self.p.size,)}
-        if getattr(self, "_data", None) is None:
-            self._data = self._load()
-        return {"out": self._data.shape[1:]}
+        return {"out": self._load(self.p.file).shape[1:]}
 
     def reset(self, batch):
         super().reset(batch)
         self._n = 0
+        self._tick = self.p.phase           # the engine tick of the next update
+        self._data = None if self.p.file is None else self._load(self.p.file)
+
+    def params_changed(self, keys, tick):
+        if "file" in keys:
+            self._data = None if self.p.file is None else self._load(self.p.file)
+        if keys & {"every", "phase"}:       # the next tick this group runs on, from now
+            p = self.p
+            self._tick = tick + (p.phase - tick) % p.every
 
     def update(self, x):
         p = self.p
@@ -229,7 +263,8 @@ class Signal(Group):
             row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
             self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
             return
-        t = p.phase % p.every + n * p.every - p.start               # the engine tick, from start
+        tick, self._tick = self._tick, self._tick + p.every     # the engine tick of this update
+        t = tick - p.start                                          # from start
         duration = 1 if p.duration is None and p.waveform == "pulse" else p.duration
         on = t >= 0 and (duration is None or t < duration)
         w = WAVEFORMS[p.waveform](t, p.period) if on else 0.0
