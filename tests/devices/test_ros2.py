@@ -121,7 +121,8 @@ def test_perac_runs_a_short_route_over_the_bridge_and_replays_bit_for_bit(sim, w
                 np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     with np.load(live / "weights.npz") as a, np.load(rep / "weights.npz") as b:
         for k in a.files:
-            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+            if not k.startswith("meta:"):       # what they were trained on: another device, another network hash
+                np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     # a changed network on the same recording: the recorded motion, its own outputs
     changed = tmp_path / "changed"
     assert main(args[:4] + [str(changed)] + args[5:] + ["--set", "groups.what.vigilance=0.9"]) == 0
