@@ -160,6 +160,9 @@ class Run:
         self.wall = 0.0
         self.status = "not started"
         self.stop_reason: str | None = None
+        #: Called with the run before each tick, between two ticks (``neurosim live``'s page and
+        #: replay: inputs applied at tick boundaries, pauses); it may block.
+        self.before_tick = None
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:
@@ -230,6 +233,8 @@ class Run:
                         break
                     if self.max_total is not None and eng.t >= self.max_total:
                         break
+                    if self.before_tick is not None:
+                        self.before_tick(self)
                     if self._stop:
                         raise KeyboardInterrupt
                     reason = next((r for r in (d.done() for d in eng.devices.values()) if r), None)
