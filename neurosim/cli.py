@@ -335,6 +335,25 @@ def _on_sigterm(signum, frame):
     raise KeyboardInterrupt
 
 
+def _import_quietly(in_main: bool) -> None:
+    """Import what every command needs with SIGINT and SIGTERM held back, then let them in.
+
+    A KeyboardInterrupt raised inside an import can surface as an ImportError traceback (numpy's
+    does); held back, the signal arrives once the imports are done, as a plain KeyboardInterrupt.
+    """
+    sigs = {signal.SIGINT, signal.SIGTERM}
+    if in_main:
+        signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
+    try:
+        import numpy  # noqa: F401
+        from neurosim import registry
+        import neurosim.run  # noqa: F401  (the engine, the loader, numpy, pydantic, tqdm)
+        registry.load_builtins()                      # every group, link and device module (pybullet ...)
+    finally:
+        if in_main:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
+
+
 def main(argv=None) -> int:
     """Run a command; SIGTERM is Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
     args = build_parser().parse_args(argv)
@@ -344,6 +363,7 @@ def main(argv=None) -> int:
     in_main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
+        _import_quietly(in_main)
         return args.func(args)
     except NetworkError as exc:
         print(str(exc), file=sys.stderr)
