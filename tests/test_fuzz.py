@@ -16,10 +16,8 @@ from neurosim import fuzz
 
 SETTINGS = dict(derandomize=True, deadline=None, database=None, print_blob=False,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-FAST = [p for p in fuzz.NETWORKS if p.name in ("perac_2d.yaml", "demo_field.yaml")] + \
-    [p for p in fuzz.WORLDS if fuzz.world_type(p) == "arena2d"]
-PYBULLET = [p for p in fuzz.NETWORKS if p.name.startswith("perac_nav")] + \
-    [p for p in fuzz.WORLDS if fuzz.world_type(p) == "pybullet"]
+FAST = [p for p in fuzz.NETWORKS + fuzz.WORLDS if "type: pybullet" not in p.read_text()]
+PYBULLET = [p for p in fuzz.NETWORKS + fuzz.WORLDS if "type: pybullet" in p.read_text()]
 
 
 def _check_one(source, rnd, tmp_path):
