@@ -18,7 +18,7 @@ import networkx as nx
 import numpy as np
 
 from neurosim import weights as weights_file
-from neurosim.errors import Loc, NetworkError, ShapeError
+from neurosim.errors import InitError, Loc, NetworkError, ShapeError
 from neurosim.fileio import save_npz
 from neurosim.limits import allocation_guard, check_bytes, explain, footprint
 from neurosim.liveparams import LiveParams
@@ -193,6 +193,9 @@ class Engine(LiveParams):
     def _link_error(self, ls, exc: ShapeError | MemoryError) -> NetworkError:
         """A link that cannot join its source to its port, at the link's own line."""
         src, dst = self.groups[ls.src], self.groups[ls.dst]
+        if isinstance(exc, InitError):
+            return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} to {ls.dst}.{ls.port}: {exc}",
+                                ls.loc, key="init")
         return NetworkError(f"the {ls.params.kind} link from {ls.src}.{ls.output} {src.shapes[ls.output]} to port "
                             f"{ls.port!r} of {ls.dst} ({dst.type_name}) does not fit: {explain(exc)}", ls.loc)
 

@@ -105,11 +105,18 @@ class Arena2D(Device):
 
     def reset(self, seed: int, batch: int = 1, poses: np.ndarray | None = None) -> None:
         super().reset(seed, batch, poses)
-        poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
+        given = poses is not None
+        poses = np.asarray(poses, float).reshape(-1, 3) if given else self.start[None]
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
         self._pose[:, 2] %= 360.0
         self._command = ("heading", np.full(batch, np.nan))
-        self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
+        key = [int(seed), zlib.crc32(self.name.encode())]
+        self.rng = np.random.default_rng(np.random.SeedSequence(key))
+        # Given starts (the basin grid) have a noise stream each, keyed by the start itself: a start's
+        # trajectory does not depend on which other starts share the batch, so a grid split into
+        # chunks gives the same trajectories as the whole grid at once.
+        self._start_rngs = None if not given else [
+            np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(p.tobytes())])) for p in self._pose]
         self._laps = LapCounter(self._route, self._pose[:, :2])
 
     def sense(self) -> dict[str, np.ndarray]:
@@ -124,7 +131,10 @@ class Arena2D(Device):
         if per.max_range is not None:
             visible &= np.hypot(dx, dy) <= per.max_range
         if per.azimuth_noise > 0:
-            az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
+            if self._start_rngs is None:
+                az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
+            else:
+                az = az + np.stack([r.normal(0.0, per.azimuth_noise, az.shape[1]) for r in self._start_rngs])
         ego = 180.0 - np.mod(180.0 - (az - h[:, None]), 360.0)               # (-180, 180], left > 0
         return {"azimuth": az % 360.0, "azimuth_ego": ego, "visible": visible.astype(float),
                 "heading": h.copy()}
