@@ -23,7 +23,9 @@ usually one of them) and implements:
 * ``summary()`` — facts for plots and metrics only (world size, landmarks, objects); a group
   never reads it.
 
-and may override ``pause()`` (stop acting until the next ``act``: a real robot is sent a zero
+and may override ``files()`` (the files it read, ``{role: path}`` with the world file as
+``"world"``: a run directory keeps a copy of each and a weights file their hashes,
+docs/reliability.md), ``pause()`` (stop acting until the next ``act``: a real robot is sent a zero
 command; the run calls it on every way out), ``done()`` (a reason to stop the run, e.g. a lost
 connection, else None), ``metrics()`` (figures for metrics.json), and set ``realtime = True`` (a
 device on the wall clock: ``neurosim run`` paces ticks to ``dt`` with it).
@@ -115,6 +117,9 @@ class Device:
 
     def close(self) -> None:
         pass
+
+    def files(self) -> dict:
+        return {}
 
     def pause(self) -> None:
         pass

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import check_output, save_figure, write_text
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
@@ -101,7 +102,7 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
             row[2].imshow(imread(traj_png))
     # draw the route on the trajectory panels from the first successful run's basin figure world
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -110,7 +111,7 @@ def teachers_command(args) -> int:
     from neurosim.sweep import expand, run_tasks
     from neurosim.sweep.rundir import read_record
 
-    out = Path(args.out)
+    out = check_output(args.out, "--out", directory=True)
     strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
     probe = load_network(args.file, args.sets)           # fail early, with the file's line, on a bad file
     teacher = next((n for n, g in probe.groups.items() if g.cls.type_name == "teacher"), None)
@@ -132,10 +133,10 @@ def teachers_command(args) -> int:
     data = {"file": tasks[0].file, "world": world, "seeds": args.seeds, "laps": args.laps,
             "wall_s": report["wall_s"], "where": report["where"], "ran": report["ran"],
             "strategies": summary, "runs": results}
-    (out / "results.json").write_text(json.dumps(data, indent=2, default=float))
+    write_text(out / "results.json", json.dumps(data, indent=2, default=float))
     md = markdown(summary, world, args.seeds, args.laps) + \
         f"\nWall time: {report['wall_s']:.1f} s for {len(report['ran'])} runs on {report['where'] or 'no worker'}.\n"
-    (out / "results.md").write_text(md)
+    write_text(out / "results.md", md)
     figure(results, strategies, out / "fig4.png")
     print(md)
     print(f"wrote {out / 'results.json'}, {out / 'results.md'} and {out / 'fig4.png'}")

@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from neurosim.fileio import write_text
 from neurosim.spec import LinkSpec, NetworkSpec, orders_update
 
 BOX_W, PITCH = 1.3, 2.8           # box width and column pitch (inches): 1.5 in of gap for labels
@@ -282,7 +283,7 @@ def draw(spec: NetworkSpec, out: Path) -> None:
     """Write the drawing to ``out`` (.png, .svg, or Graphviz .dot)."""
     out = Path(out)
     if out.suffix.lower() == ".dot":
-        out.write_text(to_dot(spec))
+        write_text(out, to_dot(spec))
         return
     from neurosim.graph_draw import render
     render(spec, plan(spec), out)

@@ -5,10 +5,13 @@ A run directory holds the resolved network file with its hash (``network.yaml``)
 ``weights.npz`` (:meth:`Engine.state_dict`), where a device has a route, ``trajectory.png``, and with
 ``run.snapshot``, ``panorama.png`` (the last image output with its points marked), and with
 ``record_sensors``, ``sensors.npz`` (:mod:`neurosim.recording`, played back by the ``replay`` device).
+``inputs/`` holds copies of the files the devices read (``inputs.json``: their hashes).
 In real time (the default with a device on the wall clock, such as ``ros2``) tick ``k`` is due at
 ``k * dt`` after the start; a tick that ends after its due time is late (``late_ticks``), and the
 schedule then restarts from it rather than hurrying the next ones.
-Whatever happens — the end, Ctrl-C or an error mid-way — what was gathered is saved.
+Whatever happens — the end, Ctrl-C, SIGTERM or an error mid-way — what was gathered is saved,
+each file atomically and ``metrics.json`` last, with the signals deferred until the save is done
+(docs/reliability.md).
 """
 from __future__ import annotations
 
@@ -23,7 +26,9 @@ import numpy as np
 from tqdm import tqdm
 
 from neurosim.engine import Engine, save_npz_atomic
-from neurosim.errors import DeviceStopped, Loc, NetworkError
+from neurosim.errors import DeviceStopped
+from neurosim.fileio import save_figure, write_text
+from neurosim.rundir import RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
 
@@ -75,6 +80,8 @@ class PhaseLog:
 
     def track(self) -> np.ndarray:
         """``(ticks, 3)``: the first robot's x, y and heading at each tick of the phase."""
+        if not self.poses:                     # a phase a cap or a signal left without a tick
+            return np.zeros((0, 3))
         return np.asarray(self.poses, dtype=float).reshape(len(self.poses), -1, 3)[:, 0]
 
 
@@ -98,16 +105,22 @@ class Run:
         Pace ticks to the wall clock (default: when a device asks for it).
     record_sensors : bool
         Record what the devices give the network into ``sensors.npz``.
+    force : bool
+        Clear ``out`` first if it holds an earlier run (else such a directory is refused).
     """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
                  load=None, quiet: bool = False, realtime: bool | None = None, seed: int | None = None,
-                 record_sensors: bool = False):
+                 record_sensors: bool = False, force: bool = False):
         if seed is not None:
             spec = spec.with_seed(seed)      # network.yaml and the hash say the seed that ran
         self.spec = spec
         self.out = Path(out) if out else default_run_dir(spec)
         self.quiet = quiet
+        self.force = force
+        self.signum: int | None = None      # the signal that stopped the run, if one did
         devices = None
         if record_sensors:
             from neurosim.recording import RecordingDevice
@@ -116,6 +129,14 @@ class Run:
         self.engine = Engine(spec, devices=devices)
         self.realtime = (any(getattr(d, "realtime", False) for d in self.engine.devices.values())
                          if realtime is None else realtime)
+        try:
+            self._setup(load, steps, laps)
+        except BaseException:                   # a refused --load or phase leaves no device open
+            self.engine.close()
+            raise
+
+    def _setup(self, load, steps: int | None, laps: float | None) -> None:
+        spec = self.spec
         if load:
             self.engine.load(load)
         run = spec.run
@@ -168,23 +189,32 @@ class Run:
     def execute(self) -> dict:
         """Run every phase and return the metrics written to ``metrics.json``.
 
-        Whatever happens, what was gathered is saved; an error or Ctrl-C is then re-raised.
+        Whatever happens, what was gathered is saved; an error or Ctrl-C is then re-raised. From
+        the moment the run directory is created until its last file is written, SIGINT and SIGTERM
+        only ask the run to stop between two ticks (a second one, while ticking, stops the tick at
+        once); during the save they are deferred. The devices are closed at the end.
         """
+        previous = self._catch_signals()
         try:
-            self.out.mkdir(parents=True, exist_ok=True)
-        except OSError as exc:
-            raise NetworkError(f"cannot create the run directory {self.out}: {exc.strerror}", Loc("--out")) from None
-        (self.out / "network.yaml").write_text(
-            f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+            lock = RunDir(self.out, self.force).acquire()
+        except BaseException:
+            self._restore_signals(previous)
+            self.engine.close()
+            raise
         eng = self.engine
-        has_pose = self._has_pose()
-        total_budget = sum((ph.steps or 0) for ph in self.phases)
-        bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
-                   desc=self.spec.name, mininterval=0.5)
+        bar = None
         t0 = self._t0 = due = time.perf_counter()
-        self.status = "running"
-        previous = self._catch_sigint()
         try:
+            write_text(self.out / "network.yaml",
+                       f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+            copy_inputs(self.out, eng)
+            has_pose = self._has_pose()
+            total_budget = sum((ph.steps or 0) for ph in self.phases)
+            bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
+                       desc=self.spec.name, mininterval=0.5)
+            t0 = self._t0 = due = time.perf_counter()
+            self.status = "running"
+            self._ticking = True
             for ph in self.phases:
                 for gname, changes in ph.set.items():
                     eng.set_params(gname, changes, ph.set_locs.get(gname))
@@ -247,27 +277,39 @@ class Run:
             self.status = "failed"
             raise
         finally:
-            if previous is not None:
-                signal.signal(signal.SIGINT, previous)
-            for dev in eng.devices.values():             # a real robot stops before anything is saved
-                dev.pause()
-            self.wall = time.perf_counter() - t0
-            bar.close()
-            self.save()
+            self._ticking = False               # from here a signal is only noted: the save is never cut
+            try:
+                for dev in eng.devices.values():         # a real robot stops before anything is saved
+                    dev.pause()
+                self.wall = time.perf_counter() - t0
+                if bar is not None:
+                    bar.close()
+                self.save()
+            finally:
+                self._restore_signals(previous)
+                lock.release()
+                self.engine.close()
         return self.metrics_cache
 
-    def _catch_sigint(self):
-        """Ctrl-C stops the run between two ticks (a second Ctrl-C stops at once)."""
+    def _catch_signals(self) -> dict | None:
+        """SIGINT and SIGTERM stop the run between two ticks (a second one, while ticking, at once)."""
         self._stop = False
+        self._ticking = False
         if threading.current_thread() is not threading.main_thread():
             return None
 
-        def on_sigint(signum, frame):
-            if self._stop:
+        def on_signal(signum, frame):
+            if self._stop and self._ticking:
                 raise KeyboardInterrupt
             self._stop = True
+            self.signum = self.signum or signum
 
-        return signal.signal(signal.SIGINT, on_sigint)
+        return {sig: signal.signal(sig, on_signal) for sig in self.SIGNALS}
+
+    @staticmethod
+    def _restore_signals(previous: dict | None) -> None:
+        for sig, handler in (previous or {}).items():
+            signal.signal(sig, handler)
 
     def _postfix(self, ph, lap0) -> dict:
         """Progress-bar fields: phase, lap, the report figures so far, and the real-time factor."""
@@ -353,11 +395,12 @@ class Run:
         ax.set_xticks([])
         ax.set_yticks([])
         fig.tight_layout()
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, dpi=100)
         plt.close(fig)
 
     def save(self) -> None:
-        """Write weights, record, metrics and figures (each atomically, each even if another fails)."""
+        """Write weights, record, figures and, last, metrics.json (each atomically; a figure that fails
+        is skipped with a warning)."""
         self.engine.save(self.out / "weights.npz")
         poses = [p for lg in self.logs for p in lg.poses]
         # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
@@ -371,10 +414,6 @@ class Run:
             from neurosim.recording import save as save_sensors
             save_sensors(self.out / "sensors.npz", self.engine.devices)
         metrics = self.metrics()
-        tmp = self.out / "metrics.json.tmp"
-        tmp.write_text(json.dumps(metrics, indent=2))
-        tmp.replace(self.out / "metrics.json")
-        self.metrics_cache = metrics
         if self.route is not None and any(lg.poses for lg in self.logs):
             try:
                 from neurosim.analysis.plots import trajectory_figure
@@ -386,3 +425,5 @@ class Run:
                 self.snapshot(self.out / "panorama.png")
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
                 print(f"warning: panorama.png not written: {exc}")
+        write_text(self.out / "metrics.json", json.dumps(metrics, indent=2))   # last: the run is complete
+        self.metrics_cache = metrics

@@ -24,7 +24,9 @@ import numpy as np
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import check_output, save_figure, write_text
 from neurosim.loader import load_network
+from neurosim.rundir import input_overrides
 from neurosim.spec import NetworkSpec
 
 
@@ -223,14 +225,14 @@ def basin_figure(result: dict, summary: dict, route, path: Path, ax=None) -> Non
                  f"{result['n_parasitic']} parasitic", fontsize=8)
     if own:
         fig.tight_layout()
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, dpi=120)
         plt.close(fig)
 
 
 def write_basin(result: dict, out: Path, summary: dict, route) -> None:
-    out.mkdir(parents=True, exist_ok=True)
+    check_output(out, "--out", directory=True)
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    (out / "basin.json").write_text(json.dumps(data, indent=2))
+    write_text(out / "basin.json", json.dumps(data, indent=2))
     basin_figure(result, summary, route, out / "basin.png")
 
 
@@ -242,12 +244,16 @@ def basin_command(args) -> int:
             if not f.exists():
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
         out = Path(args.out) if args.out else target
+        # the run's own copies of its world and robot files (a warning if the originals changed since)
+        sets = [] if args.world else input_overrides(target)
     else:
         if not args.load:
             raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")
         net, weights = target, Path(args.load)
         out = Path(args.out) if args.out else weights.parent
-    sets = list(args.sets)
+        sets = []
+    check_output(out, "--out", directory=True)
+    sets += list(args.sets)
     if args.world:
         dev = load_network(net, sets).run_device()
         if dev is None:

@@ -11,6 +11,7 @@ the same session; its run directory holds its outputs beside the recording's.
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 from typing import Optional
 
@@ -44,9 +45,13 @@ class Replay(Device):
         if not path.exists():
             raise NetworkError(f"no recording at {path} (record one with neurosim run --record-sensors)",
                                where, key="run")
-        with np.load(path, allow_pickle=False) as f:
-            data = {k: f[k] for k in f.files}
-        meta = json.loads(str(data["meta"]))["devices"]
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                data = {k: f[k] for k in f.files}
+            meta = json.loads(str(data["meta"]))["devices"]
+        except (OSError, ValueError, EOFError, KeyError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
+            raise NetworkError(f"cannot read the recording (not a sensors.npz, truncated or corrupt?): {exc}",
+                               where, key="run") from None
         dev = params.device or (next(iter(meta)) if len(meta) == 1 else None)
         if dev not in meta:
             raise NetworkError(f"the recording holds devices {sorted(meta)}; say which with device:", where,

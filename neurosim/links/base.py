@@ -35,6 +35,7 @@ import numpy as np
 from pydantic import model_validator
 
 from neurosim.errors import InitError, ShapeError
+from neurosim.limits import check_shape
 from neurosim.params import Field, Params
 
 
@@ -128,7 +129,8 @@ class Link:
         return dW
 
     def init_weights(self, shape: tuple) -> np.ndarray:
-        """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG."""
+        """Weights of ``shape`` drawn as ``init`` says, from this link's own RNG (refused above the memory limit)."""
+        check_shape(shape, f"its weights {tuple(int(n) for n in shape)}")
         init = self.spec.init
         if init is None:
             init = InitSpec(dist="zeros" if self.spec.learn else "constant")
