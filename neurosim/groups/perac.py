@@ -65,7 +65,8 @@ class LandmarkPercepts(Group):
             raise ShapeError(f"the device sees {vis.shape[1]} landmarks, this group codes {len(self._eye)}")
         self.out["what"] = vis[:, :, None] * self._eye
         where = encode(obs["azimuth_ego" if self.p.egocentric else "azimuth"], self.p.azimuths, self.p.sigma)
-        where *= vis[:, :, None]
+        if not (vis == 1.0).all():                      # every landmark seen: the product is the code
+            where *= vis[:, :, None]
         self.out["where"] = where
 
 
@@ -74,7 +75,9 @@ class Merge(Group):
     """The constellation ``m = sum_k what_k (x) where_k`` (what x where, paper Fig. 1), flattened.
 
     ``what`` (K, M) and ``where`` (K, A) for K points (or landmarks) give m (M*A,), with
-    ``m[i*A + j] = sum_k what[k, i] where[k, j]``.
+    ``m[i*A + j] = sum_k what[k, i] where[k, j]``. When ``what`` is diagonal (K = M, point k is
+    identity k: landmark_percepts) the sum has one term, ``m[i*A + j] = what[i, i] where[i, j]``,
+    computed as such (the same numbers as the product, without its K - 1 zero terms per entry).
     """
 
     ports = {"what": Port("input", doc="(K, M) identities"), "where": Port("input", doc="(K, A) azimuth codes")}
@@ -89,8 +92,14 @@ class Merge(Group):
         return {"out": (w[1] * a[1],)}
 
     def update(self, x):
-        m = np.matmul(x["what"].transpose(0, 2, 1), x["where"])      # (B, M, A)
-        self.out["out"] = m.reshape(len(m), -1)
+        what, where = x["what"], x["where"]
+        b, k, n = what.shape
+        diag = what.diagonal(axis1=1, axis2=2) if k == n else None
+        if diag is not None and np.count_nonzero(what) == np.count_nonzero(diag):
+            m = where if (diag == 1.0).all() else diag[:, :, None] * where
+        else:
+            m = np.matmul(what.transpose(0, 2, 1), where)              # (B, M, A)
+        self.out["out"] = m.reshape(b, -1)
 
 
 @group_type("place_cells")
@@ -185,7 +194,8 @@ class Transition(Group):
 
     def update(self, x):
         p = x["input"].reshape(self.batch, -1)
-        idx = np.where(p.max(axis=1) > 0.5, p.argmax(axis=1), -1)
+        idx = p.argmax(axis=1)
+        idx[~(p[np.arange(self.batch), idx] > 0.5)] = -1               # the max is the argmax's value
         self.out["out"] = (idx != self._prev).astype(float)[:, None]
         self._prev = idx
 
