@@ -231,12 +231,14 @@ class Signal(Group):
             data = data[:, None]
         if len(data) == 0:
             raise ShapeError(f"signal file {str(path)!r} has no rows")
+        data = data[:, None]            # (T, 1, *shape): row n is a batch-1 output, as a view
+        data.flags.writeable = False    # so an output written in place raises, not corrupts the file
         return data
 
     def output_shapes(self, inputs):
         if self.p.file is None:
             return {"out": (self.p.size,)}
-        return {"out": self._load(self.p.file).shape[1:]}
+        return {"out": self._load(self.p.file).shape[2:]}
 
     def reset(self, batch):
         super().reset(batch)
@@ -256,8 +258,8 @@ class Signal(Group):
         n, self._n = self._n, self._n + 1
         if p.file is not None:
             data = self._data
-            row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]
-            self.out["out"] = np.broadcast_to(row, (self.batch, *row.shape)).copy()
+            row = data[n % len(data)] if p.loop else data[min(n, len(data) - 1)]   # (1, *shape)
+            self.out["out"] = row if self.batch == 1 else np.repeat(row, self.batch, axis=0)
             return
         tick, self._tick = self._tick, self._tick + p.every     # the engine tick of this update
         t = tick - p.start                                          # from start

@@ -77,10 +77,12 @@ class LMS(_Learner):
     }
 
     def learn(self, x):
-        err = x["desired"][0] - self.out["out"][0]
+        err = (x["desired"][0] - self.out["out"][0])[:, None]
         r = self._rate(x)
         for link in self._learned:
-            self._apply(link, r * np.outer(err, link.pre.reshape(-1)))
+            dW = err * link.pre.reshape(1, -1)          # the outer product (d - s) x^T, then the rate
+            dW *= r
+            self._apply(link, dW)
 
 
 @group_type("hebb")
