@@ -196,6 +196,18 @@ def test_signal_npy_file(tmp_path):
     np.testing.assert_array_equal(out[0, 0], [[0, 1], [2, 3]])
 
 
+
+def test_signal_file_rows_are_read_only_views_at_batch_1(tmp_path):
+    np.save(tmp_path / "s.npy", np.array([[1.0, 2.0], [3.0, 4.0]]))
+    eng = []
+    drive("signal", {"file": str(tmp_path / "s.npy")}, steps=1, engine_out=eng)
+    out = eng[0].output("g")
+    np.testing.assert_array_equal(out, [[1.0, 2.0]])
+    with pytest.raises(ValueError):             # written in place: an error, the file's rows intact
+        out += 1.0
+    eng[0].step()
+    np.testing.assert_array_equal(eng[0].output("g"), [[3.0, 4.0]])
+
 def test_signal_errors(tmp_path):
     with pytest.raises(NetworkError) as info:
         run_yaml(tmp_path, """\

@@ -85,6 +85,22 @@ def test_merge_what_times_where():
     np.testing.assert_allclose(out, [[.1, .2, .3, .4, .5, .6], [.5, .7, .9, 0, 0, 0]])
 
 
+
+def test_merge_diagonal_what_is_one_term_per_entry():
+    # diagonal what (point k = identity k) with weights 0.5 and 0: m_i = what_ii where_i
+    what = np.array([[[0.5, 0], [0, 0]], [[0, 0], [0, 2.0]]])           # T=2, K=M=2
+    where = np.array([[[.1, .2, .3], [.4, .5, .6]]] * 2)
+    out = drive("merge", inputs={"what": what, "where": where})["out"][:, 0]
+    np.testing.assert_allclose(out, [[.05, .1, .15, 0, 0, 0], [0, 0, 0, .8, 1.0, 1.2]])
+    # the same numbers, bit for bit, as the product on a batch of random diagonal identities
+    rng = np.random.default_rng(3)
+    vis = (rng.random((5, 4, 6)) > 0.3) * rng.random((5, 4, 6))       # T=5, B=4, K=6
+    what = vis[..., None] * np.eye(6)
+    where = rng.random((5, 4, 6, 7))
+    out = drive("merge", inputs={"what": what, "where": where}, batch=4)["out"]
+    ref = np.matmul(what.transpose(0, 1, 3, 2), where).reshape(5, 4, -1)
+    assert np.array_equal(out, ref)
+
 # -- place_cells ---------------------------------------------------------------------------------
 
 def test_place_cells_recruit_match_capacity_and_state():
