@@ -9,7 +9,8 @@ Run:  .venv/bin/python benchmarks/peer_nengo.py [--ticks T] [--repeats R]
    (a second ``signal`` file): ``s = W x``, ``W += rate (d - s) x^T``. In Nengo: a Node feeding
    200 rectified-linear neurons (gain 1, bias 0: their rate is the input), a PES-learned
    connection from them to a 36-d Node (PES with ``learning_rate = rate n / dt`` is the same
-   update) and the error ``s - d`` fed back, all without synapses.
+   update) and the error ``s - d`` fed back, all without synapses; its learned weights are
+   checked against the hand loop's.
 2. **Chain**: 10 groups of N tanh neurons joined by dense one_to_all links from a constant (as in
    benchmarks/engine_overhead.py). In Nengo: 10 ensembles of ``Tanh(tau_ref=1)`` neurons (rate
    tanh(J)) connected neuron to neuron by the same matrices, without synapses.
@@ -106,7 +107,13 @@ def lms_runners(ticks: int):
     assert np.allclose(link.W, W), "engine and hand loop disagree (LMS)"
     runners = {"neurosim": engine, "numpy loop": hand}
     if nengo is not None:
-        runners["nengo"] = nengo_lms(places, codes)
+        runners["nengo"] = run = nengo_lms(places, codes)
+        run(ticks)
+        sim = run.__self__
+        conn = next(c for c in sim.model.toplevel.all_connections if c.learning_rule_type is not None)
+        W = np.zeros((ACTIONS, PLACES))         # Nengo's weights show its updates one step late
+        hand(ticks - 1)
+        assert np.allclose(sim.signals[sim.model.sig[conn]["weights"]], W), "Nengo and hand loop disagree (LMS)"
     return runners
 
 
@@ -114,8 +121,9 @@ def nengo_lms(places, codes):
     dt, ticks = 0.001, len(places)
     with nengo.Network(seed=1) as model, warnings.catch_warnings():
         warnings.simplefilter("ignore")             # "this learning rate is very high": it is LMS's
-        stim = nengo.Node(lambda t: places[int(round(t / dt)) % ticks], size_out=PLACES)
-        target = nengo.Node(lambda t: codes[int(round(t / dt)) % ticks], size_out=ACTIONS)
+        # Nengo's step n runs at t = n dt, n from 1: row n - 1, as the engine's n-th tick
+        stim = nengo.Node(lambda t: places[(int(round(t / dt)) - 1) % ticks], size_out=PLACES)
+        target = nengo.Node(lambda t: codes[(int(round(t / dt)) - 1) % ticks], size_out=ACTIONS)
         ens = nengo.Ensemble(PLACES, 1, neuron_type=nengo.RectifiedLinear(), gain=np.ones(PLACES),
                              bias=np.zeros(PLACES))
         nengo.Connection(stim, ens.neurons, synapse=None)
