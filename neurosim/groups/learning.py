@@ -54,7 +54,8 @@ class _Learner(Group):
     @staticmethod
     def _apply(link, dW) -> None:
         mask = getattr(link, "mask", None)
-        link.W += dW if mask is None else dW * mask
+        W = link.W                      # changed in place: the link's views of W (W.T) follow
+        W += dW if mask is None else dW * mask
 
 
 @group_type("lms")
