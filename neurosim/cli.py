@@ -53,10 +53,21 @@ def cmd_run(args) -> int:
     from neurosim.run import Run
 
     spec = load(args)
-    run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet,
-              realtime=args.realtime, seed=args.seed, record_sensors=args.record_sensors)
+    live = getattr(args, "command", None) == "live"
+    run = Run(spec, out=args.out, steps=args.steps, laps=args.laps, load=args.load, quiet=args.quiet or live,
+              realtime=getattr(args, "realtime", None), seed=args.seed,
+              record_sensors=getattr(args, "record_sensors", False))
     try:
-        m = run.execute()
+        if live or args.serve:
+            from neurosim.live.main import serve
+            from neurosim.live.session import parse_speed
+
+            speed = parse_speed(args.speed) if live else None
+            serve(run, host=args.host, port=args.port, speed=speed, paused=live and args.paused, stay=live,
+                  load=args.load, laps=args.laps, steps=args.steps)
+            m = run.metrics_cache
+        else:
+            m = run.execute()
     except KeyboardInterrupt:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
@@ -73,6 +84,20 @@ def cmd_run(args) -> int:
           + (f"; {summary}" if summary else ""))
     print(f"outputs in {run.out}/")
     return 0
+
+
+def cmd_replay(args) -> int:
+    from neurosim.live.replay import replay
+
+    run, same = replay(args.run_dir, out=args.out, quiet=args.quiet)
+    print(f"replayed {run.engine.t} ticks into {run.out}/: record.npz "
+          + ("identical to the live session's" if same else "DIFFERS from the live session's"))
+    return 0 if same else 1
+
+
+def _add_serve_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--port", type=int, default=8765, help="port of the live page (default 8765; 0: any free one)")
+    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
 
 
 def cmd_check(args) -> int:
@@ -164,6 +189,53 @@ def cmd_experiment(args) -> int:
     return teachers_command(args)
 
 
+def grid_arg(text: str) -> tuple[str, list]:
+    """``--grid KEY=V1,V2,...``: the key and its values, read as YAML (``[1, 2],[3]`` gives two lists)."""
+    from neurosim.yamlio import load_text
+
+    key, eq, values = text.partition("=")
+    if not eq or not key.strip():
+        raise NetworkError(f"expected KEY=V1,V2,..., got {text!r}", Loc("--grid"), key=text)
+    try:
+        parsed = load_text(f"[{values}]", f"--grid {key.strip()}")
+    except NetworkError as exc:
+        raise NetworkError(exc.message, Loc("--grid"), key=key.strip()) from None
+    return key.strip(), [_plain(v) for v in parsed]
+
+
+def _plain(value):
+    """A YAML value as plain Python (the loader's mappings and lists carry line numbers)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_plain(v) for v in value]
+    return value
+
+
+def shard_arg(text: str) -> tuple[int, int]:
+    i, _, n = text.partition("/")
+    try:
+        return int(i), int(n)
+    except ValueError:
+        raise NetworkError(f"expected i/n (e.g. 2/4), got {text!r}", Loc("--shard")) from None
+
+
+def cmd_sweep(args) -> int:
+    from neurosim.sweep import sweep
+
+    grid = [grid_arg(g) for g in args.grid]
+    worlds = [w for w in (args.worlds or "").split(",") if w]
+    try:
+        return sweep(args.file, grid, args.out, seeds=args.seeds, worlds=worlds, laps=args.laps, sets=args.sets,
+                     rank_by=args.rank_by, descending=args.descending,
+                     shard_of=shard_arg(args.shard) if args.shard else None, scheduler=args.scheduler,
+                     workers=args.workers, shared=args.shared, quiet=args.quiet)
+    except KeyboardInterrupt:
+        print(f"\ninterrupted: the finished tasks are in {args.out}; the same command runs the others",
+              file=sys.stderr)
+        return 130
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="neurosim", description="Modular neural networks as YAML, stepped by a general engine.")
     ap.add_argument("--version", action="version", version=f"neurosim {__version__}")
@@ -181,7 +253,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--record-sensors", action="store_true",
                    help="record what the devices give the network into sensors.npz (for the replay device)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--serve", action="store_true", help="show the run on the live page (docs/live.md)")
+    _add_serve_args(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("live", help="a live session in the browser: watch, pause, edit, teach (docs/live.md)")
+    _add_network_args(p)
+    p.add_argument("--steps", type=int, help="ticks to run (with phases: a cap on the total)")
+    p.add_argument("--laps", type=float, help="laps of the first (training) phase")
+    p.add_argument("--seed", type=int, help="override the network's seed")
+    p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    p.add_argument("--load", help="start from a weights.npz")
+    p.add_argument("--speed", default="10", help="real-time factor to start at: 'max', 1 = real time, "
+                                                  "0.5 = slower (default 10)")
+    p.add_argument("--paused", action="store_true", help="start paused")
+    _add_serve_args(p)
+    p.set_defaults(func=cmd_run, quiet=True)
+
+    p = sub.add_parser("replay", help="rerun a live session from its run directory, with no page")
+    p.add_argument("run_dir", help="the run directory of a live session")
+    p.add_argument("--out", help="where the replay goes (default RUN_DIR/replay)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("robot-sim", help="serve a simulated robot behind the rosbridge protocol (ROS 2)")
     p.add_argument("world", help="a pybullet (robots/worlds/room_*.yaml) or arena2d world file")
@@ -219,7 +312,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--headings", type=int, default=None, help="headings per grid point (default: run.basin)")
     p.add_argument("--steps", type=int, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
+    p.add_argument("--chunk", type=int, help="evaluate the starts as Dask tasks of this many starts each")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "
+                                                                  "(default: a local cluster)")
+    p.add_argument("--jobs", type=int, help="with --chunk: local worker processes (default: one per core)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_basin)
+
+    p = sub.add_parser("sweep", help="runs over a grid of values, seeds and worlds (on a Dask cluster)")
+    p.add_argument("file", help="network file (YAML)")
+    p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                   help="a key --set accepts and its values, read as YAML (repeatable: the cartesian product)")
+    p.add_argument("--seeds", type=int, default=1, help="seeds per grid point: the file's seed and the next ones")
+    p.add_argument("--worlds", metavar="F1,F2,...", help="world files for the run's device (default: its own)")
+    p.add_argument("--laps", type=float, help="training laps (the first phase's)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a key in every task (repeatable)")
+    p.add_argument("--rank-by", help="metric that orders results.md and the figures (default: e_t)")
+    p.add_argument("--descending", action="store_true", help="rank the largest first")
+    p.add_argument("--shard", metavar="i/n", help="run only the i-th of n deterministic shares of the tasks")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--shared", action="store_true",
+                   help="workers write the run directories into --out themselves (a disk they all share)")
+    p.add_argument("--out", required=True, help="output directory (a rerun skips its complete tasks)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_sweep)
 
     p = sub.add_parser("experiment", help="experiments over seeds (teachers: the paper's Fig. 4)")
     esub = p.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
@@ -230,7 +348,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--laps", type=float, default=None, help="training laps")
     e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
     e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    e.add_argument("--jobs", type=int, default=None, help="processes (default: all cores)")
+    e.add_argument("--jobs", type=int, default=None, help="local worker processes (default: one per core)")
+    e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
     e.add_argument("--out", required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
     e.add_argument("--basin-grid", type=int, help="basin starts per side (default: the file's run.basin)")
