@@ -4,6 +4,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from neurosim.fileio import save_figure
 from neurosim.graph import BOX_W, COLOURS, FILLS, PITCH, Drawing
 from neurosim.spec import NetworkSpec
 
@@ -86,5 +87,5 @@ def render(spec: NetworkSpec, d: Drawing, out: Path) -> None:
     fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=FONT, frameon=False,
                bbox_to_anchor=(0.5, 0.0), handlelength=2.6)
     fig.suptitle(f"{spec.name}: groups in execution layers, sensors to actuators", fontsize=FONT + 2, y=0.995)
-    fig.savefig(out, dpi=110)
+    save_figure(fig, out, dpi=110)
     plt.close(fig)

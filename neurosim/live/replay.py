@@ -66,6 +66,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     """
     from neurosim.network import load_network
     from neurosim.run import Run
+    from neurosim.rundir import input_overrides
 
     run_dir = Path(run_dir)
     if not (run_dir / "network.yaml").exists():
@@ -76,9 +77,9 @@ def replay(run_dir, out=None, quiet: bool = True):
     if (run_dir / "metrics.json").exists():
         ticks = json.loads((run_dir / "metrics.json").read_text()).get("ticks")
     load = run_dir / start["load"] if start.get("load") else None
-    spec = load_network(run_dir / "network.yaml")
+    spec = load_network(run_dir / "network.yaml", input_overrides(run_dir))   # on the run's own world copies
     run = Run(spec, out=out or run_dir / "replay", steps=start.get("steps"), laps=start.get("laps"),
-              load=load, quiet=quiet)
+              load=load, quiet=quiet, force=out is None)       # the default replay directory is replaced
     replayer = Replayer(run, entries, ticks)
     try:
         run.execute()
