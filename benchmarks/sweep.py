@@ -20,7 +20,6 @@ from __future__ import annotations
 import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py)
 
 import argparse
-import json
 import os
 import sys
 import tempfile
