@@ -23,9 +23,8 @@ import traceback
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-#: the shipped networks, but those that drive a robot over ROS 2: checking one connects to the robot
-#: (and waits ``connect_timeout``, 10 s, for a server that is not there)
-NETWORKS = sorted(p for p in (ROOT / "scripts").glob("*.yaml") if "type: ros2" not in p.read_text())
+#: the shipped networks (the ros2 one too: checking it does not connect to the robot)
+NETWORKS = sorted((ROOT / "scripts").glob("*.yaml"))
 WORLDS = sorted((ROOT / "robots" / "worlds").glob("*.yaml"))
 #: the network each kind of world is checked with (``neurosim check NET --world MUTANT``)
 WORLD_NETWORK = {"arena2d": ROOT / "scripts" / "perac_2d.yaml", "pybullet": ROOT / "scripts" / "perac_nav.yaml"}

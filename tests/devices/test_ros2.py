@@ -191,6 +191,7 @@ def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
     dev = Ros2Robot("robot", Ros2Robot.Params(url=sim.url, world=str(world), connect_timeout=5,
                                               cmd_type=m.TWIST_STAMPED), ".")
     dev.reset(0, 1)
+    dev.observe()                                             # the first tick connects
     try:
         for _ in range(8):
             tick(dev)
@@ -215,6 +216,7 @@ def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
 def test_garbage_from_the_server_is_reported_not_crashed_on(sim, world, capsys):
     dev = Ros2Robot("robot", Ros2Robot.Params(url=sim.url, world=str(world), connect_timeout=5), ".")
     dev.reset(0, 1)
+    dev.observe()                                             # the first tick connects
     try:
         for text in ["not json {", "[1, 2, 3]", '{"op": "frobnicate"}',
                      json.dumps({"op": "publish", "topic": CAMERA, "msg": {"format": "png", "data": "!!"}}),
@@ -306,3 +308,13 @@ def test_robot_sim_serves_an_arena(tmp_path):
     finally:
         client.close()
         arena.stop()
+
+
+def test_check_needs_no_robot(tmp_path):
+    # `neurosim check` builds the network (devices reset) but never connects: no server is running here
+    from neurosim.cli import main
+    port = free_port()
+    t0 = time.monotonic()
+    assert main(["check", str(ROOT / "scripts" / "perac_nav_ros.yaml"),
+                 "--set", f"devices.robot.url=ws://127.0.0.1:{port}"]) == 0
+    assert time.monotonic() - t0 < 5

@@ -131,6 +131,7 @@ class Ros2Robot(Device):
         self._reported_seq = -1
         self._send_times: list[float] = []
         self._laps: LapCounter | None = None
+        self._online = False
         self._sensed = (-1, 0.0, 0.0)                  # (image seq, arrival, tick time) last read by a group
 
     def _report(self, text: str) -> None:
@@ -173,9 +174,15 @@ class Ros2Robot(Device):
             raise NetworkError(f"device {self.name!r}: a ros2 robot cannot be put at a pose (basin analyses need "
                                f"a simulated device)", where)
         super().reset(seed, batch, poses)
-        self._connect(where)
         self._cmd = None
         self._paused = True
+        self._laps = None
+        self._online = False          # connected at the first tick: `neurosim check` never needs the robot
+
+    def _go_online(self) -> None:
+        """Connect (or wait for the connection) and start counting laps from the robot's pose."""
+        self._connect(Loc(self.p.url))
+        self._online = True
         pose = self._latest["odom"][1] if "odom" in self._latest else None
         self._laps = LapCounter(self.facts.route, np.array([pose[:2]])) if (pose and self.facts.route is not None) else None
 
@@ -211,6 +218,8 @@ class Ros2Robot(Device):
 
     def _snapshot(self) -> dict:
         """The state of every topic, read once per tick."""
+        if not self._online:
+            self._go_online()
         if self._snap is None:
             with self._lock:
                 latest = dict(self._latest)
