@@ -12,12 +12,9 @@ each tick.
 """
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from neurosim.engine import Engine
 from neurosim.group import Group, GroupParams, Port  # noqa: F401
@@ -92,10 +89,7 @@ def drive(type_name: str, params: dict | None = None, inputs: dict[str, Any] | N
     net = {"name": f"drive_{type_name}", "seed": seed, "groups": groups, "links": link_list}
     if devices:
         net["devices"] = devices
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "net.yaml"
-        path.write_text(yaml.safe_dump(net, sort_keys=False))
-        spec = load_network(path)
+    spec = load_network(net)
     if steps is None:
         steps = max((len(np.asarray(a)) for a in inputs.values()), default=1)
     engine = Engine(spec, batch=batch, learning=learning and batch == 1)
