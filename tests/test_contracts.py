@@ -39,7 +39,7 @@ def test_apply_delta_adds_the_change_to_a_dense_link():
     before = link.W
     link.apply_delta([[0.5, -1.0], [2.0, 0.0]])
     np.testing.assert_array_equal(link.W, [[1.5, 0.0], [3.0, 1.0]])      # 1 + dW
-    np.testing.assert_array_equal(before, np.ones((2, 2)))               # a new array: a saved copy stays
+    assert link.W is before                                              # in place
     assert link.matrix
 
 

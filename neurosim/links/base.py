@@ -112,17 +112,18 @@ class Link:
         raise NotImplementedError
 
     def apply_delta(self, dW: np.ndarray) -> None:
-        """Change the weights by ``dW`` (the shape of ``W``): ``W <- W + dW``.
+        """Change the weights by ``dW`` (the shape of ``W``): ``W <- W + dW``, in place (a view
+        of ``W`` a kind keeps, such as one_to_all's ``W.T``, follows).
 
-        ``W`` is replaced by a new array (a copy taken from :meth:`Engine.state_dict` stays as it
-        was). Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
+        Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
         """
         if self.W is None:
             raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
         dW = np.asarray(dW, dtype=float)
         if dW.shape != self.W.shape:
             raise ValueError(f"a change of shape {dW.shape} for the weights {self.W.shape} of {self.name}")
-        self.W = self.W + self._masked(dW)
+        W = self.W
+        W += self._masked(dW)
 
     def _masked(self, dW: np.ndarray) -> np.ndarray:
         """The part of ``dW`` the link's structure allows (all of it, by default)."""
