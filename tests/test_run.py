@@ -1,0 +1,236 @@
+"""Runs (neurosim.run): the run directory, phases, --load/--set/--seed, and what an interrupted run
+keeps. Driven through ``neurosim.cli.main`` in-process, as a user runs them.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from neurosim.cli import main
+
+NET = """
+name: small
+dt: 0.5
+seed: 3
+groups:
+  a: {type: constant, value: [1, 2]}
+  noise: {type: tst_noise, size: 2}
+  b: {type: neurons, size: 2}
+  l: {type: tst_learner, size: 3}
+links:
+  - {from: a, to: b}
+  - {from: noise, to: b, kind: one_to_all, init: normal}
+  - {from: b, to: l, kind: one_to_all, learn: true}
+record: [b, noise.out]
+run: {steps: 7}
+"""
+WKEY = "link:b.out->l.input"
+
+
+@pytest.fixture
+def cli(capsys):
+    """``cli(*args) -> (status, stdout, stderr)`` of ``neurosim.cli.main`` run in this process."""
+    def _cli(*args):
+        status = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return status, out, err
+    return _cli
+
+
+def load_npz(path):
+    with np.load(path, allow_pickle=False) as f:
+        return {k: f[k] for k in f.files}
+
+
+# -- run ------------------------------------------------------------------------------------------
+def test_run_writes_the_run_directory(cli, write, tmp_path):
+    net = write(NET)
+    out = tmp_path / "run"
+    status, stdout, err = cli("run", net, "--out", out, "--quiet")
+    assert status == 0, err
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "network.yaml", "record.npz", "weights.npz"]
+    assert "small: 7 ticks" in stdout and "ticks/s" in stdout and str(out) in stdout
+
+    # network.yaml: a hash line, then the resolved file, whose sha256 the line gives
+    first, rest = (out / "network.yaml").read_text().split("\n", 1)
+    digest = hashlib.sha256(rest.encode()).hexdigest()[:16]
+    assert first == f"# resolved network file; sha256[:16] = {digest}"
+    assert yaml.safe_load(rest)["groups"]["b"] == {"type": "neurons", "size": 2}
+
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "finished" and metrics["ticks"] == 7
+    assert metrics["wall_s"] >= 0 and metrics["ticks_per_s"] > 0
+    assert metrics["hash"] == digest and metrics["seed"] == 3
+
+    rec = load_npz(out / "record.npz")
+    assert set(rec) == {"b.out", "noise.out", "t"}
+    assert rec["b.out"].shape == (7, 1, 2) and rec["noise.out"].shape == (7, 1, 2)
+    assert rec["t"].tolist() == [0.5 * k for k in range(1, 8)]          # tick times, dt = 0.5
+    # b = a + noise @ W.T each tick, with the W that was saved (the link is not learnable: it stays)
+    w = load_npz(out / "weights.npz")
+    W = w["link:noise.out->b.input"]
+    assert np.allclose(rec["b.out"][:, 0], [1.0, 2.0] + rec["noise.out"][:, 0] @ W.T)
+    # the learner learned on each of the 7 ticks: +1 per tick
+    assert np.array_equal(w[WKEY], np.full((3, 2), 7.0)) and w["group:l:count"].tolist() == [7]
+    assert str(w["meta:network"]) == "small"
+
+
+def test_run_with_steps_and_default_directory(cli, write, tmp_path, monkeypatch):
+    net = write(NET)
+    monkeypatch.chdir(tmp_path)
+    status, _, err = cli("run", net, "--steps", 3, "--quiet")
+    assert status == 0, err
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    assert run_dir.name.startswith("small-")
+    assert json.loads((run_dir / "metrics.json").read_text())["ticks"] == 3
+    assert load_npz(run_dir / "record.npz")["b.out"].shape == (3, 1, 2)
+
+
+def test_out_that_is_a_file(cli, write, tmp_path):
+    (tmp_path / "taken").write_text("")
+    status, _, err = cli("run", write(NET), "--out", tmp_path / "taken", "--quiet")
+    assert status == 2 and err.startswith(f"--out: error: cannot create the run directory {tmp_path / 'taken'}")
+
+
+def test_run_in_phases(cli, write, tmp_path):
+    net = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 3}
+    - {name: test, steps: 2, learning: false, set: {b: {bias: 5}}}
+"""))
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 0, err
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["ticks"] == 5
+    assert [(p["name"], p["ticks"], p["learning"]) for p in metrics["phases"]] == [("train", 3, True),
+                                                                                  ("test", 2, False)]
+    assert load_npz(tmp_path / "run" / "weights.npz")["group:l:count"].tolist() == [3]   # learnt in train only
+    rec = load_npz(tmp_path / "run" / "record.npz")
+    b_minus_noise = rec["b.out"][:, 0] - rec["noise.out"][:, 0] @ load_npz(
+        tmp_path / "run" / "weights.npz")["link:noise.out->b.input"].T
+    assert np.allclose(b_minus_noise, [[1, 2]] * 3 + [[6, 7]] * 2)                      # bias 5 in test
+    # --steps caps the total over the phases
+    assert cli("run", net, "--out", tmp_path / "capped", "--quiet", "--steps", 4)[0] == 0
+    assert json.loads((tmp_path / "capped" / "metrics.json").read_text())["ticks"] == 4
+
+
+def test_progress_bar_shows_ticks_per_second(cli, write, tmp_path):
+    status, _, err = cli("run", write(NET), "--out", tmp_path / "r", "--steps", 5)
+    assert status == 0
+    assert "tick/s" in err and "5/5" in err
+    status, _, err = cli("run", write(NET), "--out", tmp_path / "q", "--steps", 5, "--quiet")
+    assert status == 0 and err == ""
+
+
+def test_the_resolved_file_runs_on_its_own(cli, write, tmp_path):
+    write("""
+    groups:
+      x: {type: constant, value: [4, 5]}
+    links:
+      - {from: x, to: b}
+    """, "frag.yaml")
+    net = write(NET + "include: [{file: frag.yaml, prefix: f}]\n")
+    assert cli("run", net, "--out", tmp_path / "one", "--quiet", "--set", "groups.b.transfer=relu")[0] == 0
+    resolved = tmp_path / "one" / "network.yaml"
+    text = resolved.read_text()
+    assert "include" not in text and "f/x" in text and "relu" in text
+    assert cli("run", resolved, "--out", tmp_path / "two", "--quiet")[0] == 0
+    one, two = load_npz(tmp_path / "one" / "record.npz"), load_npz(tmp_path / "two" / "record.npz")
+    assert np.array_equal(one["b.out"], two["b.out"])
+    assert (tmp_path / "two" / "network.yaml").read_text() == text     # same file, same hash
+
+
+def test_load_continues_from_saved_weights(cli, write, tmp_path):
+    net = write(NET)
+    assert cli("run", net, "--out", tmp_path / "first", "--quiet")[0] == 0
+    status, _, err = cli("run", net, "--out", tmp_path / "second", "--quiet", "--steps", 3,
+                         "--load", tmp_path / "first" / "weights.npz")
+    assert status == 0, err
+    w = load_npz(tmp_path / "second" / "weights.npz")
+    assert np.array_equal(w[WKEY], np.full((3, 2), 10.0))       # 7 from the first run + 3
+    assert w["group:l:count"].tolist() == [10]
+    first = load_npz(tmp_path / "first" / "weights.npz")
+    assert np.array_equal(w["link:noise.out->b.input"], first["link:noise.out->b.input"])
+
+
+def test_load_of_weights_that_do_not_fit(cli, write, tmp_path):
+    assert cli("run", write(NET), "--out", tmp_path / "first", "--quiet")[0] == 0
+    other = write(NET.replace("size: 3", "size: 4"), "other.yaml")
+    weights = tmp_path / "first" / "weights.npz"
+    status, out, err = cli("run", other, "--out", tmp_path / "second", "--quiet", "--load", weights)
+    assert status == 2
+    assert err.startswith(f"{weights}: error: '{WKEY}': weights do not fit this network")
+    assert "expected (4, 2)" in err
+
+
+def test_set_changes_the_run(cli, write, tmp_path):
+    net = write(NET)
+    assert cli("run", net, "--out", tmp_path / "plain", "--quiet")[0] == 0
+    assert cli("run", net, "--out", tmp_path / "set", "--quiet", "--set", "groups.b.bias=10",
+               "--set", "record=[b]", "--set", "run.steps=4")[0] == 0
+    plain, changed = load_npz(tmp_path / "plain" / "record.npz"), load_npz(tmp_path / "set" / "record.npz")
+    assert set(changed) == {"b.out", "t"} and changed["b.out"].shape == (4, 1, 2)
+    assert np.allclose(changed["b.out"], plain["b.out"][:4] + 10.0)
+    assert "bias: 10" in (tmp_path / "set" / "network.yaml").read_text()
+
+
+def test_seed_changes_results_and_same_seed_repeats(cli, write, tmp_path):
+    net = write(NET)
+    for name, seed in (("s1", 11), ("s1b", 11), ("s2", 12)):
+        assert cli("run", net, "--out", tmp_path / name, "--quiet", "--seed", seed)[0] == 0
+    r1, r1b, r2 = (load_npz(tmp_path / n / "record.npz") for n in ("s1", "s1b", "s2"))
+    for key in ("b.out", "noise.out", "t"):
+        assert np.array_equal(r1[key], r1b[key])               # bit-identical
+    assert not np.allclose(r1["noise.out"], r2["noise.out"])
+    assert json.loads((tmp_path / "s2" / "metrics.json").read_text())["seed"] == 12
+    assert (tmp_path / "s1" / "record.npz").read_bytes() == (tmp_path / "s1b" / "record.npz").read_bytes()
+
+
+def test_seed_is_written_in_the_resolved_file(cli, write, tmp_path):
+    # the run directory's network.yaml reruns the seeded run, not the file's own seed (3)
+    assert cli("run", write(NET), "--out", tmp_path / "one", "--quiet", "--seed", 12)[0] == 0
+    resolved = tmp_path / "one" / "network.yaml"
+    assert yaml.safe_load(resolved.read_text())["seed"] == 12
+    assert cli("run", resolved, "--out", tmp_path / "two", "--quiet")[0] == 0
+    assert json.loads((tmp_path / "two" / "metrics.json").read_text())["seed"] == 12
+    one, two = load_npz(tmp_path / "one" / "record.npz"), load_npz(tmp_path / "two" / "record.npz")
+    assert np.array_equal(one["noise.out"], two["noise.out"])
+
+
+def test_interrupted_run_saves_what_it_has(cli, write, tmp_path):
+    # a group that raises KeyboardInterrupt in its 5th update, as Ctrl-C would
+    net = write(NET.replace("groups:\n", "groups:\n  stop: {type: tst_interrupt, at: 5}\n"))
+    out = tmp_path / "run"
+    status, _, err = cli("run", net, "--out", out, "--quiet")
+    assert status == 130
+    assert f"saved weights, record and metrics in {out}" in err and "interrupted at tick 4" in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "interrupted" and metrics["ticks"] == 4
+    rec = load_npz(out / "record.npz")
+    assert rec["b.out"].shape == (4, 1, 2) and rec["t"].tolist() == [0.5, 1.0, 1.5, 2.0]
+    assert load_npz(out / "weights.npz")["group:l:count"].tolist() == [4]
+
+
+def test_interrupt_between_two_recorded_outputs_keeps_the_record_consistent(load, tmp_path):
+    from neurosim.run import Run
+
+    run = Run(load(NET), out=tmp_path / "run", quiet=True)
+    output, calls = run.engine.output, []
+
+    def output_then_interrupt(ref):        # Ctrl-C after tick 3, between 'b.out' and 'noise.out'
+        calls.append(ref)
+        if len(calls) == 6:
+            raise KeyboardInterrupt
+        return output(ref)
+
+    run.engine.output = output_then_interrupt
+    with pytest.raises(KeyboardInterrupt):
+        run.execute()
+    rec = load_npz(tmp_path / "run" / "record.npz")
+    assert rec["b.out"].shape == rec["noise.out"].shape == (2, 1, 2)   # the two complete ticks
+    assert rec["t"].tolist() == [0.5, 1.0]
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"
