@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from neurosim.cli import main
 from neurosim.device import Device
 from neurosim.engine import Engine
 from neurosim.errors import NetworkError
@@ -345,3 +346,38 @@ def plugin(tmp_path, monkeypatch):
     yield _plugin
     for name in [m for m in sys.modules if m.startswith("nsplug_")]:
         del sys.modules[name]
+
+
+# -- the CLI, in this process --------------------------------------------------------------------
+NET = """
+name: small
+dt: 0.5
+seed: 3
+groups:
+  a: {type: constant, value: [1, 2]}
+  noise: {type: tst_noise, size: 2}
+  b: {type: neurons, size: 2}
+  l: {type: tst_learner, size: 3}
+links:
+  - {from: a, to: b}
+  - {from: noise, to: b, kind: one_to_all, init: normal}
+  - {from: b, to: l, kind: one_to_all, learn: true}
+record: [b, noise.out]
+run: {steps: 7}
+"""
+WKEY = "link:b.out->l.input"
+
+
+@pytest.fixture
+def cli(capsys):
+    """``cli(*args) -> (status, stdout, stderr)`` of ``neurosim.cli.main`` run in this process."""
+    def _cli(*args):
+        status = main([str(a) for a in args])
+        out, err = capsys.readouterr()
+        return status, out, err
+    return _cli
+
+
+def load_npz(path):
+    with np.load(path, allow_pickle=False) as f:
+        return {k: f[k] for k in f.files}

@@ -20,36 +20,9 @@ import yaml
 
 from neurosim import __version__, registry
 from neurosim.cli import main
+from tests.conftest import NET, load_npz
 
 NEUROSIM = Path(__file__).resolve().parents[1] / ".venv" / "bin" / "neurosim"
-
-NET = """
-name: small
-dt: 0.5
-seed: 3
-groups:
-  a: {type: constant, value: [1, 2]}
-  noise: {type: tst_noise, size: 2}
-  b: {type: neurons, size: 2}
-  l: {type: tst_learner, size: 3}
-links:
-  - {from: a, to: b}
-  - {from: noise, to: b, kind: one_to_all, init: normal}
-  - {from: b, to: l, kind: one_to_all, learn: true}
-record: [b, noise.out]
-run: {steps: 7}
-"""
-WKEY = "link:b.out->l.input"
-
-
-@pytest.fixture
-def cli(capsys):
-    """``cli(*args) -> (status, stdout, stderr)`` of ``neurosim.cli.main`` run in this process."""
-    def _cli(*args):
-        status = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return status, out, err
-    return _cli
 
 
 def _child_default_sigint():
@@ -67,11 +40,6 @@ def sh(tmp_path):
         return subprocess.run(command() + [str(a) for a in args], cwd=tmp_path, capture_output=True, text=True,
                               timeout=timeout, preexec_fn=_child_default_sigint)
     return _sh
-
-
-def load_npz(path):
-    with np.load(path, allow_pickle=False) as f:
-        return {k: f[k] for k in f.files}
 
 
 # -- check, graph ---------------------------------------------------------------------------------

@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neurosim.cli import main
 from neurosim.loader import load_network
 from neurosim.run import Run
 from neurosim.runspec import BasinParams, PhaseParams, ReportParams, RunParams, SnapshotParams
@@ -19,15 +18,6 @@ from neurosim.runspec import BasinParams, PhaseParams, ReportParams, RunParams, 
 WORLD = Path(__file__).resolve().parents[1] / "robots" / "worlds" / "arena_loop.yaml"
 # internal data a message must not print: dicts, lists of shapes, reprs of objects
 INTERNAL = re.compile(r"\{'|\[\(|<neurosim|object at 0x")
-
-
-@pytest.fixture
-def cli(capsys):
-    def _cli(*args):
-        status = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return status, out, err
-    return _cli
 
 
 # -- neurosim groups NAME -------------------------------------------------------------------------

@@ -10,40 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from neurosim.cli import main
-
-NET = """
-name: small
-dt: 0.5
-seed: 3
-groups:
-  a: {type: constant, value: [1, 2]}
-  noise: {type: tst_noise, size: 2}
-  b: {type: neurons, size: 2}
-  l: {type: tst_learner, size: 3}
-links:
-  - {from: a, to: b}
-  - {from: noise, to: b, kind: one_to_all, init: normal}
-  - {from: b, to: l, kind: one_to_all, learn: true}
-record: [b, noise.out]
-run: {steps: 7}
-"""
-WKEY = "link:b.out->l.input"
-
-
-@pytest.fixture
-def cli(capsys):
-    """``cli(*args) -> (status, stdout, stderr)`` of ``neurosim.cli.main`` run in this process."""
-    def _cli(*args):
-        status = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return status, out, err
-    return _cli
-
-
-def load_npz(path):
-    with np.load(path, allow_pickle=False) as f:
-        return {k: f[k] for k in f.files}
+from tests.conftest import NET, WKEY, load_npz
 
 
 # -- run ------------------------------------------------------------------------------------------
