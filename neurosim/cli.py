@@ -208,22 +208,29 @@ def cmd_schema(args) -> int:
     return 0
 
 
+def values_for(fn, args) -> dict:
+    """The parsed values ``fn`` takes (its keyword parameters), so that commands take values, not a namespace."""
+    import inspect
+
+    return {name: getattr(args, name) for name in inspect.signature(fn).parameters}
+
+
 def cmd_basin(args) -> int:
     from neurosim.analysis.basin import basin_command
 
-    return basin_command(args)
+    return basin_command(**values_for(basin_command, args))
 
 
 def cmd_robot_sim(args) -> int:
     from neurosim.devices.ros2.sim import robot_sim_command
 
-    return robot_sim_command(args)
+    return robot_sim_command(**values_for(robot_sim_command, args))
 
 
 def cmd_experiment(args) -> int:
     from neurosim.experiment import teachers_command
 
-    return teachers_command(args)
+    return teachers_command(**values_for(teachers_command, args))
 
 
 def grid_arg(text: str) -> tuple[str, list]:

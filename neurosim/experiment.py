@@ -106,35 +106,38 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
     plt.close(fig)
 
 
-def teachers_command(args) -> int:
+def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
+                     strategies="prescriptive,proscriptive,human_model", basin_grid=None, basin_headings=None,
+                     basin_steps=None, jobs=None, scheduler=None, quiet=False) -> int:
+    """``neurosim experiment teachers``: each strategy x seed trained, tested and its basin analysed."""
     from neurosim.loader import load_network
     from neurosim.sweep import expand, run_tasks
     from neurosim.sweep.rundir import read_record
 
-    out = check_output(args.out, "--out", directory=True)
-    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
-    probe = load_network(args.file, args.sets)           # fail early, with the file's line, on a bad file
+    out = check_output(out, "--out", directory=True)
+    strategies = [s.strip() for s in strategies.split(",") if s.strip()]
+    probe = load_network(file, sets)           # fail early, with the file's line, on a bad file
     teacher = next((n for n, g in probe.groups.items() if g.cls.type_name == "teacher"), None)
     if teacher is None:
-        raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(args.file))
-    b = probe.run.basin.given(args.basin_grid, args.basin_headings, args.basin_steps)
+        raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(file))
+    b = probe.run.basin.given(basin_grid, basin_headings, basin_steps)
     # the experiment is a sweep over the teacher's strategy and the seeds, each run then analysed
-    tasks = expand(args.file, [(f"groups.{teacher}.strategy", strategies)], args.seeds,
-                   [args.world] if args.world else [], args.sets, args.laps, basin=(b.grid, b.headings, b.steps),
+    tasks = expand(file, [(f"groups.{teacher}.strategy", strategies)], seeds,
+                   [world] if world else [], sets, laps, basin=(b.grid, b.headings, b.steps),
                    name=lambda point, world, seed: f"{point[0][1]}/seed_{seed - probe.seed}")
-    report = run_tasks(tasks, out, scheduler=args.scheduler, workers=args.jobs, quiet=args.quiet, desc="teachers")
+    report = run_tasks(tasks, out, scheduler=scheduler, workers=jobs, quiet=quiet, desc="teachers")
     results = []
     for t in tasks:
         rec = read_record(out / t.rel) or {"ok": False, "error": "not run", "metrics": None}
         results.append({"strategy": t.point[0][1], "seed": t.seed, "ok": rec["ok"], "metrics": rec["metrics"],
                         "out": str(out / t.rel), "error": rec.get("error")})
     summary = summarise(results, strategies)
-    world = args.world or "the network's default world"
-    data = {"file": tasks[0].file, "world": world, "seeds": args.seeds, "laps": args.laps,
+    world = world or "the network's default world"
+    data = {"file": tasks[0].file, "world": world, "seeds": seeds, "laps": laps,
             "wall_s": report["wall_s"], "where": report["where"], "ran": report["ran"],
             "strategies": summary, "runs": results}
     write_text(out / "results.json", json.dumps(data, indent=2, default=float))
-    md = markdown(summary, world, args.seeds, args.laps) + \
+    md = markdown(summary, world, seeds, laps) + \
         f"\nWall time: {report['wall_s']:.1f} s for {len(report['ran'])} runs on {report['where'] or 'no worker'}.\n"
     write_text(out / "results.md", md)
     figure(results, strategies, out / "fig4.png")

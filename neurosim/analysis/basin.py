@@ -236,36 +236,38 @@ def write_basin(result: dict, out: Path, summary: dict, route) -> None:
     basin_figure(result, summary, route, out / "basin.png")
 
 
-def basin_command(args) -> int:
-    target = Path(args.target)
+def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None, headings=None, steps=None,
+                  chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
+    """``neurosim basin``: the basin analysis of a run directory (or a network file with ``load``)."""
+    target = Path(target)
     if target.is_dir():
-        net, weights = target / "network.yaml", Path(args.load) if args.load else target / "weights.npz"
+        net, weights = target / "network.yaml", Path(load) if load else target / "weights.npz"
         for f in (net, weights):
             if not f.exists():
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
-        out = Path(args.out) if args.out else target
+        out = Path(out) if out else target
         # the run's own copies of its world and robot files (a warning if the originals changed since)
-        sets = [] if args.world else input_overrides(target)
+        sets = [] if world else input_overrides(target)
     else:
-        if not args.load:
+        if not load:
             raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")
-        net, weights = target, Path(args.load)
-        out = Path(args.out) if args.out else weights.parent
+        net, weights = target, Path(load)
+        out = Path(out) if out else weights.parent
         sets = []
     check_output(out, "--out", directory=True)
-    sets += list(args.sets)
-    if args.world:
+    sets += list(sets)
+    if world:
         dev = load_network(net, sets).run_device()
         if dev is None:
             raise NetworkError("--world needs a network with a device", Loc(str(net)))
-        sets.append(f"devices.{dev}.file={json.dumps(str(Path(args.world).resolve()))}")
+        sets.append(f"devices.{dev}.file={json.dumps(str(Path(world).resolve()))}")
     spec = load_network(net, sets)
-    b = spec.run.basin.given(args.grid, args.headings, args.steps)
+    b = spec.run.basin.given(grid, headings, steps)
     run_starts = None
-    if args.chunk:
+    if chunk:
         from neurosim.sweep.chunks import chunked
 
-        run_starts = chunked(str(net), sets, str(weights), args.chunk, args.scheduler, args.jobs, args.quiet)
+        run_starts = chunked(str(net), sets, str(weights), chunk, scheduler, jobs, quiet)
     result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps, run_starts=run_starts)
     write_basin(result, out, *result["_world"])
     c = result["counts"]

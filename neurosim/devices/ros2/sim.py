@@ -232,18 +232,18 @@ class RobotSim:
         self._publish(RAW, lambda: m.image_msg(grey, now))
 
 
-def robot_sim_command(args) -> int:
-    """``neurosim robot-sim WORLD``: serve until Ctrl-C."""
-    sim = RobotSim(args.world, args.host, args.port, args.rate, args.camera_rate, args.cmd_timeout)
+def robot_sim_command(*, world, host="127.0.0.1", port=9090, rate=20.0, camera_rate=5.0, cmd_timeout=0.5) -> int:
+    """``neurosim robot-sim``: serve a simulated robot behind rosbridge until Ctrl-C."""
+    sim = RobotSim(world, host, port, rate, camera_rate, cmd_timeout)
     try:
         sim.start()
     except OSError as exc:
         sim.device.close()
         from neurosim.errors import Loc, NetworkError
-        raise NetworkError(f"cannot listen on {args.host}:{args.port}: {exc.strerror or exc}", Loc("command line"),
+        raise NetworkError(f"cannot listen on {host}:{port}: {exc.strerror or exc}", Loc("command line"),
                            key="--port") from None
     topics = [CMD + " (in)", ODOM, IMU_TOPIC] + ([CAMERA, RAW] if sim.kind != "arena2d" else [])
-    print(f"robot-sim: {args.world} on {sim.url} ({sim.rate:g} steps/s); topics {', '.join(topics)}; "
+    print(f"robot-sim: {world} on {sim.url} ({sim.rate:g} steps/s); topics {', '.join(topics)}; "
           f"Ctrl-C stops", flush=True)
     try:
         while True:
