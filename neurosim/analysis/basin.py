@@ -247,15 +247,15 @@ def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
         out = Path(out) if out else target
         # the run's own copies of its world and robot files (a warning if the originals changed since)
-        sets = [] if world else input_overrides(target)
+        copies = [] if world else input_overrides(target)
     else:
         if not load:
             raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")
         net, weights = target, Path(load)
         out = Path(out) if out else weights.parent
-        sets = []
+        copies = []
     check_output(out, "--out", directory=True)
-    sets += list(sets)
+    sets = copies + list(sets)
     if world:
         dev = load_network(net, sets).run_device()
         if dev is None:
