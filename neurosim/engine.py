@@ -9,20 +9,17 @@ The engine knows nothing about what the groups compute.
 """
 from __future__ import annotations
 
-import sys
 import zlib
 from collections import deque
-from pathlib import Path
 
 import networkx as nx
 import numpy as np
 
-from neurosim import weights as weights_file
 from neurosim.errors import InitError, Loc, NetworkError, ShapeError
-from neurosim.fileio import save_npz
 from neurosim.group import LearningSwitch
 from neurosim.limits import allocation_guard, check_bytes, explain, footprint
 from neurosim.liveparams import LiveParams
+from neurosim.state import State
 from neurosim.periods import Followers
 from neurosim.spec import NetworkSpec
 
@@ -56,7 +53,7 @@ def group_seed(seed: int, name: str) -> np.random.SeedSequence:
     return np.random.SeedSequence([seed, zlib.crc32(name.encode())])
 
 
-class Engine(LiveParams):
+class Engine(LiveParams, State):
     """A built network, ready to step.
 
     Parameters
@@ -382,67 +379,8 @@ class Engine(LiveParams):
         g = self.groups[gname]
         return g.out[out or g.outputs[0]]
 
-    # -- state ----------------------------------------------------------------------------------
-    def structure(self) -> dict[str, tuple]:
-        """Names and shapes of everything in the state, to check a weights file against."""
-        return {k: v.shape for k, v in self.state_dict().items()}
-
-    def state_dict(self) -> dict[str, np.ndarray]:
-        """Link weights (``link:<name>``) and group state (``group:<name>:<key>``)."""
-        state = {}
-        for link in self.links:
-            if link.W is not None:
-                state[f"link:{link.name}"] = np.asarray(link.W)
-        for name, g in self.groups.items():
-            for k, v in g.state_dict().items():
-                state[f"group:{name}:{k}"] = np.asarray(v)
-        return state
-
-    def load_state_dict(self, state: dict[str, np.ndarray], source: str = "<state>") -> None:
-        mine = self.state_dict()
-        missing = sorted(set(mine) - set(state))
-        extra = sorted(k for k in set(state) - set(mine) if not k.startswith("meta:"))
-        if missing or extra:
-            detail = []
-            if missing:
-                detail.append("missing " + ", ".join(missing[:5]) + (" ..." if len(missing) > 5 else ""))
-            if extra:
-                detail.append("not in this network: " + ", ".join(extra[:5]) + (" ..." if len(extra) > 5 else ""))
-            raise NetworkError(f"weights do not fit this network ({'; '.join(detail)})", Loc(source))
-        for k, v in mine.items():
-            if state[k].shape != v.shape:
-                raise NetworkError(f"weights do not fit this network: {k} has shape {state[k].shape}, "
-                                   f"expected {v.shape}", Loc(source), key=k)
-        for link in self.links:
-            if link.W is not None:
-                link.W = np.array(state[f"link:{link.name}"], dtype=link.W.dtype)
-        for name, g in self.groups.items():
-            prefix = f"group:{name}:"
-            sub = {k[len(prefix):]: state[k] for k in state if k.startswith(prefix)}
-            if sub:
-                try:
-                    g.load_state_dict(sub)
-                except (ValueError, KeyError) as exc:
-                    raise NetworkError(f"weights do not fit group {name!r}: {exc}", Loc(source)) from None
-
-    def save(self, path: str | Path) -> Path:
-        """Write :meth:`state_dict` and what it was trained on (neurosim/weights.py) to ``path``, atomically."""
-        return save_npz_atomic(path, {**self.state_dict(), **weights_file.provenance(self)})
-
-    def load(self, path: str | Path) -> None:
-        """Start from a weights file; a warning when it was trained on another network file or world."""
-        state = weights_file.read(path)
-        self.load_state_dict(state, str(path))
-        for msg in weights_file.mismatches(state, self):
-            print(f"warning: {path}: {msg}", file=sys.stderr)
-        self.reset()
-
     def close(self) -> None:
         """Close every device (a PyBullet client is disconnected); safe to call twice."""
         for dev in getattr(self, "devices", {}).values():
             dev.close()
 
-
-def save_npz_atomic(path: str | Path, arrays: dict[str, np.ndarray]) -> Path:
-    """``np.savez`` to a temporary file beside ``path``, then rename it over ``path`` (mode 0644)."""
-    return save_npz(path, arrays)

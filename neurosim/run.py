@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from neurosim.engine import Engine, save_npz_atomic
+from neurosim.engine import Engine
 from neurosim.errors import DeviceStopped
-from neurosim.fileio import save_figure, write_text
+from neurosim.fileio import save_figure, save_npz, write_text
 from neurosim.rundir import RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
@@ -409,7 +409,7 @@ class Run:
         rec["t"] = np.arange(1, n + 1) * self.engine.dt
         if poses:
             rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
-        save_npz_atomic(self.out / "record.npz", rec)
+        save_npz(self.out / "record.npz", rec)
         if self.record_sensors:
             from neurosim.recording import save as save_sensors
             save_sensors(self.out / "sensors.npz", self.engine.devices)

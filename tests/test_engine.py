@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from neurosim.engine import Engine, group_seed, save_npz_atomic
+from neurosim.engine import Engine, group_seed
+from neurosim.fileio import save_npz
 from neurosim.errors import NetworkError
 
 
@@ -492,7 +493,7 @@ def test_weights_file_that_is_not_an_npz_or_needs_pickle(engine, tmp_path):
 
 
 def test_save_is_atomic(tmp_path, monkeypatch):
-    path = save_npz_atomic(tmp_path / "w.npz", {"x": np.arange(3)})
+    path = save_npz(tmp_path / "w.npz", {"x": np.arange(3)})
 
     def broken_savez(file, **arrays):
         with open(file, "wb") as f:
@@ -501,7 +502,7 @@ def test_save_is_atomic(tmp_path, monkeypatch):
 
     monkeypatch.setattr(np, "savez", broken_savez)
     with pytest.raises(OSError):
-        save_npz_atomic(path, {"x": np.arange(5)})
+        save_npz(path, {"x": np.arange(5)})
     monkeypatch.undo()
     with np.load(path, allow_pickle=False) as f:
         assert f["x"].tolist() == [0, 1, 2]       # the old file is intact
