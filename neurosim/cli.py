@@ -129,43 +129,15 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
 
 
 def cmd_check(args) -> int:
+    from neurosim.docs import describe_network
     from neurosim.engine import Engine
-
     from neurosim.run import check_phases
 
     spec = load(args)
-    from neurosim.limits import human, memory_limit
-
     eng = Engine(spec)
     try:
         check_phases(eng, spec.run.phases)
-        print(f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
-              f"{len(spec.devices)} devices, dt = {spec.dt}, seed = {spec.seed}")
-        if eng.devices:
-            print("devices:")
-            for name, dev in eng.devices.items():
-                print(f"  {name}: {dev.type_name}")
-        print("groups (in execution order):")
-        for name in eng.order:
-            g = eng.groups[name]
-            outs = ", ".join(f"{o} {g.shapes[o]}" for o in g.outputs)
-            every = f" every {g.p.every} (phase {g.p.phase})" if g.p.every != 1 else ""
-            print(f"  {name}: {g.type_name}{every} -> {outs}")
-        print("links:")
-        for ls, link in zip(spec.links, eng.links):
-            extra = []
-            if ls.params.learn:
-                extra.append("learnable")
-            if ls.params.delay:
-                extra.append(f"delay {ls.params.delay}")
-            w = f" W{tuple(link.W.shape)}" if link.W is not None else ""
-            print(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
-                  + (f" ({', '.join(extra)})" if extra else ""))
-        if spec.record:
-            print("record.npz (each (T, B, *shape); `neurosim groups run`): "
-                  + ", ".join(f"{g}.{o} {eng.groups[g].shapes[o]}" for g, o, _ in spec.record))
-        print("order: " + " -> ".join(eng.order))
-        print(f"memory: {human(eng.memory())} (limit {human(memory_limit())}, --max-memory)")
+        print(describe_network(spec, eng))
     finally:
         eng.close()
     return 0

@@ -1,4 +1,5 @@
-"""Text for ``neurosim groups``: every registered type with its parameters, ports and outputs."""
+"""Text for ``neurosim groups`` (every registered type with its parameters, ports and outputs) and
+``neurosim check`` (a built network: groups in execution order, shapes, links, record, memory)."""
 from __future__ import annotations
 
 import inspect
@@ -109,3 +110,33 @@ def describe_types(name: str | None = None) -> str:
     out += [describe_type(registry.DEVICE_TYPES[n]) + "\n" for n in sorted(registry.DEVICE_TYPES)]
     out.append("the run: section and record.npz: `neurosim groups run`")
     return "\n".join(out)
+
+
+def describe_network(spec, eng) -> str:
+    """What ``neurosim check`` prints of a built network ``eng`` of ``spec``."""
+    from neurosim.limits import human, memory_limit
+
+    lines = [f"network {spec.name!r}: {len(spec.groups)} groups, {len(spec.links)} links, "
+             f"{len(spec.devices)} devices, dt = {spec.dt}, seed = {spec.seed}"]
+    if eng.devices:
+        lines.append("devices:")
+        lines += [f"  {name}: {dev.type_name}" for name, dev in eng.devices.items()]
+    lines.append("groups (in execution order):")
+    for name in eng.order:
+        g = eng.groups[name]
+        outs = ", ".join(f"{o} {g.shapes[o]}" for o in g.outputs)
+        every = f" every {g.p.every} (phase {g.p.phase})" if g.p.every != 1 else ""
+        lines.append(f"  {name}: {g.type_name}{every} -> {outs}")
+    lines.append("links:")
+    for ls, link in zip(spec.links, eng.links):
+        extra = [word for word, on in (("learnable", ls.params.learn), (f"delay {ls.params.delay}", ls.params.delay))
+                 if on]
+        w = f" W{tuple(link.W.shape)}" if link.W is not None else ""
+        lines.append(f"  {ls.src}.{ls.output} -> {ls.dst}.{ls.port} [{ls.params.kind}{w}]"
+                     + (f" ({', '.join(extra)})" if extra else ""))
+    if spec.record:
+        lines.append("record.npz (each (T, B, *shape); `neurosim groups run`): "
+                     + ", ".join(f"{g}.{o} {eng.groups[g].shapes[o]}" for g, o, _ in spec.record))
+    lines.append("order: " + " -> ".join(eng.order))
+    lines.append(f"memory: {human(eng.memory())} (limit {human(memory_limit())}, --max-memory)")
+    return "\n".join(lines)
