@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 # frames per second: enough to watch, little enough for a browser on a shared 2-core machine
-RATES = {"world": 20.0, "panorama": 4.0, "activity": 4.0, "status": 4.0, "group": 5.0}
+RATES = {"world": 8.0, "panorama": 4.0, "activity": 4.0, "status": 4.0, "group": 5.0}
 MAX_TRAJECTORY = 4000      # points of the trajectory sent (decimated evenly beyond)
 
 
