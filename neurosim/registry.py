@@ -21,6 +21,7 @@ BUILTIN_MODULES = (
     "neurosim.groups.motor",
     "neurosim.groups.teachers",
     "neurosim.groups.vision",
+    "neurosim.groups.landmarks",
     "neurosim.links.kinds",
     "neurosim.devices.arena2d",
     "neurosim.devices.pybullet_robot",
