@@ -14,28 +14,19 @@ import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py
 
 import argparse
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _chain import chain_runners  # noqa: E402
+
 from neurosim.engine import Engine  # noqa: E402
-from neurosim.network import load_network  # noqa: E402
-
-
-def chain_network(n_groups: int, size: int) -> dict:
-    groups = {"g0": {"type": "constant", "value": 0.5, "size": size}}
-    links = []
-    for i in range(1, n_groups + 1):
-        groups[f"g{i}"] = {"type": "neurons", "size": size, "transfer": "tanh"}
-        links.append({"from": f"g{i - 1}", "to": f"g{i}", "kind": "one_to_all",
-                      "init": {"dist": "normal", "std": float(1.0 / np.sqrt(size))}})
-    return {"name": "chain", "seed": 1, "groups": groups, "links": links}
+from neurosim.loader import load_network  # noqa: E402
 
 
 def best_of(fn, ticks: int, repeats: int) -> float:
@@ -48,30 +39,7 @@ def best_of(fn, ticks: int, repeats: int) -> float:
 
 
 def bench_chain(size: int, ticks: int, repeats: int) -> tuple[float, float]:
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "chain.yaml"
-        path.write_text(yaml.safe_dump(chain_network(10, size)))
-        eng = Engine(load_network(path))
-    Ws = [link.W.copy() for link in eng.links]
-    x0 = np.full((1, size), 0.5)
-
-    def engine_loop(n):
-        step = eng.step
-        for _ in range(n):
-            step()
-
-    def numpy_loop(n):
-        for _ in range(n):
-            x = x0
-            for W in Ws:
-                x = np.tanh(x @ W.T)
-
-    # same arithmetic: check the outputs agree
-    eng.step()
-    x = x0
-    for W in Ws:
-        x = np.tanh(x @ W.T)
-    assert np.allclose(eng.output("g10"), x), "engine and reference disagree"
+    _, engine_loop, numpy_loop = chain_runners(size)
     t_eng, t_ref = [], []
     for _ in range(3):
         t_eng.append(best_of(engine_loop, ticks, repeats))

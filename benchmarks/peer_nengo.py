@@ -39,6 +39,9 @@ sys.path.insert(0, str(ROOT))
 from neurosim.engine import Engine  # noqa: E402
 from neurosim.loader import load_network  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _chain import chain_runners  # noqa: E402
+
 try:
     import nengo
 except ImportError:                         # the optional bench extra
@@ -69,16 +72,6 @@ def lms_network(tmp: Path, places: np.ndarray, codes: np.ndarray) -> Path:
     path = tmp / "lms.yaml"
     path.write_text(yaml.safe_dump(net))
     return path
-
-
-def chain_network(size: int) -> dict:
-    groups = {"g0": {"type": "constant", "value": 0.5, "size": size}}
-    links = []
-    for i in range(1, 11):
-        groups[f"g{i}"] = {"type": "neurons", "size": size, "transfer": "tanh"}
-        links.append({"from": f"g{i - 1}", "to": f"g{i}", "kind": "one_to_all",
-                      "init": {"dist": "normal", "std": float(1.0 / np.sqrt(size))}})
-    return {"name": "chain", "seed": 1, "groups": groups, "links": links}
 
 
 # -- the three implementations of each network: callables run(n) ---------------------------------
@@ -137,33 +130,11 @@ def nengo_lms(places, codes):
     return _nengo_runner(model)
 
 
-def chain_runners(size: int):
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "chain.yaml"
-        path.write_text(yaml.safe_dump(chain_network(size)))
-        eng = Engine(load_network(path))
-    Ws = [link.W.copy() for link in eng.links]
-    x0 = np.full((1, size), 0.5)
-
-    def engine(n):
-        step = eng.step
-        for _ in range(n):
-            step()
-
-    def hand(n):
-        for _ in range(n):
-            x = x0
-            for W in Ws:
-                x = np.tanh(x @ W.T)
-
-    eng.step()
-    x = x0
-    for W in Ws:
-        x = np.tanh(x @ W.T)
-    assert np.allclose(eng.output("g10"), x), "engine and hand loop disagree (chain)"
+def chain_runners_with_peer(size: int):
+    eng, engine, hand = chain_runners(size)
     runners = {"neurosim": engine, "numpy loop": hand}
     if nengo is not None:
-        runners["nengo"] = nengo_chain(Ws)
+        runners["nengo"] = nengo_chain([link.W.copy() for link in eng.links])
     return runners
 
 
@@ -213,7 +184,7 @@ def main() -> None:
           f"python {sys.version.split()[0]}; CPU time, best of {args.repeats} x {args.ticks} ticks")
     report(f"LMS, {PLACES} one-hot places -> {ACTIONS} actions", timed(lms_runners(args.ticks), args.ticks,
                                                                        args.repeats))
-    report(f"chain of 10 groups x {args.size} tanh neurons", timed(chain_runners(args.size), args.ticks,
+    report(f"chain of 10 groups x {args.size} tanh neurons", timed(chain_runners_with_peer(args.size), args.ticks,
                                                                    args.repeats))
 
 
