@@ -210,7 +210,8 @@ def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
         assert any(a != 0 for _, _, a in sim.commands[-3:])
     finally:
         dev.close()
-    assert sim.commands[-1][1:] == (0.0, 0.0)                 # close() sends a zero command
+    # close() sends a zero command; the server thread records it a moment after close() returns
+    assert wait_for(lambda: sim.commands[-1][1:] == (0.0, 0.0), 2.0)
 
 
 def test_garbage_from_the_server_is_reported_not_crashed_on(sim, world, capsys):
