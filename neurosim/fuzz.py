@@ -24,7 +24,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 #: the shipped networks (the ros2 one too: checking it does not connect to the robot)
-NETWORKS = sorted((ROOT / "scripts").glob("*.yaml"))
+NETWORKS = sorted((ROOT / "scripts").rglob("*.yaml"))   # examples/ too
 WORLDS = sorted((ROOT / "robots" / "worlds").glob("*.yaml"))
 #: the network each kind of world is checked with (``neurosim check NET --world MUTANT``)
 WORLD_NETWORK = {"arena2d": ROOT / "scripts" / "perac_2d.yaml", "pybullet": ROOT / "scripts" / "perac_nav.yaml"}
