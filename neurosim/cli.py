@@ -57,6 +57,16 @@ def _add_network_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--gui", action="store_true", help="open the simulator's window (pybullet)")
 
 
+def _add_run_args(p: argparse.ArgumentParser) -> None:
+    """What `run` and `live` both take: the network, and how long, from where and into where to run it."""
+    _add_network_args(p)
+    p.add_argument("--steps", type=COUNT, help="ticks to run (with phases: a cap on the total)")
+    p.add_argument("--laps", type=LAPS, help="laps of the first (training) phase")
+    p.add_argument("--seed", type=COUNT, help="override the network's seed")
+    p.add_argument("--out", help="run directory (default runs/<name>-<time>); one run per directory")
+    p.add_argument("--load", help="start from a weights.npz")
+
+
 def load(args):
     """Load the network named on the command line, with --set, --world and --gui applied."""
     from neurosim.loader import load_network
@@ -260,13 +270,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("run", help="run a network into a run directory")
-    _add_network_args(p)
-    p.add_argument("--steps", type=COUNT, help="ticks to run (with phases: a cap on the total)")
-    p.add_argument("--laps", type=LAPS, help="laps of the first (training) phase")
-    p.add_argument("--seed", type=COUNT, help="override the network's seed")
-    p.add_argument("--out", help="run directory (default runs/<name>-<time>); one run per directory")
+    _add_run_args(p)
     p.add_argument("--force", action="store_true", help="clear --out first if it holds an earlier run")
-    p.add_argument("--load", help="start from a weights.npz")
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
                    help="pace ticks to wall-clock dt and count late ticks (default: on with a ros2 device)")
     p.add_argument("--record-sensors", action="store_true",
@@ -277,12 +282,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("live", help="a live session in the browser: watch, pause, edit, teach (docs/live.md)")
-    _add_network_args(p)
-    p.add_argument("--steps", type=COUNT, help="ticks to run (with phases: a cap on the total)")
-    p.add_argument("--laps", type=LAPS, help="laps of the first (training) phase")
-    p.add_argument("--seed", type=COUNT, help="override the network's seed")
-    p.add_argument("--out", help="run directory (default runs/<name>-<time>)")
-    p.add_argument("--load", help="start from a weights.npz")
+    _add_run_args(p)
     p.add_argument("--speed", default="10", help="real-time factor to start at: 'max', 1 = real time, "
                                                   "0.5 = slower (default 10)")
     p.add_argument("--paused", action="store_true", help="start paused")

@@ -384,3 +384,17 @@ def cli(capsys):
 def load_npz(path):
     with np.load(path, allow_pickle=False) as f:
         return {k: f[k] for k in f.files}
+
+
+# -- a small PyBullet room for fast end-to-end runs --------------------------------------------------
+WIDTH = 240                                  # a small panorama: 240 x 40 (the world file's default is 720 x 96)
+
+
+def small_world(tmp_path: Path) -> Path:
+    """robots/worlds/room_small.yaml with a small camera, written in tmp_path."""
+    text = (ROOT / "robots" / "worlds" / "room_small.yaml").read_text()
+    lines = [ln for ln in text.splitlines() if not ln.startswith("camera:")]
+    lines.append(f"camera: {{width: {WIDTH}, height: 40, views: 6, every: 2}}")
+    path = tmp_path / "room_small_test.yaml"
+    path.write_text("\n".join(lines) + "\n")
+    return path

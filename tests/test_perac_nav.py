@@ -15,20 +15,10 @@ import pytest
 pytest.importorskip("pybullet")
 
 from neurosim.cli import main  # noqa: E402
+from tests.conftest import small_world
 
 ROOT = Path(__file__).resolve().parents[1]
 NET = ROOT / "scripts" / "perac_nav.yaml"
-WIDTH = 240                                  # a small panorama: 240 x 40 (the world file's default is 720 x 96)
-
-
-def small_world(tmp_path: Path) -> Path:
-    """robots/worlds/room_small.yaml with a small camera, written in tmp_path."""
-    text = (ROOT / "robots" / "worlds" / "room_small.yaml").read_text()
-    lines = [ln for ln in text.splitlines() if not ln.startswith("camera:")]
-    lines.append(f"camera: {{width: {WIDTH}, height: 40, views: 6, every: 2}}")
-    path = tmp_path / "room_small_test.yaml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 def short_run(tmp_path: Path, world: Path, out: str) -> Path:

@@ -23,19 +23,10 @@ from neurosim.devices.ros2 import messages as m  # noqa: E402
 from neurosim.devices.ros2.device import Ros2Robot  # noqa: E402
 from neurosim.devices.ros2.protocol import BridgeClient  # noqa: E402
 from neurosim.devices.ros2.sim import CAMERA, RobotSim  # noqa: E402
+from tests.conftest import WIDTH, small_world
 
 ROOT = Path(__file__).resolve().parents[2]
 NET = ROOT / "scripts" / "perac_nav_ros.yaml"
-WIDTH = 240
-
-
-def small_world(tmp_path: Path) -> Path:
-    text = (ROOT / "robots" / "worlds" / "room_small.yaml").read_text()
-    lines = [ln for ln in text.splitlines() if not ln.startswith("camera:")]
-    lines.append(f"camera: {{width: {WIDTH}, height: 40, views: 6, every: 2}}")
-    path = tmp_path / "room_small_test.yaml"
-    path.write_text("\n".join(lines) + "\n")
-    return path
 
 
 @pytest.fixture
