@@ -1,24 +1,30 @@
 """What the live page costs the main job: ``neurosim run --serve`` against ``neurosim run``.
 
 Three runs of ``scripts/perac_nav.yaml`` (the main job, PyBullet with its camera), side by side
-in this process and interleaved, ``--ticks`` each, ``--repeats`` times:
+in this process, ``--ticks`` each, ``--repeats`` times, the order rotated from one repeat to the next:
 
 * plain   - :class:`neurosim.run.Run`, as ``neurosim run``;
 * served  - the same with its live page served (``run --serve``), no page open;
-* watched - the same with a page open in headless Chromium showing the panorama, the world, the
-  network's activities, and four groups' outputs (``where``, ``places.activity``, ``vigilance``,
-  ``what.activity``), the browser drawing every frame it gets.
+* watched - the same with a page open in Debian's headless Chromium, as a person opens it (a plain
+  browser process on the page's address, ``?plot=`` naming four groups' outputs: ``where``,
+  ``places.activity``, ``vigilance``, ``what.activity``), showing the panorama, the world, the
+  network's activities and those four plots, and drawing every frame it gets. No automation is
+  attached to it: a DevTools connection (Playwright) would itself copy every websocket frame to its
+  driver, which a person's browser does not do.
 
-Each figure is the best over the repeats of the tick loop's wall time (``Run.wall``), its ratio
-to plain the overhead asked for. On a machine shared with other jobs the browser's CPU is taken
-from the run's share, so the CPU time of this process (the run, the server's thread, the frames)
-and of the browser's processes during the run are given too: they do not depend on the load.
-Run from the repository: ``python benchmarks/live_overhead.py``.
+The figure asked for is each run's tick-loop wall time (``Run.wall``) against the plain run *of the
+same repeat*, the median over the repeats (wall times on a shared machine drift by 30 % from one
+minute to the next; a ratio of runs a few seconds apart does not). The best of each is given too,
+and the CPU time of this process (the run, the server's thread, the frames) and of the browser
+during the run. Run from the repository: ``python benchmarks/live_overhead.py``.
 """
 from __future__ import annotations
 
 import argparse
 import os
+import signal
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
@@ -70,48 +76,62 @@ def tree_cpu() -> float:
 
 
 def timed(fn, *args):
-    """``fn(*args)`` with the CPU seconds of this process and of the browser during ``run.execute``."""
-    cpu0, kids0 = time.process_time(), tree_cpu()
+    """``fn(*args)``, with the CPU seconds of this process during ``run.execute``."""
+    cpu0 = time.process_time()
     run = fn(*args)
-    run.cpu, run.browser_cpu = time.process_time() - cpu0 - run.setup_cpu, tree_cpu() - kids0 - run.setup_kids
+    run.cpu = time.process_time() - cpu0 - run.setup_cpu
     return run
 
 
 def plain(ticks, out):
-    cpu0, kids0 = time.process_time(), tree_cpu()
+    cpu0 = time.process_time()
     run = Run(load_network(NET), out=out, steps=ticks, quiet=True)
-    run.setup_cpu, run.setup_kids = time.process_time() - cpu0, tree_cpu() - kids0
+    run.setup_cpu, run.browser_cpu = time.process_time() - cpu0, 0.0
     run.execute()
     return run
 
 
-def served(ticks, out, browser=None):
-    cpu0, kids0 = time.process_time(), tree_cpu()
+def open_page(url: str, profile: Path) -> subprocess.Popen:
+    """A headless Chromium showing ``url``, as a person's browser (its own process group)."""
+    return subprocess.Popen(["/usr/bin/chromium", "--headless", *CHROMIUM_ARGS, f"--user-data-dir={profile}",
+                             "--window-size=1600,1000", url],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+
+
+def close_page(proc: subprocess.Popen) -> None:
+    try:
+        os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(10)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def served(ticks, out, watched=False):
+    cpu0 = time.process_time()
     run = Run(load_network(NET), out=out, steps=ticks, quiet=True)
     session = Session(run)
     server = LiveServer(session, static_info(run), "127.0.0.1", 0).start()
     page = None
     try:
-        if browser is not None:
-            page = browser.new_page(viewport={"width": 1600, "height": 1000})
-            page.goto(server.url)
-            page.wait_for_function("liveState.ws !== null")
-            for ref in PLOTS:
-                page.evaluate(f"addPlot({ref!r})")
-            end = time.monotonic() + 10
+        if watched:
+            page = open_page(server.url + "?plot=" + ",".join(PLOTS), Path(str(out) + "-profile"))
+            end = time.monotonic() + 30
             while len(session.frames.views) < 4 + len(PLOTS) and time.monotonic() < end:
                 time.sleep(0.05)
-            assert "panorama" in session.frames.views and len(session.frames.views) == 4 + len(PLOTS)
-        run.setup_cpu, run.setup_kids = time.process_time() - cpu0, tree_cpu() - kids0
+            assert "panorama" in session.frames.views and len(session.frames.views) == 4 + len(PLOTS), \
+                session.frames.views
+        run.setup_cpu, kids0, sent0 = time.process_time() - cpu0, tree_cpu(), dict(server.sent)
         run.execute()
-        if page is not None:
-            counts = page.evaluate("liveState.counts")
-            assert counts.get("panorama", 0) > 0 and all(counts.get(f"group:{r if '.' in r else r + '.' + _first(run, r)}", 0) > 0
-                                                         for r in PLOTS), counts
-            run.frames_drawn = counts
+        run.browser_cpu = tree_cpu() - kids0            # the browser is still open here
+        if watched:
+            sent = {v: n - sent0.get(v, 0) for v, n in server.sent.items()}
+            assert sent.get("panorama", 0) > 0 and all(sent.get(f"group:{r if '.' in r else r + '.' + _first(run, r)}", 0) > 0
+                                                       for r in PLOTS), sent
+            run.frames_sent = sent
     finally:
         if page is not None:
-            page.close()
+            close_page(page)
         session.close()
         server.stop()
     return run
@@ -124,40 +144,42 @@ def _first(run, group):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--ticks", type=int, default=300)
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
     args = ap.parse_args(argv)
-    from playwright.sync_api import sync_playwright
 
-    best = {"plain": float("inf"), "served": float("inf"), "watched": float("inf")}
-    cpu = {k: float("inf") for k in best}
-    browser_cpu = 0.0
-    drawn = None
-    with tempfile.TemporaryDirectory() as tmp, sync_playwright() as pw:
-        browser = pw.chromium.launch(executable_path="/usr/bin/chromium", args=CHROMIUM_ARGS)
+    names = ["plain", "served", "watched"]
+    wall = {k: [] for k in names}
+    cpu = {k: [] for k in names}
+    browser_cpu, sent = [], None
+    with tempfile.TemporaryDirectory() as tmp:
         for r in range(args.repeats):
-            for name in best:
+            for name in names[r % 3:] + names[:r % 3]:            # rotated: no kind always first
                 out = Path(tmp) / f"{name}{r}"
-                run = (timed(plain, args.ticks, out) if name == "plain" else
-                       timed(served, args.ticks, out, browser if name == "watched" else None))
-                best[name] = min(best[name], run.wall)
-                cpu[name] = min(cpu[name], run.cpu)
+                run = timed(plain, args.ticks, out) if name == "plain" else timed(served, args.ticks, out, name == "watched")
+                wall[name].append(run.wall)
+                cpu[name].append(run.cpu)
                 if name == "watched":
-                    browser_cpu = max(browser_cpu, run.browser_cpu / run.wall)
-                drawn = getattr(run, "frames_drawn", drawn)
+                    browser_cpu.append(run.browser_cpu / run.wall)
+                    sent = run.frames_sent
                 print(f"  repeat {r + 1} {name:8s} {run.wall:6.2f} s  ({args.ticks / run.wall:5.1f} ticks/s)  "
                       f"CPU {run.cpu:6.2f} s, browser {run.browser_cpu:5.2f} s", flush=True)
-        browser.close()
-    ms = {k: 1000 * v / args.ticks for k, v in best.items()}
-    print(f"perac_nav, {args.ticks} ticks, best of {args.repeats} (cores: {os.cpu_count()}, "
-          f"load average {os.getloadavg()[0]:.1f}):")
+
+    def ratio(name, of=wall):
+        rs = sorted(a / b for a, b in zip(of[name], of["plain"]))
+        return 100 * (statistics.median(rs) - 1), 100 * (rs[0] - 1), 100 * (rs[-1] - 1)
+
+    ms = {k: 1000 * min(v) / args.ticks for k, v in wall.items()}
+    print(f"perac_nav, {args.ticks} ticks, {args.repeats} repeats (cores: {os.cpu_count()}, "
+          f"load average {os.getloadavg()[0]:.1f}); overhead = median over the repeats of wall / plain wall "
+          f"(range), best ms/tick")
     print(f"  plain run             {ms['plain']:6.2f} ms/tick")
-    print(f"  --serve, no page      {ms['served']:6.2f} ms/tick  overhead {100 * (ms['served'] / ms['plain'] - 1):+.1f} %")
-    print(f"  --serve, page open    {ms['watched']:6.2f} ms/tick  overhead {100 * (ms['watched'] / ms['plain'] - 1):+.1f} %"
-          f"  (frames drawn in the last run: {drawn})")
-    print(f"  CPU of this process per tick: plain {1000 * cpu['plain'] / args.ticks:.2f} ms, "
-          f"no page {1000 * cpu['served'] / args.ticks:.2f} ms ({100 * (cpu['served'] / cpu['plain'] - 1):+.1f} %), "
-          f"page open {1000 * cpu['watched'] / args.ticks:.2f} ms ({100 * (cpu['watched'] / cpu['plain'] - 1):+.1f} %); "
-          f"the browser used {browser_cpu:.2f} CPU seconds per second")
+    for name, label in (("served", "--serve, no page  "), ("watched", "--serve, page open")):
+        med, lo, hi = ratio(name)
+        cmed, _, _ = ratio(name, cpu)
+        print(f"  {label}    {ms[name]:6.2f} ms/tick  overhead {med:+.1f} % ({lo:+.1f} to {hi:+.1f}); "
+              f"CPU of this process {cmed:+.1f} %")
+    print(f"  the browser used {statistics.median(browser_cpu):.2f} CPU seconds per second "
+          f"(median); frames sent in the last run: {sent}")
 
 
 if __name__ == "__main__":

@@ -10,14 +10,18 @@ frame. Only views some page shows are made; the server keeps only the latest of 
 from __future__ import annotations
 
 import json
+import math
 import struct
 import sys
 import time
 
 import numpy as np
 
-# frames per second: enough to watch, little enough for a browser on a shared 2-core machine
-RATES = {"world": 8.0, "panorama": 4.0, "activity": 4.0, "status": 4.0, "group": 5.0}
+# frames per second: enough to watch, little enough for a browser on a shared 2-core machine. The
+# rates divide each other and every view is due on the same wall-clock grid (multiples of its
+# period), so the frames of one moment leave together and the page paints them at once: at most
+# 8 paints a second, not one per frame.
+RATES = {"world": 8.0, "panorama": 4.0, "activity": 4.0, "status": 4.0, "group": 4.0}
 MAX_TRAJECTORY = 4000      # points of the trajectory sent (decimated evenly beyond)
 
 
@@ -84,7 +88,8 @@ class Frames:
         for view in views:
             if now < self._due.get(view, 0.0):
                 continue
-            self._due[view] = now + 1.0 / RATES.get(view.partition(":")[0], 10.0)
+            rate = RATES.get(view.partition(":")[0], 4.0)
+            self._due[view] = (math.floor(now * rate) + 1.0) / rate          # the next multiple of its period
             try:
                 payload = status() if view == "status" else self.make(view)
             except Exception as exc:  # noqa: BLE001 - a view the page asked for must never stop the run

@@ -53,6 +53,7 @@ class LiveServer:
         self.host, self.port = host, port
         self.clients: set[Client] = set()
         self.latest: dict[str, bytes | str] = {}
+        self.sent: dict[str, int] = {}          # frames sent per view, to all pages
         self.loop: asyncio.AbstractEventLoop | None = None
         self._thread: threading.Thread | None = None
         self._ready = threading.Event()
@@ -175,6 +176,7 @@ class LiveServer:
                         await client.ws.send_bytes(payload)
                     elif payload is not None:
                         await client.ws.send_str(json.dumps(payload))
+                    self.sent[view] = self.sent.get(view, 0) + 1
         except (ConnectionError, RuntimeError, asyncio.CancelledError):     # the page went away
             pass
 

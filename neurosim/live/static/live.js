@@ -3,7 +3,8 @@
 
 const $ = id => document.getElementById(id);
 const state = { info: null, ws: null, frames: {}, counts: {}, status: null, plots: [], selected: null,
-                activity: null, activityMax: null, boxes: {}, lastError: null, lastSet: null, drive: null };
+                activity: null, activityMax: null, boxes: {}, lastError: null, lastSet: null, drive: null,
+                drawMs: {}, paints: 0 };   // time spent drawing each kind of view (ms), paints so far
 window.liveState = state;                         // for the tests and the curious
 
 function unpack(buf) {
@@ -110,26 +111,29 @@ function selectGroup(name) {
   send({ type: "params", group: name });
 }
 
+function showStatus(msg) {                       // the status line and the controls it sets
+  const rep = Object.entries(msg.report || {}).map(([k, v]) => `${k} ${v}`).join("  ");
+  $("status").textContent = `tick ${msg.tick}  t ${msg.time} s  ${msg.ticks_per_s} ticks/s  ` +
+    `${msg.realtime_factor}× real time  phase ${msg.phase}  lap ${msg.lap}  ${rep}` +
+    (msg.paused ? "  [paused]" : "") + (msg.finished ? "  [finished]" : "");
+  $("learning").checked = msg.learning;
+  const sp = String(msg.speed);
+  if (document.activeElement !== $("speed")) {
+    if (![...$("speed").options].some(o => o.value === sp)) {
+      const o = document.createElement("option"); o.value = sp; o.textContent = `${sp}× real time`; $("speed").appendChild(o);
+    }
+    $("speed").value = sp;
+  }
+  const persons = msg.persons.length > 0;
+  $("takeover").disabled = !persons;
+  $("driver").textContent = !persons ? "watch only (no person trainer)" : msg.driving ? "you drive" : "the robot acts on its own";
+  $("driver").className = "badge" + (msg.driving ? " driving" : "");
+}
+
 // -- messages from the run -----------------------------------------------------------------------
 function onText(msg) {
   if (msg.type === "status") {
-    state.status = msg; state.counts.status = (state.counts.status || 0) + 1;
-    const rep = Object.entries(msg.report || {}).map(([k, v]) => `${k} ${v}`).join("  ");
-    $("status").textContent = `tick ${msg.tick}  t ${msg.time} s  ${msg.ticks_per_s} ticks/s  ` +
-      `${msg.realtime_factor}× real time  phase ${msg.phase}  lap ${msg.lap}  ${rep}` +
-      (msg.paused ? "  [paused]" : "") + (msg.finished ? "  [finished]" : "");
-    $("learning").checked = msg.learning;
-    const sp = String(msg.speed);
-    if (document.activeElement !== $("speed")) {
-      if (![...$("speed").options].some(o => o.value === sp)) {
-        const o = document.createElement("option"); o.value = sp; o.textContent = `${sp}× real time`; $("speed").appendChild(o);
-      }
-      $("speed").value = sp;
-    }
-    const persons = msg.persons.length > 0;
-    $("takeover").disabled = !persons;
-    $("driver").textContent = !persons ? "watch only (no person trainer)" : msg.driving ? "you drive" : "the robot acts on its own";
-    $("driver").className = "badge" + (msg.driving ? " driving" : "");
+    state.status = msg; state.counts.status = (state.counts.status || 0) + 1; state.statusDirty = true;
   } else if (msg.type === "params") showParams(msg);
   else if (msg.type === "set") {
     state.lastSet = msg;
@@ -154,12 +158,25 @@ function onFrame(buf) {
   state.counts[head.view] = (state.counts[head.view] || 0) + 1;
   if (head.view === "world") state.frames.world = parts;
   pending.set(head.view, [head, parts]);
-  if (!drawScheduled) { drawScheduled = true; requestAnimationFrame(drawPending); }
 }
+
+// The page paints on its own clock, at most PAINTS_PER_S times a second, whatever comes in between:
+// each paint of a software-rendered page costs the browser far more than drawing the frames.
+const PAINTS_PER_S = 8;
+setInterval(() => {
+  if ((pending.size || state.statusDirty) && !drawScheduled) { drawScheduled = true; requestAnimationFrame(drawPending); }
+}, 1000 / PAINTS_PER_S);
 
 function drawPending() {                         // what came in since the last paint, in one paint
   drawScheduled = false;
-  for (const [view, [head, parts]] of pending) draw(view, head, parts);
+  if (state.statusDirty) { state.statusDirty = false; showStatus(state.status); }
+  for (const [view, [head, parts]] of pending) {
+    const t0 = performance.now();
+    draw(view, head, parts);
+    const k = view.startsWith("group:") ? "group" : view;
+    state.drawMs[k] = (state.drawMs[k] || 0) + performance.now() - t0;
+  }
+  state.paints++;
   pending.clear();
 }
 
@@ -241,6 +258,9 @@ async function start() {
   });
   drawWorld($("world"), info.world || {}, null);
   state.boxes = drawGraph($("graph"), info, null, null);
+  // plots asked for in the address (?plot=where,vigilance&plot=places.activity): a view to bookmark
+  for (const ref of new URLSearchParams(location.search).getAll("plot").flatMap(s => s.split(",")))
+    if (ref.trim()) addPlot(ref.trim());
   connect();
 }
 
