@@ -72,6 +72,20 @@ def test_page_opens_world_and_a_group_plot_update(browser, live):
     page.close()
 
 
+def test_plots_named_in_the_address_open_with_the_page_and_paints_are_throttled(browser, live):
+    page = browser.new_page(viewport={"width": 1600, "height": 1000})
+    page.goto(live.url + "?plot=vigilance,places.activity&plot=nosuch.out")
+    wait_for(lambda: page.evaluate("(liveState.counts['group:places.activity'] || 0) >= 3"))
+    assert page.evaluate("liveState.plots.map(p => p.ref)") == ["vigilance.out", "places.activity"]
+    assert "no output nosuch.out" in page.inner_text("#messages")
+    # the page paints on its own clock: at most 8 paints a second however many frames come in
+    p0, t0 = page.evaluate("[liveState.paints, performance.now()]")
+    time.sleep(2.0)
+    p1, t1 = page.evaluate("[liveState.paints, performance.now()]")
+    assert 0 < p1 - p0 <= 8 * (t1 - t0) / 1000 + 1
+    page.close()
+
+
 def test_arrow_keys_turn_the_robot_and_release_hands_control_back(browser, live):
     page = open_page(browser, live)
     assert status(page)["driving"] is False
