@@ -153,6 +153,50 @@ def test_turning_shifts_the_panorama(small_room):
         assert np.abs(np.roll(panos[0], -k, axis=1) - panos[k]).mean() < 0.02
 
 
+def stitch_straightforward(cam, views):
+    """Panorama.stitch as first written: concatenate the RGB channels, grey, remap, scale."""
+    import cv2
+    strip = np.ascontiguousarray(np.concatenate([v[..., :3] for v in views], axis=1))
+    grey = cv2.cvtColor(strip, cv2.COLOR_RGB2GRAY)
+    out = cv2.remap(grey, cam.map_x, cam.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.astype(np.float32) * np.float32(1.0 / 255.0)
+
+
+def test_stitch_in_place_is_the_straightforward_stitch(small_room):
+    """The buffered stitch (views converted straight into a kept strip, remap and scaling into kept
+    buffers) gives bit for bit the panorama of the straightforward one, on rendered views of the
+    small room at a few poses and on random views (every grey level, odd sizes), into ``out`` or not."""
+    import math
+    dev = small_room
+    cam = dev.camera
+    dev.reset(0, 1)
+    pb, cid = dev.pb, dev.cid
+    proj = pb.computeProjectionMatrixFOV(fov=cam.fov_v, aspect=cam.aspect, nearVal=0.05, farVal=30.0,
+                                         physicsClientId=cid)
+    for x, y, h in [(1.5, 1.2, 0.0), (2.0, 2.0, 123.0), (0.6, 2.4, -71.5)]:
+        views = []
+        for centre in cam.centres:
+            a = math.radians(h + centre)
+            view = pb.computeViewMatrix([x, y, 0.3], [x + math.cos(a), y + math.sin(a), 0.3], [0, 0, 1],
+                                        physicsClientId=cid)
+            img = pb.getCameraImage(cam.view_w, cam.view_h, view, proj, renderer=pb.ER_TINY_RENDERER,
+                                    flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, physicsClientId=cid)
+            views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
+        ref = stitch_straightforward(cam, views)
+        assert ref.std() > 0.02                             # a real image, not a blank one
+        out = np.full((cam.height, cam.width), np.nan, np.float32)
+        assert cam.stitch(views, out=out) is out and np.array_equal(out, ref)
+        assert np.array_equal(cam.stitch(views), ref)
+    from neurosim.devices.pybullet_robot.panorama import Panorama
+    odd = Panorama(101, 17, 5, 7.0)
+    rng = np.random.default_rng(0)
+    for channels in (4, 3):
+        views = [rng.integers(0, 256, (odd.view_h, odd.view_w, channels), dtype=np.uint8) for _ in range(5)]
+        assert np.array_equal(odd.stitch(views), stitch_straightforward(odd, views))
+    with pytest.raises(ValueError, match="view 0"):
+        odd.stitch([np.zeros((odd.view_h, odd.view_w + 1, 4), np.uint8)] * 5)
+
+
 def test_compass_noise_is_seeded(tmp_path):
     dev = make(tmp_path, (MARKER_WORLD % "") + "robot: {compass_noise: 2.0}\n")
     try:

@@ -187,18 +187,19 @@ class PyBulletRobot(Device):
         for body in self.robots:                        # no camera sees a robot (its own or another)
             self.body.set_visible(body, False)
         out = np.empty((len(self.robots), cam.height, cam.width), np.float32)
+        z = self.spec.camera_height
         for i, (x, y, h) in enumerate(self._pose):
-            eye = [x, y, self.spec.camera_height]
+            eye = [x, y, z]
             views = []
             for centre in cam.centres:
                 a = math.radians(h + centre)
-                view = pb.computeViewMatrix(eye, [x + math.cos(a), y + math.sin(a), eye[2]], [0, 0, 1],
+                view = pb.computeViewMatrix(eye, [x + math.cos(a), y + math.sin(a), z], [0, 0, 1],
                                             physicsClientId=cid)
                 img = pb.getCameraImage(cam.view_w, cam.view_h, view, proj, renderer=pb.ER_TINY_RENDERER,
                                         flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0,
                                         lightDirection=[0.4, 0.7, 1.0], physicsClientId=cid)
                 views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
-            out[i] = cam.stitch(views)
+            cam.stitch(views, out=out[i])
         if self.p.gui:
             for body in self.robots:
                 self.body.set_visible(body, True)

@@ -53,6 +53,7 @@ class Panorama:
         self.aspect = self.view_w / self.view_h
         self.centres = np.arange(views) * 360.0 / views
         self.map_x, self.map_y = self._maps(f)
+        self._strip: np.ndarray | None = None     # stitch's buffers, allocated at its first call
 
     def relative_azimuths(self) -> np.ndarray:
         """Relative azimuth (degrees) of each column."""
@@ -73,10 +74,29 @@ class Panorama:
         u, v = np.broadcast_arrays(u, v)
         return u.astype(np.float32), v.astype(np.float32)
 
-    def stitch(self, views_rgb: list[np.ndarray]) -> np.ndarray:
-        """The panorama ``(height, width)`` float32 in [0, 1] from the ``views`` RGB(A) images,
-        in the order of :attr:`centres`."""
-        strip = np.concatenate([np.asarray(v)[..., :3] for v in views_rgb], axis=1)
-        grey = cv2.cvtColor(np.ascontiguousarray(strip, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
-        out = cv2.remap(grey, self.map_x, self.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        return out.astype(np.float32) * np.float32(1.0 / 255.0)
+    def stitch(self, views_rgba: list[np.ndarray], out: np.ndarray | None = None) -> np.ndarray:
+        """The panorama ``(height, width)`` float32 in [0, 1] from the ``views`` RGBA (or RGB) images,
+        in the order of :attr:`centres`; written into ``out`` if given.
+
+        Each view is converted to grey straight into its place in a strip of the views side by side
+        (a buffer kept between calls), the strip is remapped onto the cylinder into a second kept
+        buffer, and the grey levels are scaled into ``out``: no concatenation, no temporary arrays.
+        The result is bit for bit that of concatenating the views' RGB channels, converting to grey
+        (``cv2.COLOR_RGB2GRAY``), remapping and computing ``grey.astype(float32) * float32(1/255)``
+        (``tests/devices/test_pybullet.py`` checks it).
+        """
+        w = self.view_w
+        if self._strip is None:
+            self._strip = np.empty((self.view_h, self.views * w), np.uint8)
+            self._grey = np.empty((self.height, self.width), np.uint8)
+        for k, v in enumerate(views_rgba):
+            v = np.asarray(v, np.uint8)
+            if v.shape[:2] != (self.view_h, self.view_w):     # cv2 would silently write elsewhere
+                raise ValueError(f"view {k} is {v.shape[:2]}, expected {(self.view_h, self.view_w)}")
+            code = cv2.COLOR_RGBA2GRAY if v.shape[-1] == 4 else cv2.COLOR_RGB2GRAY
+            cv2.cvtColor(v, code, dst=self._strip[:, k * w:(k + 1) * w])
+        cv2.remap(self._strip, self.map_x, self.map_y, cv2.INTER_LINEAR, dst=self._grey,
+                  borderMode=cv2.BORDER_REPLICATE)
+        if out is None:
+            out = np.empty((self.height, self.width), np.float32)
+        return np.multiply(self._grey, np.float32(1.0 / 255.0), out=out)
