@@ -56,6 +56,9 @@ class Device:
     WorldSchema: ClassVar[type[Params] | None] = None
     #: The device lives on the wall clock (a real robot): runs with it are paced in real time.
     realtime: ClassVar[bool] = False
+    #: Parameters that say how the device runs, not what it computes (a window, helper
+    #: processes): left out of the network's hash, so weights carry over when they change.
+    execution_params: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, name: str, params: Params, base_dir: str = "."):
         self.name = name

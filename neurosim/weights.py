@@ -22,9 +22,16 @@ from neurosim.limits import check_bytes
 
 
 def network_hash(spec) -> str:
-    """Hash of the resolved network without what a run may change freely (its seed, its devices' files)."""
+    """Hash of the resolved network without what a run may change freely (its seed, its devices'
+    files, their :attr:`~neurosim.device.Device.execution_params`)."""
+    from neurosim.registry import DEVICE_TYPES, load_builtins
+    load_builtins()
     data = {k: v for k, v in spec.data.items() if k != "seed"}
-    data["devices"] = {n: {k: v for k, v in (d or {}).items() if k != "file"}
+
+    def free(d) -> set:
+        cls = DEVICE_TYPES.get((d or {}).get("type"))
+        return {"file", *getattr(cls, "execution_params", ())}
+    data["devices"] = {n: {k: v for k, v in (d or {}).items() if k not in free(d)}
                        for n, d in (data.get("devices") or {}).items()}
     return hashlib.sha256(repr(data).encode()).hexdigest()[:16]
 

@@ -197,6 +197,28 @@ def test_stitch_in_place_is_the_straightforward_stitch(small_room):
         odd.stitch([np.zeros((odd.view_h, odd.view_w + 1, 4), np.uint8)] * 5)
 
 
+def test_render_workers_give_the_same_panoramas(small_room):
+    """Views rendered by worker processes (render_pool) are the views rendered here: a batch of 3
+    robots (18 views, shared 6 / 6 / 6 between this process and 2 workers) gives bit for bit the
+    panoramas of the same batch rendered in this process alone; close() ends the workers."""
+    from neurosim.devices.pybullet_robot import PyBulletRobot
+    from neurosim.devices.pybullet_robot.panorama import Panorama
+    par = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml", render_workers=2), ".")
+    par.camera = Panorama(360, 48, 6, 4.0)
+    try:
+        poses = np.array([[1.5, 1.2, 0.0], [2.0, 2.0, 123.0], [0.6, 2.4, -71.5]])
+        for dev in (small_room, par):
+            dev.reset(0, 3, poses=poses)
+        alone, shared = small_room.sense()["panorama"], par.sense()["panorama"]
+        assert len(par._pool) == 2 and shared.shape == (3, 48, 360)
+        assert np.array_equal(alone, shared)
+        assert not np.array_equal(shared[0], shared[1])          # three different views, not one copied
+        procs = par._pool.procs
+    finally:
+        par.close()
+    assert par._pool is None and all(p.poll() is not None for p in procs)
+
+
 def test_compass_noise_is_seeded(tmp_path):
     dev = make(tmp_path, (MARKER_WORLD % "") + "robot: {compass_noise: 2.0}\n")
     try:
@@ -374,3 +396,16 @@ def test_turn_actuator_command_angular_only(small_room):
     p = run_ticks(dev, {"angular": np.array([40.0])}, 15)
     assert (p[14, 0, 2] - p[4, 0, 2]) == pytest.approx(40.0, abs=1.5)
     assert np.hypot(*(p[14, 0, :2] - p[4, 0, :2])) == pytest.approx(0.392, abs=0.015)
+
+
+def test_render_workers_leave_the_network_hash_alone():
+    """render_workers says how the panoramas are made, not what they are: weights trained with any
+    number of workers load without a warning (the hash ignores it); another device key counts."""
+    from neurosim.network import load_network
+    from neurosim.weights import network_hash
+    from pathlib import Path
+    net = str(Path(__file__).resolve().parents[2] / "scripts" / "perac_nav.yaml")
+    base = network_hash(load_network(net, ["devices.robot.render_workers=0"]))
+    assert network_hash(load_network(net, ["devices.robot.render_workers=3"])) == base
+    assert network_hash(load_network(net, [])) == base
+    assert network_hash(load_network(net, ["devices.robot.gui=true"])) != base

@@ -12,6 +12,7 @@ import numpy as np
 from neurosim.device import Device, Sensor
 from neurosim.devices.pybullet_robot.body import RobotBody
 from neurosim.devices.pybullet_robot.panorama import Panorama
+from neurosim.devices.pybullet_robot.render_pool import RenderPool, render_views
 from neurosim.devices.pybullet_robot.scene import Scene
 from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR, World, find_robot_file, find_world_file, read_robot, read_world
 from neurosim.devices.worldfile import route_and_start
@@ -38,11 +39,15 @@ class PyBulletRobot(Device):
     """
 
     WorldSchema = World          # the world file's schema, listed by ``neurosim groups pybullet``
+    execution_params = ("render_workers",)          # the same pixels with any number of workers
 
     class Params(Params):
         file: str = Field(..., description="the world file (relative to the network file's directory, "
                                            "else to robots/worlds/)")
         gui: bool = Field(False, description="open the PyBullet GUI window (default: headless DIRECT)")
+        render_workers: int = Field(0, ge=0, le=16, description="extra processes rendering the panorama's "
+                                    "views in parallel with this one (the pixels are the same; faster in "
+                                    "wall time when cores are free, not in CPU time)")
 
     def __init__(self, name: str, params, base_dir: str = "."):
         super().__init__(name, params, base_dir)
@@ -57,6 +62,7 @@ class PyBulletRobot(Device):
         self._route, self.start = route_and_start(w, path)
         self.camera = Panorama(w.camera.width, w.camera.height, w.camera.views, w.camera.margin)
         self.cid: int | None = None          # the physics client, connected at the first reset
+        self._pool: RenderPool | None = None  # the render workers, started at the first render
         self.body: RobotBody | None = None   # the robots' builder, made at the first reset
         self.robots: list[int] = []          # body ids, one per sample
         self._pose = self.start[None].copy()
@@ -179,27 +185,33 @@ class PyBulletRobot(Device):
         return wrap180(az)
 
     def render(self) -> np.ndarray:
-        """(B, H, W) panoramas from the robots' current poses (robots are invisible to cameras)."""
+        """(B, H, W) panoramas from the robots' current poses (robots are invisible to cameras).
+
+        With ``render_workers`` > 0 the B x views pinhole views are shared between this process
+        and the workers (:mod:`.render_pool`), rendered in parallel; the pixels are the same."""
         pb, cid, cam = self.pb, self.cid, self.camera
         far = self.world.camera.far or 3.0 * max(self.world.room.size)
         proj = pb.computeProjectionMatrixFOV(fov=cam.fov_v, aspect=cam.aspect, nearVal=self.world.camera.near,
                                              farVal=far, physicsClientId=cid)
         for body in self.robots:                        # no camera sees a robot (its own or another)
             self.body.set_visible(body, False)
-        out = np.empty((len(self.robots), cam.height, cam.width), np.float32)
         z = self.spec.camera_height
-        for i, (x, y, h) in enumerate(self._pose):
-            eye = [x, y, z]
-            views = []
+        views = []                                      # robot by robot, view by view
+        for x, y, h in self._pose:
             for centre in cam.centres:
                 a = math.radians(h + centre)
-                view = pb.computeViewMatrix(eye, [x + math.cos(a), y + math.sin(a), z], [0, 0, 1],
-                                            physicsClientId=cid)
-                img = pb.getCameraImage(cam.view_w, cam.view_h, view, proj, renderer=pb.ER_TINY_RENDERER,
-                                        flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0,
-                                        lightDirection=[0.4, 0.7, 1.0], physicsClientId=cid)
-                views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
-            cam.stitch(views, out=out[i])
+                views.append(pb.computeViewMatrix([x, y, z], [x + math.cos(a), y + math.sin(a), z], [0, 0, 1],
+                                                  physicsClientId=cid))
+        if self.p.render_workers and self._pool is None:
+            self._pool = RenderPool(self.world, self.p.render_workers)
+        if self._pool is not None:
+            images = self._pool.render(pb, cid, cam.view_w, cam.view_h, proj, views)
+        else:
+            images = render_views(pb, cid, cam.view_w, cam.view_h, proj, views)
+        out = np.empty((len(self.robots), cam.height, cam.width), np.float32)
+        nv = len(cam.centres)
+        for i in range(len(self.robots)):
+            cam.stitch(images[i * nv:(i + 1) * nv], out=out[i])
         if self.p.gui:
             for body in self.robots:
                 self.body.set_visible(body, True)
@@ -227,6 +239,9 @@ class PyBulletRobot(Device):
                 "robot_width": self.spec.width, "outdoor": w.outdoor, "walls": not w.outdoor}
 
     def close(self) -> None:
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
         if self.cid is not None:
             try:
                 self.pb.disconnect(physicsClientId=self.cid)
