@@ -14,7 +14,8 @@ robot), interleaved repeat by repeat so that all see the same load:
 
 Checks that the three give the same panoramas bit for bit, then prints per panorama the wall time
 and the CPU time of all the processes involved (this one's ``time.process_time`` plus the workers'
-user + system time from ``/proc``), and the ratios to ``before``, per repeat and their median.
+user + system time from ``/proc``), and the ratios to ``before``, per repeat and their median;
+then the stitch alone, as it was vs as it is, on the same six views.
 """
 from __future__ import annotations
 
@@ -34,6 +35,15 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from neurosim.devices.pybullet_robot import PyBulletRobot  # noqa: E402
+from neurosim.devices.pybullet_robot.render_pool import render_views  # noqa: E402
+
+
+def stitch_before(cam, views) -> np.ndarray:
+    """``Panorama.stitch`` as it was: concatenate the RGB channels, grey, remap, scale."""
+    strip = np.concatenate([v[..., :3] for v in views], axis=1)
+    grey = cv2.cvtColor(np.ascontiguousarray(strip, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
+    pano = cv2.remap(grey, cam.map_x, cam.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return pano.astype(np.float32) * np.float32(1.0 / 255.0)
 
 
 def render_before(dev) -> np.ndarray:
@@ -54,10 +64,7 @@ def render_before(dev) -> np.ndarray:
                                     flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0,
                                     lightDirection=[0.4, 0.7, 1.0], physicsClientId=cid)
             views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
-        strip = np.concatenate([v[..., :3] for v in views], axis=1)
-        grey = cv2.cvtColor(np.ascontiguousarray(strip, dtype=np.uint8), cv2.COLOR_RGB2GRAY)
-        pano = cv2.remap(grey, cam.map_x, cam.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-        out[i] = pano.astype(np.float32) * np.float32(1.0 / 255.0)
+        out[i] = stitch_before(cam, views)
     return out
 
 
@@ -105,9 +112,30 @@ def main(argv=None) -> int:
             wall[key].append(1000.0 * t / len(poses))
             cpu[key].append(1000.0 * c / len(poses))
             last[key] = np.array(panos)
+    # the stitch alone, on the six views of one pose: as it was vs as it is, interleaved
+    dev = devs["in process"]
+    cam = dev.camera
+    far = dev.world.camera.far or 3.0 * max(dev.world.room.size)
+    proj = dev.pb.computeProjectionMatrixFOV(fov=cam.fov_v, aspect=cam.aspect, nearVal=dev.world.camera.near,
+                                             farVal=far, physicsClientId=dev.cid)
+    x, y, h = poses[0]
+    z = dev.spec.camera_height
+    views = render_views(dev.pb, dev.cid, cam.view_w, cam.view_h, proj,
+                         [dev.pb.computeViewMatrix([x, y, z], [x + math.cos(math.radians(h + c)),
+                                                               y + math.sin(math.radians(h + c)), z], [0, 0, 1],
+                                                   physicsClientId=dev.cid) for c in cam.centres])
+    st = {"before": [], "now": []}
+    out = np.empty((cam.height, cam.width), np.float32)
+    for _ in range(args.repeats):
+        for key, fn in (("before", lambda: stitch_before(cam, views)), ("now", lambda: cam.stitch(views, out=out))):
+            c0 = time.process_time()
+            for _ in range(200):
+                fn()
+            st[key].append(1000.0 * (time.process_time() - c0) / 200)
+    stitch_same = np.array_equal(stitch_before(cam, views), cam.stitch(views))
     for dev in devs.values():
         dev.close()
-    same = all(np.array_equal(last["before"], last[k]) for k in last)
+    same = stitch_same and all(np.array_equal(last["before"], last[k]) for k in last)
     print(f"{world.name}: {args.panoramas} panoramas x {args.repeats} repeats, "
           f"{len(devs['before'].camera.centres)} views of {devs['before'].camera.view_w} x "
           f"{devs['before'].camera.view_h}; the same panoramas bit for bit: {same}")
@@ -117,6 +145,8 @@ def main(argv=None) -> int:
         rc = c / np.array(cpu["before"])
         print(f"  {key:<11} wall {np.round(w, 1)} ms/panorama (x{np.median(rw):.2f} of before, per repeat "
               f"{np.round(rw, 2)}); CPU of all processes {np.round(c, 1)} ms (x{np.median(rc):.2f})")
+    print(f"  the stitch alone (CPU, 200 calls a repeat): before {np.round(st['before'], 2)} ms, now "
+          f"{np.round(st['now'], 2)} ms (x{np.median(np.array(st['now']) / np.array(st['before'])):.2f})")
     return 0 if same else 1
 
 

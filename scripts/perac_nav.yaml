@@ -8,9 +8,7 @@ dt: 0.1                      # seconds per tick: 0.4 m/s gives 4 cm per tick
 seed: 1
 
 devices:
-  # render_workers: one more process renders half of each panorama's 6 views while this one renders
-  # the other half (same pixels, same figures: docs/performance.md); 0 renders everything here
-  robot: {type: pybullet, file: ../robots/worlds/room_10x7.yaml, render_workers: 1}
+  robot: {type: pybullet, file: ../robots/worlds/room_10x7.yaml}
 
 groups:
   # -- Fig. 1: vision, at the camera's frame period (camera.every of the world file: 2 ticks) --------
