@@ -81,7 +81,8 @@ class RenderPool:
         for _ in range(int(n)):
             mine, theirs = socket.socketpair()
             proc = subprocess.Popen([sys.executable, "-c", WORKER_MAIN, str(theirs.fileno())],
-                                    pass_fds=[theirs.fileno()], env=env, stdout=subprocess.DEVNULL)
+                                    pass_fds=[theirs.fileno()], env=env, stdin=subprocess.DEVNULL,
+                                    stdout=subprocess.DEVNULL)
             theirs.close()
             conn = Connection(mine.detach())
             conn.send(world)
