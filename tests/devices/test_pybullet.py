@@ -153,6 +153,72 @@ def test_turning_shifts_the_panorama(small_room):
         assert np.abs(np.roll(panos[0], -k, axis=1) - panos[k]).mean() < 0.02
 
 
+def stitch_straightforward(cam, views):
+    """Panorama.stitch as first written: concatenate the RGB channels, grey, remap, scale."""
+    import cv2
+    strip = np.ascontiguousarray(np.concatenate([v[..., :3] for v in views], axis=1))
+    grey = cv2.cvtColor(strip, cv2.COLOR_RGB2GRAY)
+    out = cv2.remap(grey, cam.map_x, cam.map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return out.astype(np.float32) * np.float32(1.0 / 255.0)
+
+
+def test_stitch_in_place_is_the_straightforward_stitch(small_room):
+    """The buffered stitch (views converted straight into a kept strip, remap and scaling into kept
+    buffers) gives bit for bit the panorama of the straightforward one, on rendered views of the
+    small room at a few poses and on random views (every grey level, odd sizes), into ``out`` or not."""
+    import math
+    dev = small_room
+    cam = dev.camera
+    dev.reset(0, 1)
+    pb, cid = dev.pb, dev.cid
+    proj = pb.computeProjectionMatrixFOV(fov=cam.fov_v, aspect=cam.aspect, nearVal=0.05, farVal=30.0,
+                                         physicsClientId=cid)
+    for x, y, h in [(1.5, 1.2, 0.0), (2.0, 2.0, 123.0), (0.6, 2.4, -71.5)]:
+        views = []
+        for centre in cam.centres:
+            a = math.radians(h + centre)
+            view = pb.computeViewMatrix([x, y, 0.3], [x + math.cos(a), y + math.sin(a), 0.3], [0, 0, 1],
+                                        physicsClientId=cid)
+            img = pb.getCameraImage(cam.view_w, cam.view_h, view, proj, renderer=pb.ER_TINY_RENDERER,
+                                    flags=pb.ER_NO_SEGMENTATION_MASK, shadow=0, physicsClientId=cid)
+            views.append(np.reshape(np.asarray(img[2], np.uint8), (cam.view_h, cam.view_w, 4)))
+        ref = stitch_straightforward(cam, views)
+        assert ref.std() > 0.02                             # a real image, not a blank one
+        out = np.full((cam.height, cam.width), np.nan, np.float32)
+        assert cam.stitch(views, out=out) is out and np.array_equal(out, ref)
+        assert np.array_equal(cam.stitch(views), ref)
+    from neurosim.devices.pybullet_robot.panorama import Panorama
+    odd = Panorama(101, 17, 5, 7.0)
+    rng = np.random.default_rng(0)
+    for channels in (4, 3):
+        views = [rng.integers(0, 256, (odd.view_h, odd.view_w, channels), dtype=np.uint8) for _ in range(5)]
+        assert np.array_equal(odd.stitch(views), stitch_straightforward(odd, views))
+    with pytest.raises(ValueError, match="view 0"):
+        odd.stitch([np.zeros((odd.view_h, odd.view_w + 1, 4), np.uint8)] * 5)
+
+
+def test_render_workers_give_the_same_panoramas(small_room):
+    """Views rendered by worker processes (render_pool) are the views rendered here: a batch of 3
+    robots (18 views, shared 6 / 6 / 6 between this process and 2 workers) gives bit for bit the
+    panoramas of the same batch rendered in this process alone; close() ends the workers."""
+    from neurosim.devices.pybullet_robot import PyBulletRobot
+    from neurosim.devices.pybullet_robot.panorama import Panorama
+    par = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml", render_workers=2), ".")
+    par.camera = Panorama(360, 48, 6, 4.0)
+    try:
+        poses = np.array([[1.5, 1.2, 0.0], [2.0, 2.0, 123.0], [0.6, 2.4, -71.5]])
+        for dev in (small_room, par):
+            dev.reset(0, 3, poses=poses)
+        alone, shared = small_room.sense()["panorama"], par.sense()["panorama"]
+        assert len(par._pool) == 2 and shared.shape == (3, 48, 360)
+        assert np.array_equal(alone, shared)
+        assert not np.array_equal(shared[0], shared[1])          # three different views, not one copied
+        procs = par._pool.procs
+    finally:
+        par.close()
+    assert par._pool is None and all(p.poll() is not None for p in procs)
+
+
 def test_compass_noise_is_seeded(tmp_path):
     dev = make(tmp_path, (MARKER_WORLD % "") + "robot: {compass_noise: 2.0}\n")
     try:
@@ -330,3 +396,16 @@ def test_turn_actuator_command_angular_only(small_room):
     p = run_ticks(dev, {"angular": np.array([40.0])}, 15)
     assert (p[14, 0, 2] - p[4, 0, 2]) == pytest.approx(40.0, abs=1.5)
     assert np.hypot(*(p[14, 0, :2] - p[4, 0, :2])) == pytest.approx(0.392, abs=0.015)
+
+
+def test_render_workers_leave_the_network_hash_alone():
+    """render_workers says how the panoramas are made, not what they are: weights trained with any
+    number of workers load without a warning (the hash ignores it); another device key counts."""
+    from neurosim.network import load_network
+    from neurosim.weights import network_hash
+    from pathlib import Path
+    net = str(Path(__file__).resolve().parents[2] / "scripts" / "perac_nav.yaml")
+    base = network_hash(load_network(net, ["devices.robot.render_workers=0"]))
+    assert network_hash(load_network(net, ["devices.robot.render_workers=3"])) == base
+    assert network_hash(load_network(net, [])) == base
+    assert network_hash(load_network(net, ["devices.robot.gui=true"])) != base
