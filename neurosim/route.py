@@ -40,8 +40,20 @@ class Route:
         self.length = float(self.seg_len.sum())
 
     def project(self, xy) -> tuple[np.ndarray, np.ndarray]:
-        """Distance to the route and arc length of the closest point, for points ``(..., 2)``."""
+        """Distance to the route and arc length of the closest point, for points ``(..., 2)``.
+
+        The last projection is remembered: the same points again (a device's lap counter after a
+        move, then a teacher at the next tick) give copies of the same results without computing.
+        """
         xy = np.asarray(xy, dtype=float)
+        last = self.__dict__.get("_last")
+        if last is not None and last[0].shape == xy.shape and np.array_equal(last[0], xy):
+            return last[1].copy(), last[2].copy()
+        dist, s = self._project(xy)
+        self._last = (xy.copy(), dist, s)
+        return dist.copy(), s.copy()
+
+    def _project(self, xy):
         flat = xy.reshape(-1, 2)
         rel = flat[:, None, :] - self.a[None]                      # (N, S, 2)
         t = np.clip(np.einsum("nsk,sk->ns", rel, self.dir), 0.0, self.seg_len[None])

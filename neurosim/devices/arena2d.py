@@ -91,6 +91,7 @@ class Arena2D(Device):
         # chunks gives the same trajectories as the whole grid at once.
         self._start_rngs = None if not given else [
             np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(p.tobytes())])) for p in self._pose]
+        self._noise, self._noise_next = None, 0      # the starts' noise, drawn a block of ticks at a time
         self._laps = LapCounter(self._route, self._pose[:, :2])
 
     def sensors(self) -> dict[str, Sensor]:
@@ -113,10 +114,26 @@ class Arena2D(Device):
             if self._start_rngs is None:
                 az = az + self.rng.normal(0.0, per.azimuth_noise, az.shape)
             else:
-                az = az + np.stack([r.normal(0.0, per.azimuth_noise, az.shape[1]) for r in self._start_rngs])
+                az = az + self._start_noise(per.azimuth_noise, az.shape[1])
         ego = wrap180(az - h[:, None])                                          # [-180, 180), left > 0
         return {"azimuth": wrap360(az), "azimuth_ego": ego, "visible": visible.astype(float),
                 "heading": h.copy()}
+
+    #: Bytes of per-start noise drawn ahead (the block of ticks is at least one tick).
+    NOISE_BLOCK_BYTES = 1 << 21
+
+    def _start_noise(self, sd: float, n: int) -> np.ndarray:
+        """(B, n) this tick's noise of each given start, from the start's own generator.
+
+        Drawn a block of K ticks at a time (one call per start per block rather than per tick):
+        ``normal(0, sd, (K, n))`` fills row after row from the generator's stream, so row k is
+        the draw ``normal(0, sd, n)`` of the k-th tick after the block starts, bit for bit."""
+        if self._noise is None or self._noise_next == self._noise.shape[1]:
+            k = max(1, self.NOISE_BLOCK_BYTES // (8 * n * max(len(self._start_rngs), 1)))
+            self._noise = np.stack([r.normal(0.0, sd, (k, n)) for r in self._start_rngs])   # (B, K, n)
+            self._noise_next = 0
+        self._noise_next += 1
+        return self._noise[:, self._noise_next - 1]
 
     def act(self, commands: dict) -> None:
         """One command, held until the next: ``{"heading": (B,)}`` desired absolute heading, deg

@@ -65,7 +65,9 @@ class LandmarkPercepts(Group):
         vis = np.asarray(obs["visible"], dtype=float)
         if vis.shape[1:] != self._eye.shape[:1]:
             raise ShapeError(f"the device sees {vis.shape[1]} landmarks, this group codes {len(self._eye)}")
-        self.out["what"] = vis[:, :, None] * self._eye
+        what = self.out["what"]
+        if not np.array_equal(what.diagonal(axis1=1, axis2=2), vis):    # else what is diag(vis) already
+            self.out["what"] = vis[:, :, None] * self._eye
         where = encode(obs["azimuth_ego" if self.p.egocentric else "azimuth"], self.p.azimuths, self.p.sigma)
         if not (vis == 1.0).all():                      # every landmark seen: the product is the code
             where *= vis[:, :, None]

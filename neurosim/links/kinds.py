@@ -65,12 +65,37 @@ class OneToAll(Link):
         self.W = self.init_weights((int(np.prod(port_shape)), int(np.prod(src_shape))))
         return port_shape
 
+    #: Products of at least this many multiply-adds (batch x sources x targets) look for a sparse input.
+    SPARSE_WORK = 1 << 18
+
     def forward(self, x):
         self.pre = x
-        if self._vectors:
-            return x @ self._WT
         b = x.shape[0]
-        return (x.reshape(b, -1) @ self._WT).reshape(b, *self._shape)
+        flat = x if self._vectors else x.reshape(b, -1)
+        out = self._one_hot(flat) if b * self._WT.size >= self.SPARSE_WORK else None
+        if out is None:
+            out = flat @ self._WT
+        return out if self._vectors else out.reshape(b, *self._shape)
+
+    def _one_hot(self, flat):
+        """``flat @ W.T`` for an input with at most one non-zero per sample (a winner's one-hot),
+        else None.
+
+        Row b is then ``v_b W[:, i_b]`` (v_b its non-zero, at i_b; 0 for an all-zero row), the one
+        term of the product's sum that is not an exact zero, so the same numbers as the product:
+        ``+ 0.0`` gives the product's +0 where ``v_b W[k, i_b]`` is -0, and with a non-finite
+        weight (0 x inf is NaN in the product) the product is used.
+        """
+        if flat.dtype != np.float64 or self._WT.dtype != np.float64:
+            return None
+        idx = flat.argmax(axis=1)                         # the non-zero when it is positive
+        val = flat[np.arange(len(flat)), idx]
+        if np.count_nonzero(val) != np.count_nonzero(flat) or not np.isfinite(self._WT).all():
+            return None                                   # two non-zeros in a sample, or a negative one
+        out = self._WT[idx]
+        out *= val[:, None]
+        out += 0.0
+        return out
 
 
 @link_kind("one_to_neighborhood")

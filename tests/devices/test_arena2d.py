@@ -295,3 +295,32 @@ def test_wheel_command(tmp_path):
     dev.act({"heading": np.array([0.0, 0.0, 0.0])})   # a heading command replaces the wheels
     dev.advance(1.0)
     assert dev.pose()[1, 2] == pytest.approx(0.0)
+
+
+def test_given_starts_noise_is_drawn_in_blocks_as_tick_by_tick(tmp_path, monkeypatch):
+    # the starts' noise is drawn K ticks at a time; tick k of a block is the draw normal(0, sd, L)
+    # the start's generator would give at tick k, so blocks of 1 tick (the draw per tick, as
+    # before) and of several ticks give the same azimuths, bit for bit, across block ends
+    dev = make(tmp_path, **{"azimuth_noise: 0.0": "azimuth_noise: 2.0"})
+    poses = np.array([[100.0, 100, 30], [120, 100, 0], [150, 220, 90]])
+
+    def ticks(block_bytes):
+        monkeypatch.setattr(Arena2D, "NOISE_BLOCK_BYTES", block_bytes)
+        dev.reset(7, 3, poses)
+        out = []
+        for _ in range(7):
+            out.append(dev.sense()["azimuth"])
+            dev.act({"heading": np.array([10.0, 20.0, 30.0])})
+            dev.advance(1.0)
+        return np.array(out)
+
+    per_tick = ticks(1)                        # K = 1: one draw of 4 values per start per tick
+    assert dev._noise.shape == (3, 1, 4)
+    blocks = ticks(8 * 4 * 3 * 3)              # K = 3 ticks: blocks end after ticks 3 and 6
+    assert dev._noise.shape == (3, 3, 4)
+    assert np.array_equal(per_tick, blocks)
+    # and those are each start's own stream: start 1's first two draws, by hand from its seed
+    rng = np.random.default_rng(np.random.SeedSequence([7, zlib.crc32(b"world"), zlib.crc32(poses[1].tobytes())]))
+    noise = rng.normal(0.0, 2.0, (2, 4))
+    clean = np.degrees(np.arctan2(np.array([100, 200, 0, 110]) - 100.0, np.array([200, 100, 0, 117.32050807568878]) - 120.0))
+    np.testing.assert_allclose(blocks[0, 1], (clean + noise[0]) % 360.0)

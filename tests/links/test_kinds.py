@@ -437,3 +437,33 @@ def test_shape_errors_name_the_link_line(tmp_path, link, match):
     assert info.value.loc.line == 8  # the second item of links:
     assert info.value.loc.file == str(path)
 
+
+
+def test_one_to_all_one_hot_input_gathers_the_same_numbers(monkeypatch):
+    # a one-hot (at most one non-zero per sample) input: row b is v_b W[:, i_b], the product's
+    # numbers bit for bit, whichever path is taken
+    from neurosim.links.kinds import OneToAll
+    rng = np.random.default_rng(3)
+    link = make("one_to_all", (5,), (3,))
+    link.W = rng.normal(size=(3, 5))
+    link.W[1, 2] = -0.0                         # the product gives +0 there: 0 + (-0) = +0
+    x = np.zeros((4, 5))
+    x[0, 2], x[1, 4], x[3, 2] = 1.0, 0.25, 1.0      # sample 2 all zero
+    dense = x @ link.W.T
+    monkeypatch.setattr(OneToAll, "SPARSE_WORK", 1)           # small: look for the sparse input
+    fast = link.forward(x)
+    np.testing.assert_array_equal(fast, dense)
+    assert not np.signbit(fast[0, 1])                # +0 as the product, not W[1, 2] = -0
+    # by hand: sample 1 is 0.25 W[:, 4], sample 2 zeros
+    np.testing.assert_array_equal(fast[1], 0.25 * link.W[:, 4])
+    np.testing.assert_array_equal(fast[2], [0.0, 0.0, 0.0])
+    # inputs the gather must not take: two non-zeros in a sample, a negative one (argmax misses it),
+    # and an infinite weight (0 x inf is NaN in the product)
+    assert link._one_hot(np.array([[1.0, 0, 1.0, 0, 0]])) is None
+    assert link._one_hot(np.array([[0, -2.0, 0, 0, 0]])) is None
+    two = np.array([[1.0, 0, 0.5, 0, 0]])
+    np.testing.assert_array_equal(link.forward(two), two @ link.W.T)
+    link.W[0, 3] = np.inf
+    assert link._one_hot(x) is None
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(link.forward(x), x @ link.W.T)    # NaN where the product has NaN
