@@ -225,3 +225,16 @@ def test_an_interrupted_sweep_resumes_with_the_missing_tasks(cluster, tmp_path):
     assert data["timing"]["skipped"] == len(first)
     assert {r: (out / r / "task.json").stat().st_mtime_ns for r in first} == first   # not rewritten
     assert all(t["status"] == "ok" for t in data["tasks"])
+
+
+def test_local_workers_keep_glibcs_own_memory_thresholds(monkeypatch):
+    # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which pins glibc's mmap
+    # threshold at 128 KiB: a basin's large per-tick arrays then cost page faults and system time
+    # (docs/performance.md). The local cluster leaves it unset; the one-BLAS-thread setting stays.
+    from neurosim.sweep.cluster import client_for
+
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)
+    with client_for(workers=1) as client:
+        env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")})
+    (worker_env,) = env.values()
+    assert worker_env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}

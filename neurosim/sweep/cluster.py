@@ -20,9 +20,20 @@ from tqdm import tqdm
 from neurosim.errors import Loc, NetworkError
 
 
+#: What the local workers' nannies set in a worker's environment before starting it, beside Dask's
+#: defaults. Dask sets ``MALLOC_TRIM_THRESHOLD_=65536`` to give memory back to the system sooner;
+#: setting it also fixes glibc's mmap threshold at 128 KiB, so every array of more than 128 KiB
+#: (a basin's batch: hundreds a tick) is mapped, faulted in page by page and unmapped again: 200 ticks
+#: of the 400-start basin took 1.56 s of system CPU and 350,735 page faults with it, 0.04 s and
+#: 14,517 without (docs/performance.md). Unset (None): glibc's own adaptive thresholds. The
+#: one-BLAS-thread settings are Dask's too (and neurosim/__init__.py's).
+WORKER_ENV = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
+
+
 @contextmanager
 def client_for(scheduler: str | None = None, workers: int | None = None):
     """A ``dask.distributed.Client``: on ``scheduler`` (``tcp://host:port``), else on a local cluster."""
+    import dask
     from dask.distributed import Client, LocalCluster
 
     if scheduler:
@@ -34,7 +45,7 @@ def client_for(scheduler: str | None = None, workers: int | None = None):
             yield client
         return
     n = workers or os.cpu_count() or 1
-    with _quiet_children():
+    with _quiet_children(), dask.config.set(WORKER_ENV):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     with cluster, Client(cluster) as client:
