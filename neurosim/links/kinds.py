@@ -57,6 +57,8 @@ class OneToAll(Link):
     def W(self, value):
         # W.T kept as a view, made once per new W rather than each tick (a change in place shows in it)
         self._W, self._WT = value, None if value is None else value.T
+        # batches from this size on look for a one-hot input (see _one_hot); smaller ones multiply
+        self._sparse_batch = None if value is None else -(-self.SPARSE_WORK // max(value.size, 1))
 
     def build(self, src_shape, port_shape):
         port_shape = self.need_port_shape(port_shape, "one_to_all")
@@ -71,8 +73,10 @@ class OneToAll(Link):
     def forward(self, x):
         self.pre = x
         b = x.shape[0]
+        if self._vectors and b < self._sparse_batch:     # the common case, first
+            return x @ self._WT
         flat = x if self._vectors else x.reshape(b, -1)
-        out = self._one_hot(flat) if b * self._WT.size >= self.SPARSE_WORK else None
+        out = self._one_hot(flat) if b >= self._sparse_batch else None
         if out is None:
             out = flat @ self._WT
         return out if self._vectors else out.reshape(b, *self._shape)

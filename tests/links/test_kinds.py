@@ -445,12 +445,12 @@ def test_one_to_all_one_hot_input_gathers_the_same_numbers(monkeypatch):
     from neurosim.links.kinds import OneToAll
     rng = np.random.default_rng(3)
     link = make("one_to_all", (5,), (3,))
+    monkeypatch.setattr(OneToAll, "SPARSE_WORK", 1)           # small: look for the sparse input
     link.W = rng.normal(size=(3, 5))
     link.W[1, 2] = -0.0                         # the product gives +0 there: 0 + (-0) = +0
     x = np.zeros((4, 5))
     x[0, 2], x[1, 4], x[3, 2] = 1.0, 0.25, 1.0      # sample 2 all zero
     dense = x @ link.W.T
-    monkeypatch.setattr(OneToAll, "SPARSE_WORK", 1)           # small: look for the sparse input
     fast = link.forward(x)
     np.testing.assert_array_equal(fast, dense)
     assert not np.signbit(fast[0, 1])                # +0 as the product, not W[1, 2] = -0
@@ -467,3 +467,14 @@ def test_one_to_all_one_hot_input_gathers_the_same_numbers(monkeypatch):
     assert link._one_hot(x) is None
     with np.errstate(invalid="ignore"):
         np.testing.assert_array_equal(link.forward(x), x @ link.W.T)    # NaN where the product has NaN
+
+
+def test_one_to_all_small_batches_multiply(monkeypatch):
+    # below SPARSE_WORK multiply-adds (a batch-1 run) the product is taken without looking at the input
+    from neurosim.links.kinds import OneToAll
+    link = make("one_to_all", (400,), (36,))
+    assert link._sparse_batch == 19                  # ceil(2**18 / (36 * 400)) = ceil(18.2)
+    monkeypatch.setattr(OneToAll, "_one_hot", lambda self, flat: pytest.fail("looked for a one-hot input"))
+    x = np.zeros((18, 400))
+    x[:, 7] = 1.0
+    np.testing.assert_array_equal(link.forward(x), np.ones((18, 36)))   # W = 1: each row sums one 1
