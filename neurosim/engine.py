@@ -305,8 +305,9 @@ class Engine(LiveParams, State):
         self._learners = []
         for name in self.order:
             g = self.groups[name]
-            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"])))
-            if g.learn is not None:
+            learns = g.learn is not None                 # its update's x is kept for its learn()
+            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"]), learns))
+            if learns:
                 self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
 
     @property
@@ -336,7 +337,7 @@ class Engine(LiveParams, State):
         last_x = self._last_x
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, gather in self._plan:
+        for g, every, phase, feeds, gather, learns in self._plan:
             if every != 1 and t % every != phase:
                 continue
             if gather == _ONE:                         # the common case, without a comprehension's frame
@@ -348,7 +349,8 @@ class Engine(LiveParams, State):
                 x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
             else:
                 x = gather_sum(feeds)
-            last_x[g] = x
+            if learns:
+                last_x[g] = x
             g.update(x)
         if self._learning:
             for g, every, phase, feeds, gather in self._learners:

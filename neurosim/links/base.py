@@ -117,12 +117,12 @@ class Link:
 
         Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
         """
-        if self.W is None:
+        W = self.W
+        if W is None:
             raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
         dW = np.asarray(dW, dtype=float)
-        if dW.shape != self.W.shape:
-            raise ValueError(f"a change of shape {dW.shape} for the weights {self.W.shape} of {self.name}")
-        W = self.W
+        if dW.shape != W.shape:
+            raise ValueError(f"a change of shape {dW.shape} for the weights {W.shape} of {self.name}")
         W += self._masked(dW)
 
     def _masked(self, dW: np.ndarray) -> np.ndarray:

@@ -59,6 +59,7 @@ class OneToAll(Link):
         self._W, self._WT = value, None if value is None else value.T
         # batches from this size on look for a one-hot input (see _one_hot); smaller ones multiply
         self._sparse_batch = None if value is None else -(-self.SPARSE_WORK // max(value.size, 1))
+        self._plain_below = self._sparse_batch if value is not None and self._vectors else 0   # vectors, B small
 
     def build(self, src_shape, port_shape):
         port_shape = self.need_port_shape(port_shape, "one_to_all")
@@ -73,7 +74,7 @@ class OneToAll(Link):
     def forward(self, x):
         self.pre = x
         b = x.shape[0]
-        if self._vectors and b < self._sparse_batch:     # the common case, first
+        if b < self._plain_below:                        # the common case, first
             return x @ self._WT
         flat = x if self._vectors else x.reshape(b, -1)
         out = self._one_hot(flat) if b >= self._sparse_batch else None
