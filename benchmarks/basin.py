@@ -1,13 +1,16 @@
-"""Robot-ticks per second of the basin analysis (``neurosim basin``) against the previous groups.
+"""Robot-ticks per second of the basin analysis (``neurosim basin``) against the code before issue 14.
 
 Run:  .venv/bin/python benchmarks/basin.py [--run DIR] [--ticks T] [--repeats R]
 
 The learned 2-D network (``DIR``: a ``neurosim run scripts/perac_2d.yaml`` directory; trained into a
 temporary one when not given) is stepped with learning off from the basin's grid of 400 starts, on
-the batch axis, twice in this process: with the groups as they are and with the previous
-implementations of ``landmark_percepts``, ``merge`` and ``transition`` (kept below, verbatim)
-patched in. The runs are interleaved, timed with ``time.process_time`` (the machine is shared),
-best of ``R``; both must end with the same poses and outputs, bit for bit.
+the batch axis, twice in this process: as it is, and with the implementations before issue 14's
+item 6 patched in (kept below, verbatim: ``arena2d``'s ``sense``, ``one_to_all``'s ``forward``, the
+azimuth code and the groups ``landmark_percepts``, ``merge``, ``place_cells`` and ``transition``;
+the route's remembered projection gives the same results as computing it, so it is on in both).
+The runs are interleaved, timed with ``time.process_time`` (the machine is shared), best of ``R``;
+both must end with the same poses and outputs, bit for bit, which is checked before the figures
+are printed.
 """
 from __future__ import annotations
 
