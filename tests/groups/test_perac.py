@@ -67,6 +67,22 @@ def test_landmark_percepts_codes():
     np.testing.assert_allclose(g.out["where"][1], [[e1, e1, e9, e9], l1])
 
 
+def test_landmark_percepts_what_follows_the_visibility():
+    # what = diag(visible) is kept while the visibility is unchanged and made again when it changes
+    dev = StubArena([[45, 350], [45, 350]], [[1, 1], [1, 1]])
+    g = make(LandmarkPercepts, dev, azimuths=4, sigma=90.0)
+    g.reset(2)
+    g.update({})
+    first = g.out["what"]
+    np.testing.assert_array_equal(first, [np.eye(2), np.eye(2)])
+    g.update({})                                       # same visibility: the same array
+    assert g.out["what"] is first
+    dev.obs["visible"] = np.array([[1.0, 0.0], [0.0, 1.0]])        # robot 0 loses landmark 1, robot 1 landmark 0
+    g.update({})
+    np.testing.assert_array_equal(g.out["what"], [[[1, 0], [0, 0]], [[0, 0], [0, 1]]])
+    np.testing.assert_array_equal(first, [np.eye(2), np.eye(2)])    # the previous output is left as it was
+
+
 def test_landmark_percepts_count_mismatch():
     dev = StubArena([[45, 350]], [[1, 1]])
     g = make(LandmarkPercepts, dev, azimuths=4, landmarks=3)
