@@ -102,5 +102,9 @@ run:
        set: {teacher: {strategy: none}}}
   report:
     places: {output: places.count, reduce: last}
+    # recruitments refused because every place cell was used (a warning at the first), and the tick
+    # of the first (-1: none): the route needs more places than `places.capacity`
+    places_refused: {output: places.refused, reduce: last}
+    capacity_reached_tick: {output: places.refused_at, reduce: last}
     landmarks: {output: what.count, reduce: last}
     teacher_active_fraction: {output: teacher.active, reduce: mean, phases: [train]}

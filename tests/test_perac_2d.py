@@ -40,6 +40,22 @@ def test_short_run_metrics_and_figure(short_run):
     assert np.isfinite(m["e_t"]) and m["e_t"] >= 0 and m["max_deviation"] >= m["e_t"]
     assert (short_run / "trajectory.png").stat().st_size > 0
     assert (short_run / "weights.npz").exists()
+    assert m["places_refused"] == 0 and m["capacity_reached_tick"] == -1     # capacity 400: none refused
+
+
+def test_a_route_needing_more_places_than_the_capacity_is_reported(tmp_path, capsys):
+    """With 5 place cells one lap needs more: metrics.json says how many recruitments were refused
+    and from which tick, and stderr has one warning naming the group and the parameter."""
+    out = tmp_path / "run"
+    status = main(["run", str(NET), "--laps", "1", "--set", "run.phases.1.laps=0", "--set", "run.phases.2.laps=0",
+                   "--set", "groups.places.capacity=5", "--out", str(out), "--quiet"])
+    assert status == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["places"] == 5 and m["places_refused"] >= 1
+    assert 0 <= m["capacity_reached_tick"] < m["ticks"]
+    err = capsys.readouterr().err
+    assert err.count("warning: place_cells 'places'") == 1
+    assert f"at tick {int(m['capacity_reached_tick'])}" in err and "`capacity`" in err
 
 
 def test_basin_of_a_short_run(short_run, capsys):

@@ -6,6 +6,8 @@ vigilance, which gates the next tick's one-shot learning.
 """
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 
 from neurosim.errors import ShapeError
@@ -112,7 +114,10 @@ class PlaceCells(Group):
     recruited places, 0 for unused cells. ``winner`` is the one-hot P_i of Eq. 1 (argmax; all zero
     while no place exists or none matches at all), ``max`` is P_M of the vigilance equation.
     learn(): when V > 0.5 and count < capacity, the current m (if non-zero) becomes a new prototype;
-    it wins from the next tick on.
+    it wins from the next tick on. When V > 0.5 but all ``capacity`` cells are used the recruitment
+    is refused: ``refused`` counts the refusals since the reset and ``refused_at`` is the engine
+    tick of the first one (-1 while none); the first refusal prints one warning to stderr naming
+    the group, the tick and the capacity (the network needs more places than it may have).
     """
 
     class Params(GroupParams):
@@ -120,7 +125,7 @@ class PlaceCells(Group):
 
     ports = {"input": Port("input", doc="m: the constellation (merge)"),
              "vigilance": Port("modulation", at="learn", doc="V: recruit a place when > 0.5")}
-    outputs = ("activity", "winner", "max", "count")
+    outputs = ("activity", "winner", "max", "count", "refused", "refused_at")
     shape_params = ("capacity",)
     inert_params = {}
     _protos = None
@@ -130,7 +135,8 @@ class PlaceCells(Group):
         if s is None:
             return None
         self._dim, c = int(np.prod(s)), self.p.capacity
-        return {"activity": (c,), "winner": (c,), "max": (1,), "count": (1,)}
+        return {"activity": (c,), "winner": (c,), "max": (1,), "count": (1,), "refused": (1,),
+                "refused_at": (1,)}
 
     def reset(self, batch):
         super().reset(batch)
@@ -139,8 +145,16 @@ class PlaceCells(Group):
             self._norms = np.zeros(self.p.capacity)
             self._count = 0
         self.out["count"][:] = self._count
+        self._refused, self._refused_at = 0, -1      # refusals since the reset, tick of the first
+        self.out["refused_at"][:] = -1
+        self._tick = self.p.phase                    # the engine tick of the next update
+
+    def params_changed(self, keys, tick):
+        if keys & {"every", "phase"}:                # the next tick this group runs on, from now
+            self._tick = tick + (self.p.phase - tick) % self.p.every
 
     def update(self, x):
+        self._now, self._tick = self._tick, self._tick + self.p.every    # the engine tick of this update
         m = x["input"].reshape(self.batch, -1)
         n, rows = self._count, np.arange(self.batch)
         act = self.zeros((self.p.capacity,))
@@ -160,10 +174,24 @@ class PlaceCells(Group):
         m = x["input"].reshape(self.batch, -1)
         for b in np.flatnonzero(x["vigilance"].reshape(self.batch, -1)[:, 0] > 0.5):
             norm = np.linalg.norm(m[b])
-            if self._count >= self.p.capacity or norm <= 0:
+            if norm <= 0:
+                continue
+            if self._count >= self.p.capacity:
+                self._refuse()
                 continue
             self._protos[self._count], self._norms[self._count] = m[b], norm
             self._count += 1
+
+    def _refuse(self) -> None:
+        """Count a recruitment refused at capacity; warn once, at the first."""
+        if self._refused == 0:
+            self._refused_at = self._now
+            self.out["refused_at"] = np.full((self.batch, 1), float(self._now))
+            print(f"warning: place_cells {self.name!r}: all {self.p.capacity} places are used at tick "
+                  f"{self._now}; recruitments are refused from now on (counted in the outputs refused and "
+                  f"refused_at): raise its `capacity`", file=sys.stderr)
+        self._refused += 1
+        self.out["refused"] = np.full((self.batch, 1), float(self._refused))
 
     def state_dict(self):
         return {"prototypes": self._protos.copy(), "count": np.array(self._count)}

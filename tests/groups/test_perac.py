@@ -140,6 +140,32 @@ def test_place_cells_recruit_match_capacity_and_state():
         g2.load_state_dict({"prototypes": np.zeros((3, 3)), "count": np.array(1)})
 
 
+def test_place_cells_count_the_recruitments_refused_at_capacity_and_warn_once(capsys):
+    p0, p1, q = [3, 4, 0], [0, 0, 2], [0, 4, 3]
+    m = np.array([p0, p1, q, q, [0, 0, 0], q], float)
+    v = col(1, 1, 1, 0, 1, 1)
+    out = drive("place_cells", {"capacity": 2}, inputs={"input": m, "vigilance": v})
+    refused, first = out["refused"][:, 0, 0], out["refused_at"][:, 0, 0]
+    # t0, t1 store p0, p1 (capacity 2 reached); t2: V=1, refused (the first, at tick 2); t3: V=0;
+    # t4: m = 0 would store nothing anyway, not a refusal; t5: V=1, refused again
+    np.testing.assert_array_equal(refused, [0, 0, 1, 1, 1, 2])
+    np.testing.assert_array_equal(first, [-1, -1, 2, 2, 2, 2])
+    np.testing.assert_array_equal(out["count"][:, 0, 0], [0, 1, 2, 2, 2, 2])
+    err = capsys.readouterr().err
+    assert err.count("warning: place_cells 'g'") == 1          # one warning, at the first refusal
+    assert "all 2 places are used at tick 2" in err and "capacity" in err
+
+
+def test_place_cells_name_the_engine_tick_of_the_refusal_when_run_every_other_tick(capsys):
+    # every 2, phase 1: the group updates (and learns) on ticks 1, 3, 5, 7; capacity 1: p0 stored
+    # on tick 1, refused on 3 (the first), 5 and 7 -> 3 refusals, the first on tick 3
+    m = np.tile([[3.0, 4.0]], (8, 1))
+    out = drive("place_cells", {"capacity": 1, "every": 2, "phase": 1}, inputs={"input": m, "vigilance": col(*[1] * 8)})
+    np.testing.assert_array_equal(out["refused"][:, 0, 0], [0, 0, 0, 1, 1, 2, 2, 3])
+    np.testing.assert_array_equal(out["refused_at"][:, 0, 0], [-1, -1, -1, 3, 3, 3, 3, 3])
+    assert "at tick 3" in capsys.readouterr().err
+
+
 # -- transition ----------------------------------------------------------------------------------
 
 def test_transition_spikes_on_winner_change():
