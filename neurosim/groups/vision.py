@@ -114,7 +114,8 @@ class PointsOfInterest(Group):
     (the points of high curvature). The local maxima of R (3 x 3) then compete: the strongest is
     taken, every other within ``radius`` pixels of it is excluded, and so on for the ``n``
     strongest (distances wrap round the panorama's horizontal axis: it is a cylinder). Rows within
-    ``margin`` of the top and bottom are ignored.
+    ``margin`` of the top and bottom are ignored (``margin_top`` of the top, when given: it keeps
+    the points to a band of elevations, e.g. below the top edges of far walls).
 
     Outputs (per sample, strongest first): ``points`` ``(n, 2)`` row and column (-1 where fewer
     points were found), ``strength`` ``(n,)`` R at the point (0 when missing), ``valid`` ``(n,)``
@@ -127,6 +128,7 @@ class PointsOfInterest(Group):
         sigma2: float = Field(3.0, gt=0, description="surround Gaussian of the DoG (pixels), > sigma1")
         radius: float = Field(10.0, ge=0, description="exclusion radius of the competition (pixels)")
         margin: int = Field(8, ge=0, description="rows ignored at the top and at the bottom of the image")
+        margin_top: int | None = Field(None, ge=0, description="rows ignored at the top (default: margin)")
         threshold: float = Field(0.0, description="minimum DoG response R of a point of interest")
 
         @model_validator(mode="after")
@@ -143,8 +145,10 @@ class PointsOfInterest(Group):
         img = port_shape_of(inputs, "image", ndim=2)
         if img is None:
             return None
-        if img[0] <= 2 * self.p.margin + 2:
-            raise ShapeError(f"image height {img[0]} leaves no rows inside margin {self.p.margin}")
+        top = self.p.margin if self.p.margin_top is None else self.p.margin_top
+        if img[0] <= top + self.p.margin + 2:
+            raise ShapeError(f"image height {img[0]} leaves no rows inside the margins {top} (top) and "
+                             f"{self.p.margin} (bottom)")
         n = self.p.n
         return {"points": (n, 2), "strength": (n,), "valid": (n,), "columns": (n,)}
 
@@ -168,13 +172,14 @@ class PointsOfInterest(Group):
     def select(self, resp: np.ndarray, width: int):
         """Rows, columns and strengths of the winners of the competition, strongest first."""
         P, m = self._pad, self.p.margin
+        top = m if self.p.margin_top is None else self.p.margin_top
         is_max = resp >= cv2.dilate(resp, self._k3)
-        band = slice(m, resp.shape[0] - m)
+        band = slice(top, resp.shape[0] - m)
         core = resp[band, P:P + width]
         r, c = np.nonzero(is_max[band, P:P + width] & (core > self.p.threshold))
         v = core[r, c]
         order = np.argsort(-v, kind="stable")
-        r, c, v = r[order] + m, c[order], v[order]
+        r, c, v = r[order] + top, c[order], v[order]
         for k in (16 * self.p.n, len(v)):   # the greedy scan rarely needs more than the first 16 n
             picks = self._compete(r[:k], c[:k], width)
             if len(picks) == self.p.n or k >= len(v):

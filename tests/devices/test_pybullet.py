@@ -330,3 +330,35 @@ def test_turn_actuator_command_angular_only(small_room):
     p = run_ticks(dev, {"angular": np.array([40.0])}, 15)
     assert (p[14, 0, 2] - p[4, 0, 2]) == pytest.approx(40.0, abs=1.5)
     assert np.hypot(*(p[14, 0, :2] - p[4, 0, :2])) == pytest.approx(0.392, abs=0.015)
+
+
+CORRIDOR = """\
+type: pybullet
+room: {size: [20.0, 4.0], wall_height: 2.5, texture_seed: 1%s}
+route: {closed: true, points: [[2.0, 2.0], [18.0, 2.0], [18.0, 3.0], [2.0, 3.0]]}
+start: [2.0, 2.0, 0.0]
+camera: {width: 360, height: 48, views: 6, every: 1}
+"""
+
+
+def test_a_ceiling_closes_the_room_above_the_far_wall(tmp_path):
+    # the robot faces +x, the east wall 18 m ahead; the camera is 0.5 m up (koala.yaml), so the
+    # wall's top edge is at elevation atan(2.0 / 18) = 6.3 deg, and the top row (elevation
+    # atan(23.5 / (360 / 2 pi)) = 22.3 deg) looks 2.0 / tan(22.3 deg) = 4.9 m ahead at the walls'
+    # height: past them without a ceiling (the empty background), at the ceiling with one
+    open_ = make(tmp_path, CORRIDOR % "", "open.yaml")
+    closed = make(tmp_path, CORRIDOR % ", ceiling: true", "closed.yaml")
+    try:
+        open_.reset(0, 1)
+        closed.reset(0, 1)
+        up_open, up_closed = (d.sense()["panorama"][0][0, 175:185] for d in (open_, closed))   # straight ahead
+        assert np.all(up_open > 0.99)                     # the empty background is white
+        assert np.all(up_closed < 0.9)
+        low_open, low_closed = (d.sense()["panorama"][0][30:, :] for d in (open_, closed))
+        assert np.array_equal(low_open, low_closed)       # below the horizon nothing changes
+    finally:
+        open_.close()
+        closed.close()
+    bad = CORRIDOR.replace("texture_seed: 1%s}", "texture_seed: 1, ceiling: true}\noutdoor: true")
+    with pytest.raises(NetworkError, match="ceiling"):
+        make(tmp_path, bad, "bad.yaml")

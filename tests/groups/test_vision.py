@@ -9,7 +9,7 @@ import yaml
 
 from neurosim.device import Sensor
 from neurosim.engine import Engine
-from neurosim.errors import ShapeError
+from neurosim.errors import NetworkError, ShapeError
 from neurosim.network import load_network
 from neurosim.registry import GROUP_TYPES, load_builtins
 from neurosim.testing import drive
@@ -138,6 +138,23 @@ def test_missing_points_are_marked():
     out = drive("points_of_interest", {"n": 8, "margin": 2, "threshold": float(thr)}, inputs={"image": img[None]})
     assert out["valid"][0, 0].tolist() == [1.0] * 4 + [0.0] * 4
     assert np.all(out["points"][0, 0, 4:] == -1)
+
+
+def test_margin_top_keeps_the_points_below_a_row():
+    # one rectangle, rows 10..29 and columns 10..39 of a 40 x 60 image: its corners are the 4
+    # strongest points (rows ~10 and ~29). With margin_top 20 the band is rows 20 .. 37 (margin 2
+    # at the bottom): the top corners are out, the two strongest are the bottom corners
+    img = rectangles([(10, 10, 30, 40)], h=40, w=60)
+    both = drive("points_of_interest", {"n": 4, "margin": 2}, inputs={"image": img[None]})["points"][0, 0]
+    assert sorted(both[:, 0] < 20) == [False, False, True, True]          # two top, two bottom corners
+    low = drive("points_of_interest", {"n": 2, "margin": 2, "margin_top": 20}, inputs={"image": img[None]})
+    pts = low["points"][0, 0]
+    assert pts[:, 0].min() >= 20
+    for corner in [(29, 10), (29, 39)]:
+        assert min(cyl_dist(corner, q, w=60) for q in pts) <= 2.0, corner
+    # 40 rows leave nothing inside margins 37 (top) and 2 (bottom)
+    with pytest.raises(NetworkError, match="margins 37"):
+        drive("points_of_interest", {"n": 2, "margin": 2, "margin_top": 37}, inputs={"image": img[None]})
 
 
 def test_sigma_order_is_checked():

@@ -49,6 +49,17 @@ class Scene:
         body = self.static(col, vis, [0, 0, 0], texture=tex)
         pb.changeDynamics(body, -1, lateralFriction=1.0, physicsClientId=cid)
 
+    def ceiling(self, sx: float, sy: float, z: float, tile: float, seed: int) -> None:
+        """A quad over [0, sx] x [0, sy] at height ``z`` facing down, with the floor's mild tiling;
+        no collision shape (nothing reaches it)."""
+        pb, cid = self.pb, self.cid
+        verts = [[0, 0, z], [sx, 0, z], [sx, sy, z], [0, sy, z]]
+        uvs = [[0, 0], [sx / tile, 0], [sx / tile, sy / tile], [0, sy / tile]]
+        vis = pb.createVisualShape(pb.GEOM_MESH, vertices=verts, indices=[0, 2, 1, 0, 3, 2], uvs=uvs,
+                                   normals=[[0, 0, -1]] * 4, physicsClientId=cid)
+        tex = pb.loadTexture(str(texture_file("floor", seed, *texture_size(tile, tile))), physicsClientId=cid)
+        self.static(-1, vis, [0, 0, 0], texture=tex)
+
     def build(self) -> None:
         pb, cid, w = self.pb, self.cid, self.world
         sx, sy = w.room.size
@@ -66,6 +77,8 @@ class Scene:
             for i, ((cx, cy), (hx, hy)) in enumerate(walls):
                 col = pb.createCollisionShape(pb.GEOM_BOX, halfExtents=[hx, hy, h / 2], physicsClientId=cid)
                 self.textured_prism(col, box_polygon(2 * hx, 2 * hy), h, [cx, cy, h / 2], "wall", seed * 16 + i)
+            if w.room.ceiling:
+                self.ceiling(sx, sy, h, 2.0, seed * 16 + 15)
         for i, o in enumerate(w.objects):
             self.build_object(o, seed * 16 + 4 + i if o.texture_seed is None else o.texture_seed)
 

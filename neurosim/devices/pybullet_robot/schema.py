@@ -29,6 +29,9 @@ class RoomSpec(Params):
     texture_seed: int = Field(0, ge=0, description="seed of the textures: floor (or ground) seed, walls seed * 16 + "
                                                    "0..3 (south, north, west, east), objects without their own "
                                                    "seed * 16 + 4 + index")
+    ceiling: bool = Field(False, description="a ceiling over the room at wall_height, mildly tiled like the floor "
+                                             "(texture seed * 16 + 15); without it the walls' top edges are seen "
+                                             "against the empty background. Indoors only")
 
 
 class ObjectSpec(Params):
@@ -94,6 +97,12 @@ class World(Params):
     @classmethod
     def _no_objects(cls, v):
         return [] if v is None else v                # "objects:" with nothing under it
+
+    @model_validator(mode="after")
+    def _ceiling_indoors(self):
+        if self.outdoor and self.room.ceiling:
+            raise ValueError("room.ceiling is for a room: an outdoor world has no walls to hold it")
+        return self
 
 
 class RobotFile(Params):
