@@ -17,6 +17,11 @@ groups:
   # P_M dropped from 1 to 0.86 within 8 cm; 30 points give smoother place fields (max deviation
   # 0.43 m instead of 0.67 m, all else equal, with the earlier vigilance thresholds). 40 adds little
   # and fills the landmark capacity; 45 (capacity 1200) gave 73 places with the present thresholds.
+  # ~40 % of the points sit on the far walls' top edges against the empty sky: they are the stable
+  # part of the constellation (far, slow in azimuth). margin_top: 24 (or a ceiling, room.ceiling)
+  # moves them onto nearer textures: revisit similarity 0.93 -> 0.75, 1 m away 0.79 -> 0.40; with
+  # tP+ / tP- re-set to 0.76 / 0.40 fewer places (room_8x8 36 instead of 111) but e_t 0.10-0.19 m
+  # instead of ~0.08 (docs/results.md); not adopted
   poi:      {type: points_of_interest, n: 30, radius: 10, every: camera}
   views:    {type: log_polar_views, size: 16, radius: 12, every: camera}
   # one-shot landmark recruitment at vigilance 0.7 (was 0.8): broader landmarks, ~300 instead of

@@ -171,7 +171,7 @@ CASES = {
     "wheel_actuator": dict(inputs={"input": seq(2, hi=3)}, world=STRAIGHT, change={}),
     "panorama_camera": dict(params={"width": 16, "height": 4}, device="tst_pano", change={}),
     "points_of_interest": dict(params={"n": 4, "margin": 2}, inputs={"image": POI_IMAGE},
-                               change={"sigma1": 2.0, "sigma2": 5.0, "radius": 30.0, "margin": 6,
+                               change={"sigma1": 2.0, "sigma2": 5.0, "radius": 30.0, "margin": 6, "margin_top": 8,
                                        "threshold": 1.0}),
     "log_polar_views": dict(params={"size": 4, "radius": 5.0}, inputs={"image": POI_IMAGE, "points": VIEW_POINTS},
                             change={"radius": 3.0, "inner": 0.5, "smooth": 0.0}),
