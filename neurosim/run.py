@@ -350,6 +350,7 @@ class Run:
                 m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
             m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
             # a NaN row between evaluation phases, so that no segment joins two of them
+            m.update(self.outside_metrics(m))
             pieces = [lg.track()[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
             if sum(len(p) for p in pieces) >= 2:
                 gap = np.full((1, 2), np.nan)
@@ -359,6 +360,26 @@ class Run:
             m.update(self.device_metrics(m))
             m.update(self.device.metrics())
         return m
+
+    def outside_metrics(self, m: dict) -> dict:
+        """Ticks the robot spent outside the arena's bounds (those of the basin analysis).
+
+        Adds ``outside_ticks`` to each phase's entry of ``m["phases"]``; returns the total
+        ``outside_ticks``, ``outside_ticks_eval`` (the evaluated phases) and ``left_arena``, 1.0 when
+        the robot was outside on any tick of the run (so that its mean over seeds is the share of
+        runs that left), else 0.0.
+        """
+        from neurosim.analysis.basin import bounds
+        from neurosim.analysis.metrics import outside
+
+        lo, hi = bounds(self.device.summary(), self.route)
+        counts = [int(outside(lg.track(), lo, hi).sum()) for lg in self.logs]
+        for entry, n in zip(m["phases"], counts):
+            entry["outside_ticks"] = n
+        total = sum(counts)
+        return {"outside_ticks": total,
+                "outside_ticks_eval": sum(n for n, lg in zip(counts, self.logs) if lg.evaluate),
+                "left_arena": float(total > 0)}
 
     def device_metrics(self, m: dict) -> dict:
         extra = {}

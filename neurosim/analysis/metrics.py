@@ -78,3 +78,13 @@ def trajectory_metrics(traj, route: Route, dt: float = 1.0, step: float = 1.0) -
     mean, integral = e_t(traj, route, dt)
     return {"e_t": mean, "e_t_integral": integral, "e_p": e_p(traj, route, step),
             "max_deviation": max_deviation(traj, route)}
+
+
+def outside(traj, lo, hi) -> np.ndarray:
+    """Whether each (finite) trajectory point lies outside the box ``lo``-``hi`` (the arena's bounds).
+
+    The same test as the basin analysis's 'left the arena' (:func:`neurosim.analysis.basin.bounds`
+    gives the box): a point on the border is inside.
+    """
+    xy = _points(traj)
+    return np.any((xy < np.asarray(lo, float)) | (xy > np.asarray(hi, float)), axis=1)

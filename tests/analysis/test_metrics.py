@@ -99,3 +99,11 @@ def test_chunking_gives_the_same(monkeypatch):
     full = e_p(traj, route), *e_t(traj, route)
     monkeypatch.setattr(metrics, "CHUNK", 100)
     assert (e_p(traj, route), *e_t(traj, route)) == pytest.approx(full)
+
+
+def test_outside_by_hand():
+    from neurosim.analysis.metrics import outside
+    # box (0, 0)-(10, 5): (5, 2) inside; (10, 5) on the corner: inside; (10.5, 2) right of it;
+    # (3, -1) below; the NaN row is dropped (as in e_t)
+    traj = [[5, 2], [10, 5], [10.5, 2], [np.nan, np.nan], [3, -1]]
+    assert outside(traj, (0, 0), (10, 5)).tolist() == [False, False, True, True]

@@ -1,3 +1,4 @@
+import json
 import textwrap
 import zlib
 
@@ -295,3 +296,31 @@ def test_wheel_command(tmp_path):
     dev.act({"heading": np.array([0.0, 0.0, 0.0])})   # a heading command replaces the wheels
     dev.advance(1.0)
     assert dev.pose()[1, 2] == pytest.approx(0.0)
+
+
+def test_run_counts_the_ticks_outside_the_arena(tmp_path):
+    from neurosim.run import Run
+    # a 10 x 10 arena; no command: the robot goes straight on from (4, 5) at heading 0, 2 per tick,
+    # and its pose is logged after each tick: x = 6, 8 (train), 10, 12, 14 (test). 10 is on the
+    # border (inside): 2 ticks outside, both in the evaluated phase.
+    (tmp_path / "w.yaml").write_text(WORLD.replace("[400, 400]", "[10, 10]")
+                                     .replace("[[100, 100], [300, 100], [300, 300], [100, 300]]",
+                                              "[[2, 2], [8, 2], [8, 8], [2, 8]]")
+                                     .replace("start: [100, 100, 30]", "start: [4, 5, 0]"))
+    net = tmp_path / "net.yaml"
+    net.write_text(textwrap.dedent("""\
+        devices:
+          world: {type: arena2d, file: w.yaml}
+        groups:
+          c: {type: constant, value: 1.0}
+        run:
+          device: world
+          phases:
+            - {name: train, steps: 2}
+            - {name: test, steps: 3, learning: false, evaluate: true}
+    """))
+    m = Run(load_network(net), out=tmp_path / "run", quiet=True).execute()
+    assert [p["outside_ticks"] for p in m["phases"]] == [0, 2]
+    assert (m["outside_ticks"], m["outside_ticks_eval"], m["left_arena"]) == (2, 2, 1.0)
+    json_m = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert json_m["left_arena"] == 1.0
