@@ -43,7 +43,10 @@ class Teacher(Group):
          0..``reaction_jitter`` drawn from the group's rng) after the robot got farther than
          ``human_threshold`` (default ``threshold``) on straight parts, or ``bend_threshold``
          near bends (the route turns by more than ``bend_angle`` degrees within ``bend_window``
-         of arc length);
+         of arc length). Near bends he also looks ahead: the distance counted there is the larger
+         of the robot's and of the point it would reach in ``bend_anticipation`` ticks going on
+         as it moved over the last tick (a robot running straight into a sharp corner is seen to
+         miss the turn before it has overshot; 0: no anticipation);
       4. a correction lasts at least ``min_correction_ticks`` and until the robot is within
          ``release``; it then goes on as a short precise demonstration of ``settle_ticks`` along
          the route (steering with ``lookahead``) before he lets go and observes again.
@@ -83,6 +86,9 @@ class Teacher(Group):
         bend_threshold: float = Field(10.0, gt=0, description="human_model: distance threshold near bends")
         bend_angle: float = Field(30.0, ge=0, description="human_model: a bend turns more than this (degrees)")
         bend_window: float = Field(40.0, gt=0, description="human_model: arc length either side to look for a bend")
+        bend_anticipation: float = Field(0.0, ge=0, description="human_model: near bends, ticks ahead at which "
+                                                                "he judges the robot's distance, extrapolating "
+                                                                "its last movement (0: its distance now)")
         min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
         settle_ticks: int = Field(0, ge=0, description="human_model: guiding on along the route after a "
                                                        "correction (ticks)")
@@ -132,6 +138,7 @@ class Teacher(Group):
         self._t = np.zeros(b, dtype=int)            # ticks since the first demonstration ended (human)
         self._lap: LapCounter | None = None         # progress along the route (human's first demonstration)
         self._jitter = self._draw_jitter(b)         # the random part of the reaction delay (human)
+        self._prev: np.ndarray | None = None        # the robot's position at the last update (human)
 
     def _draw_jitter(self, n):
         return self.rng.integers(0, self.p.reaction_jitter + 1, size=n)
@@ -145,7 +152,16 @@ class Teacher(Group):
         d = np.where((np.hypot(d[:, 0], d[:, 1]) < 1e-9)[:, None], tan, d)  # at an open route's end
         return wrap360(np.degrees(np.arctan2(d[:, 1], d[:, 0])))
 
-    def _human(self, dist, s):
+    def _seen_distance(self, xy, dist, bend):
+        """The distance the human judges: near bends the larger of ``dist`` and the route distance of
+        the point ``bend_anticipation`` ticks ahead, extrapolating the movement since the last update."""
+        prev, self._prev = self._prev, xy.copy()
+        if self.p.bend_anticipation <= 0 or prev is None or not bend.any():
+            return dist
+        ahead, _ = self._route.project(xy + self.p.bend_anticipation * (xy - prev))
+        return np.where(bend, np.maximum(dist, ahead), dist)
+
+    def _human(self, dist, s, xy):
         p = self.p
         if self._lap is None:
             self._lap = LapCounter(self._route, s=s)
@@ -160,8 +176,10 @@ class Teacher(Group):
         self._mode[demo], self._far[demo] = OBSERVE, 0
         # observing: react to a robot too far for longer than the reaction delay
         thr = p.threshold if p.human_threshold is None else p.human_threshold
-        limit = np.where(self._route.turn_near(s, p.bend_window) > p.bend_angle, p.bend_threshold, thr)
-        self._far = np.where(~demo & (self._mode == OBSERVE) & (dist > limit), self._far + 1, 0)
+        bend = self._route.turn_near(s, p.bend_window) > p.bend_angle
+        limit = np.where(bend, p.bend_threshold, thr)
+        seen = self._seen_distance(xy, dist, bend)
+        self._far = np.where(~demo & (self._mode == OBSERVE) & (seen > limit), self._far + 1, 0)
         start = self._far > p.reaction_ticks + self._jitter
         if start.any():
             self._jitter[start] = self._draw_jitter(int(start.sum()))
@@ -198,7 +216,7 @@ class Teacher(Group):
             self._hold = np.where(self._hold, dist >= self._release(), dist > self.p.threshold)
             active = correcting = self._hold
         else:
-            active = self._human(dist, s)
+            active = self._human(dist, s, xy)
             correcting = self._correcting
         ahead = self.p.lookahead
         if self.p.correction_lookahead is not None and correcting is not None:

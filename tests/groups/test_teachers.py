@@ -159,6 +159,24 @@ def test_human_model_stricter_near_bends():
     np.testing.assert_array_equal(active[0], [0, 1])
 
 
+def test_human_model_anticipates_near_bends():
+    # a 135 deg corner at (300, 0): the route goes on towards (250, 50). Both robots move 2 per tick
+    # (dx, dy from t0 to t1). Robot 0, on the straight part (s = 102: tangents at 62 and 142 both
+    # (1, 0)), heads off the route by (2, 5) a tick: 15 ticks ahead it would be at (132, 80), but
+    # off bends only its distance now counts (5 < 20). Robot 1 runs straight into the corner
+    # (s = 282: the tangent at 322 is on the next leg, a 135 deg turn > 30): 15 ticks ahead it would
+    # be at (312, 0), 12 from the route (the corner is the nearest point) > bend_threshold 10, so
+    # he takes over at t1 although the robot is on the route. With 10 ticks ahead: (302, 0), 2
+    # away: not far. At t0 he has not seen it move yet: its distance now (0) counts.
+    world = StubWorld([[0.0, 0.0], [300.0, 0.0], [250.0, 50.0]])
+    kw = dict(strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=0, reaction_jitter=0,
+              threshold=20.0, bend_threshold=10.0, bend_angle=30.0, bend_window=40.0)
+    pos = [[[100, 0], [280, 0]], [[102, 5], [282, 0]]]
+    np.testing.assert_array_equal(run(make(world, batch=2, bend_anticipation=15, **kw), world, pos), [[0, 0], [0, 1]])
+    np.testing.assert_array_equal(run(make(world, batch=2, bend_anticipation=10, **kw), world, pos), [[0, 0], [0, 0]])
+    np.testing.assert_array_equal(run(make(world, batch=2, **kw), world, pos), [[0, 0], [0, 0]])   # default 0
+
+
 def test_human_model_reaction_variability():
     world = StubWorld(STRAIGHT)
     g = make(world, batch=64, strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=2,
