@@ -44,9 +44,17 @@ groups:
   # observing, as the first demonstration is left out). No first demonstration lap
   # (first_demo_laps 0): a network first shaped by a demonstration lap learns headings parallel
   # to the route that the later corrections do not undo (a neutral band, like prescriptive).
+  # Near bends he anticipates (bend_anticipation 15): he judges the distance the robot would be
+  # at 15 ticks on, going on as it moves: his reaction delay (5-8 ticks) plus the 9 ticks the
+  # robot needs for a 135 deg turn at 15 deg a tick, so that a robot running straight into a sharp
+  # corner is taken over before it passes the corner. Without it (0) he reacts only once the robot
+  # has overshot by 10 px: the places past the corner learn headings back to the route while the
+  # place at the corner keeps the straight's heading, a fold or an eddy in the learned field (seeds
+  # 1-12: seed 11 slides along such a fold out of the arena, seed 1 circles at (320, 80) for ~600
+  # ticks; with 15: neither, autonomous max deviation 13 px instead of 28, docs/results.md).
   teacher:  {type: teacher, device: world, strategy: human_model, size: 36,
              threshold: 20.0, release: 5.0, lookahead: 14.0, correction_lookahead: 10.0,
-             bend_threshold: 10.0, bend_angle: 30.0, bend_window: 40.0,
+             bend_threshold: 10.0, bend_angle: 30.0, bend_window: 40.0, bend_anticipation: 15,
              reaction_ticks: 5, reaction_jitter: 3, min_correction_ticks: 10, settle_ticks: 20,
              first_demo_laps: 0.0, demo_ticks: 50, observe_ticks: 550, demo_first: false}
   motor:    {type: motor, device: world, size: 36}
