@@ -19,7 +19,7 @@ from neurosim.fileio import check_output, save_figure, write_text
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
-        "teacher_active_fraction")
+        "teacher_active_fraction", "left_arena", "outside_ticks")
 
 
 def summarise(results: list[dict], strategies: list[str]) -> dict:
@@ -41,6 +41,10 @@ def summarise(results: list[dict], strategies: list[str]) -> dict:
 
 
 def markdown(summary: dict, world: str, seeds: int, laps) -> str:
+    def left(e):                     # runs whose robot was outside the arena on some tick, of the runs
+        v = e["left_arena"]["values"]
+        return f"{int(sum(v))} of {len(v)}" if v else "–"
+
     def f(e, k, fmt=".1f"):
         v = e[k]
         return "–" if v["mean"] is None else f"{v['mean']:{fmt}} ± {v['std']:{fmt}}"
@@ -49,14 +53,14 @@ def markdown(summary: dict, world: str, seeds: int, laps) -> str:
              f"World: `{world}`; {seeds} seeds; training laps: {laps if laps is not None else 'as in the network file'}.",
              "Means ± standard deviations over the seeds; e_t and e_p in world units (the paper's pixels), "
              "measured on the autonomous laps.", "",
-             "| strategy | e_t | e_p | paper e_t / e_p | places | attractors | parasitic | basin fraction | failed |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "| strategy | e_t | e_p | paper e_t / e_p | places | attractors | parasitic | basin fraction | left | failed |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for s, e in summary.items():
         paper = e.get("paper")
         p = f"{paper['e_t']} / {paper['e_p']}" if paper else "–"
         lines.append(f"| {s} | {f(e, 'e_t', '.3g')} | {f(e, 'e_p', '.3g')} | {p} | {f(e, 'places', '.0f')} | "
                      f"{f(e, 'n_attractors')} | {f(e, 'n_parasitic')} | {f(e, 'basin_fraction', '.2f')} | "
-                     f"{len(e['failed'])} |")
+                     f"{left(e)} | {len(e['failed'])} |")
     return "\n".join(lines) + "\n"
 
 

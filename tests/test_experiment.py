@@ -23,6 +23,9 @@ def test_teachers_experiment_short(tmp_path, capsys):
     for s in ("none", "proscriptive"):
         b = json.loads((out / s / "seed_0" / "basin.json").read_text())
         assert (b["grid"], b["headings"], b["steps"], b["starts"]) == (2, 1, 60, 4)
+    for s in ("none", "proscriptive"):                         # 0 or 1 per run (metrics.json's left_arena)
+        values = results["strategies"][s]["left_arena"]["values"]
+        assert len(values) == 1 and values[0] in (0.0, 1.0)
     table = (out / "results.md").read_text()
-    assert "| proscriptive |" in table and "| none |" in table
+    assert "| proscriptive |" in table and "| none |" in table and "| left |" in table
     assert (out / "fig4.png").stat().st_size > 0
