@@ -349,8 +349,8 @@ class Run:
             if any(ls.params.learn for ls in self.spec.links):   # nothing learnable, nothing trained
                 m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
             m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
-            # a NaN row between evaluation phases, so that no segment joins two of them
             m.update(self.outside_metrics(m))
+            # a NaN row between evaluation phases, so that no segment joins two of them
             pieces = [lg.track()[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
             if sum(len(p) for p in pieces) >= 2:
                 gap = np.full((1, 2), np.nan)

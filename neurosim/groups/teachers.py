@@ -44,9 +44,9 @@ class Teacher(Group):
          ``human_threshold`` (default ``threshold``) on straight parts, or ``bend_threshold``
          near bends (the route turns by more than ``bend_angle`` degrees within ``bend_window``
          of arc length). Near bends he also looks ahead: the distance counted there is the larger
-         of the robot's and of the point it would reach in ``bend_anticipation`` ticks going on
-         as it moved over the last tick (a robot running straight into a sharp corner is seen to
-         miss the turn before it has overshot; 0: no anticipation);
+         of the robot's and of the point it would reach in ``bend_anticipation`` updates going on
+         as it moved since his last update (ticks, with ``every`` 1): a robot running straight
+         into a sharp corner is seen to miss the turn before it has overshot (0: no anticipation);
       4. a correction lasts at least ``min_correction_ticks`` and until the robot is within
          ``release``; it then goes on as a short precise demonstration of ``settle_ticks`` along
          the route (steering with ``lookahead``) before he lets go and observes again.
