@@ -222,10 +222,11 @@ class Run:
                 log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
                 self.logs.append(log)
                 lap0 = self._laps()
+                quiet = 0                               # ticks in a row with ph.quiet off
                 while True:
-                    if ph.steps is not None and log.ticks >= ph.steps:
-                        break
-                    if ph.laps is not None and self._laps() - lap0 >= ph.laps:
+                    done = ((ph.steps is not None and log.ticks >= ph.steps)
+                            or (ph.laps is not None and self._laps() - lap0 >= ph.laps))
+                    if done and (ph.quiet is None or quiet >= ph.quiet_ticks):
                         break
                     if ph.max_steps is not None and log.ticks >= ph.max_steps:
                         break
@@ -243,6 +244,9 @@ class Run:
                         raise DeviceStopped(reason, eng.t)
                     eng.step()
                     log.ticks += 1
+                    if ph.quiet is not None:
+                        on = float(np.asarray(eng.output(ph.quiet)).reshape(-1)[0]) > 0.5
+                        quiet = 0 if on else quiet + 1
                     if has_pose:
                         log.poses.append(np.array(self.device.pose(), copy=True))
                     for key, buf in self.record.items():

@@ -23,6 +23,10 @@ class PhaseParams(Params):
     max_steps: int | None = Field(None, ge=1, description="stop after this many ticks even if laps are not done")
     learning: bool = Field(True, description="false freezes every group's learning in this phase")
     evaluate: bool = Field(False, description="measure the trajectory against the route in this phase (e_t, e_p ...)")
+    quiet: str | None = Field(None, description="an output (e.g. teacher.active): once its steps or laps are done, "
+                                                "the phase goes on until its first neuron has been <= 0.5 for "
+                                                "quiet_ticks ticks in a row (max_steps still caps it)")
+    quiet_ticks: int = Field(0, ge=0, description="ticks in a row that `quiet` must have been off before the phase ends")
     set: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}; "
                                           "any but a group's shape parameters and device (see neurosim groups TYPE)")
@@ -113,6 +117,10 @@ def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
                 split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
                            loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
     phases_raw = run_raw.get("phases") if isinstance(run_raw, dict) else None
+    for i, ph in enumerate(run.phases):
+        if ph.quiet:
+            split_ref(ph.quiet, f"run.phases[{i}].quiet", loc_of(phases_raw, i, loc_of(run_raw, "phases", top)),
+                      groups, f"run.phases[{i}].quiet")
     current = {}                                  # each group's parameters as the phases leave them
     for i, ph in enumerate(run.phases):
         ph_loc = loc_of(phases_raw, i, loc_of(run_raw, "phases", top))

@@ -85,6 +85,44 @@ def test_run_in_phases(cli, write, tmp_path):
     assert json.loads((tmp_path / "capped" / "metrics.json").read_text())["ticks"] == 4
 
 
+def test_a_phase_with_quiet_goes_on_until_the_output_has_been_off(cli, write, tmp_path):
+    # `tr` is 1 on ticks 2, 3, 4 only (a pulse). The train phase's 3 steps end after tick 2, when tr
+    # has just come on: with quiet_ticks 2 it goes on through ticks 3, 4 (on) and 5, 6 (off, off)
+    # and ends after tick 6: 7 ticks. Without `quiet` it would stop after 3.
+    net = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 3, quiet: tr, quiet_ticks: 2}
+    - {name: test, steps: 2, learning: false}
+""").replace("groups:\n", "groups:\n  tr: {type: signal, waveform: pulse, start: 2, duration: 3, size: 1}\n")
+            .replace("record: [b, noise.out]", "record: [b, tr]"))
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 0, err
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert [(p["name"], p["ticks"]) for p in metrics["phases"]] == [("train", 7), ("test", 2)]
+    rec = load_npz(tmp_path / "run" / "record.npz")
+    assert rec["tr.out"][:, 0, 0].tolist() == [0, 0, 1, 1, 1, 0, 0, 0, 0]
+    # already quiet long enough when the steps are done: the phase ends on time
+    plain = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 2, quiet: tr, quiet_ticks: 2}
+""").replace("groups:\n", "groups:\n  tr: {type: signal, waveform: pulse, start: 2, duration: 3, size: 1}\n"))
+    assert cli("run", plain, "--out", tmp_path / "plain", "--quiet")[0] == 0
+    assert json.loads((tmp_path / "plain" / "metrics.json").read_text())["ticks"] == 2
+    # max_steps caps it, and a quiet output that does not exist is refused before any tick
+    capped = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 3, max_steps: 4, quiet: tr, quiet_ticks: 2}
+""").replace("groups:\n", "groups:\n  tr: {type: signal, waveform: pulse, start: 2, duration: 3, size: 1}\n"))
+    assert cli("run", capped, "--out", tmp_path / "capped", "--quiet")[0] == 0
+    assert json.loads((tmp_path / "capped" / "metrics.json").read_text())["ticks"] == 4
+    wrong = write(NET.replace("run: {steps: 7}\n", """run:
+  phases:
+    - {name: train, steps: 3, quiet: nosuch.active}
+"""))
+    status, _, err = cli("run", wrong, "--out", tmp_path / "wrong", "--quiet")
+    assert status != 0 and "nosuch" in err and not (tmp_path / "wrong" / "metrics.json").exists()
+
+
 def test_progress_bar_shows_ticks_per_second(cli, write, tmp_path):
     status, _, err = cli("run", write(NET), "--out", tmp_path / "r", "--steps", 5)
     assert status == 0
