@@ -23,6 +23,8 @@ class Route:
         Total length.
     """
 
+    _last = None      # (points, dist, s) of the last projection
+
     def __init__(self, points, closed: bool = True):
         pts = np.asarray(points, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
@@ -46,7 +48,7 @@ class Route:
         move, then a teacher at the next tick) give copies of the same results without computing.
         """
         xy = np.asarray(xy, dtype=float)
-        last = self.__dict__.get("_last")
+        last = self._last
         if last is not None and last[0].shape == xy.shape and np.array_equal(last[0], xy):
             return last[1].copy(), last[2].copy()
         dist, s = self._project(xy)
