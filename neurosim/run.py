@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import signal
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
+from tqdm.contrib import DummyTqdmFile
 
 from neurosim.engine import Engine
 from neurosim.errors import DeviceStopped
@@ -202,7 +204,7 @@ class Run:
             self.engine.close()
             raise
         eng = self.engine
-        bar = None
+        bar, stderr = None, sys.stderr
         t0 = self._t0 = due = time.perf_counter()
         try:
             write_text(self.out / "network.yaml",
@@ -211,7 +213,9 @@ class Run:
             has_pose = self._has_pose()
             total_budget = sum((ph.steps or 0) for ph in self.phases)
             bar = tqdm(total=total_budget or None, disable=self.quiet, unit="tick", dynamic_ncols=True,
-                       desc=self.spec.name, mininterval=0.5)
+                       desc=self.spec.name, mininterval=0.5, file=stderr)
+            if not self.quiet:                  # a warning printed during the ticks goes above the bar
+                sys.stderr = DummyTqdmFile(stderr)
             t0 = self._t0 = due = time.perf_counter()
             self.status = "running"
             self._ticking = True
@@ -286,6 +290,7 @@ class Run:
                 for dev in eng.devices.values():         # a real robot stops before anything is saved
                     dev.pause()
                 self.wall = time.perf_counter() - t0
+                sys.stderr = stderr
                 if bar is not None:
                     bar.close()
                 self.save()
