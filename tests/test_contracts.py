@@ -53,6 +53,39 @@ def test_apply_delta_keeps_the_mask_of_a_random_link():
     assert link.matrix
 
 
+def test_apply_delta_by_columns_changes_only_those_columns():
+    link = make_link("one_to_all", (3,), (2,), learn=True, init={"dist": "constant", "value": 1.0})
+    link.apply_delta([[0.5], [-2.0]], columns=np.array([2]))
+    np.testing.assert_array_equal(link.W, [[1.0, 1.0, 1.5], [1.0, 1.0, -1.0]])   # column 2 only
+    with pytest.raises(ValueError, match=r"shape \(2, 2\) for the weights \(2, 1\)"):
+        link.apply_delta(np.zeros((2, 2)), columns=np.array([0]))
+
+
+def test_apply_delta_by_columns_keeps_the_mask_of_a_random_link():
+    link = make_link("random", (3,), (2,), p=0.5, learn=True, init={"dist": "constant", "value": 1.0})
+    link.mask = np.array([[True, False, True], [False, True, False]])
+    link.W = link.mask * 1.0
+    link.apply_delta(np.full((2, 2), 0.25), columns=np.array([1, 2]))
+    # column 1: only (1, 1) is connected -> 1.25; column 2: only (0, 2) -> 1.25; column 0 untouched
+    np.testing.assert_array_equal(link.W, [[1.0, 0.0, 1.25], [0.0, 1.25, 0.0]])
+
+
+def test_support_gives_the_few_non_zero_columns_or_none():
+    from neurosim.links.base import SPARSE_SIZE, support
+    post = np.ones(-(-SPARSE_SIZE // 100))              # a product of 100 x that: just large enough
+    one_hot = np.zeros(100); one_hot[5] = 0.7
+    np.testing.assert_array_equal(support(one_hot, post), [5])
+    np.testing.assert_array_equal(support(np.zeros(100), post), np.zeros(0, int))   # nothing to change
+    quarter = np.zeros(100); quarter[:25] = -1.0
+    np.testing.assert_array_equal(support(quarter, post), np.arange(25))           # 25 of 100: the limit
+    quarter[25] = 1.0
+    assert support(quarter, post) is None                                          # 26: the whole product
+    assert support(one_hot[:50], post) is None                                     # a small product
+    assert support(one_hot, np.r_[post[1:], np.inf]) is None                       # inf x 0 = NaN everywhere
+    assert support(one_hot, np.r_[post[1:], np.nan]) is None
+    assert support(one_hot, np.r_[post[2:], 1e308, 1e308]) is None                 # finite, but its sum is not
+
+
 def test_apply_delta_refuses_a_link_without_weights_or_a_change_of_another_shape():
     with pytest.raises(ValueError, match="no weights"):
         make_link("modulation", (3,), (1,)).apply_delta(np.zeros(1))

@@ -4,7 +4,8 @@ Both output their input, ``s = sum of the input links`` (a learnable one_to_all 
 delivers ``W x``), and change the weights ``W`` (n_target, n_source) of their learnable
 matrix input links (``Link.matrix``: one_to_all, random) in learn(), from the presynaptic
 activity ``pre`` each link last read (batch 1), through ``Link.apply_delta`` (which keeps a
-random link's sparsity).
+random link's sparsity). When few of ``pre`` are non-zero (a one-hot place), only their columns
+are computed and changed (``neurosim.links.base.support``): the same weights, less work.
 """
 from __future__ import annotations
 
@@ -14,9 +15,14 @@ import numpy as np
 
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
+from neurosim.links.base import support
 from neurosim.params import Field
 from neurosim.registry import group_type
 
+
+def _outer(post: np.ndarray, pre: np.ndarray, cols: np.ndarray | None) -> np.ndarray:
+    """``post pre^T`` (n_post, n_pre), or only its columns ``cols`` (n_post, len(cols))."""
+    return post[:, None] * (pre[None, :] if cols is None else pre[cols])
 
 
 class _Learner(Group):
@@ -72,12 +78,14 @@ class LMS(_Learner):
     }
 
     def learn(self, x):
-        err = (x["desired"][0] - self.out["out"][0])[:, None]
+        err = x["desired"][0] - self.out["out"][0]
         r = self._rate(x)
         for link in self._learned:
-            dW = err * link.pre.reshape(1, -1)          # the outer product (d - s) x^T, then the rate
+            pre = link.pre.reshape(-1)
+            cols = support(pre, err)                    # a one-hot x changes one column
+            dW = _outer(err, pre, cols)                  # the outer product (d - s) x^T, then the rate
             dW *= r
-            link.apply_delta(dW)
+            link.apply_delta(dW, cols)
 
 
 @group_type("hebb")
@@ -108,10 +116,12 @@ class Hebb(_Learner):
         decay = self.p.decay
         for link in self._learned:
             pre = link.pre.reshape(-1)
+            cols = None
             if self.p.rule == "hebb":
-                dW = r * np.outer(y, pre)
+                cols = None if decay else support(pre, y)      # the decay changes every weight
+                dW = r * _outer(y, pre, cols)
             else:
                 dW = r * y[:, None] * (pre[None, :] - y[:, None] * link.W)
             if decay:
                 dW -= decay * link.W
-            link.apply_delta(dW)
+            link.apply_delta(dW, cols)

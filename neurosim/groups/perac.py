@@ -13,6 +13,7 @@ import numpy as np
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import angle_diff, decode, encode
+from neurosim.links.base import support
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -291,7 +292,7 @@ class LMSVigilance(Group):
 
     def reset(self, batch):
         super().reset(batch)
-        self._gd = 0.0  # G^d(t - dt), per sample (B, N_Ac, N_P) once learning ran
+        self._gd = None  # G^d(t - dt) = b P^T, kept as its factors (b, P): (B, N_Ac), (B, N_P)
         for link in self.links["input"]:
             if link.learnable and not link.matrix:
                 raise ShapeError(f"lms_vigilance learns w_ik of a matrix link (one_to_all), not the "
@@ -310,11 +311,28 @@ class LMSVigilance(Group):
         for link in self.links["input"]:
             if not link.learnable:
                 continue
-            p = link.pre.reshape(self.batch, -1)                           # P, (B, N_P)
-            gi = np.einsum("bk,bi->bki", err * x["vigilance"][:, :1], p)   # Eq. 3
-            gd = np.einsum("bk,bi->bki", err * (eps[:, :, 0] <= 0), p)     # Eq. 4
-            link.apply_delta(self.p.rate * ((gi + self._gd) * eps).sum(axis=0))  # Eq. 5
-            self._gd = gd
+            p = link.pre.reshape(self.batch, -1).copy()                    # P, (B, N_P)
+            a = err * x["vigilance"][:, :1]                                # Eq. 3: G^i = a P^T
+            b = err * (eps[:, :, 0] <= 0)                                  # Eq. 4: G^d = b P^T
+            cols = self._columns(a, p)
+            gi = np.einsum("bk,bi->bki", a, p if cols is None else p[:, cols])
+            if self._gd is not None:
+                b0, p0 = self._gd
+                gi += np.einsum("bk,bi->bki", b0, p0 if cols is None else p0[:, cols])
+            link.apply_delta(self.p.rate * (gi * eps).sum(axis=0), cols)  # Eq. 5
+            self._gd = b, p
+
+    def _columns(self, a, p):
+        """The places Eq. 5 can change this step (the winner's and the previous step's, see
+        :func:`~neurosim.links.base.support`), or None for all of them (a batch, or many
+        non-zero P)."""
+        if self.batch != 1:
+            return None
+        cols = support(p[0], a[0])
+        if cols is None or self._gd is None:
+            return cols
+        before = support(self._gd[1][0], self._gd[0][0])
+        return None if before is None else np.union1d(cols, before)
 
 
 @group_type("sensorimotor_error")

@@ -23,11 +23,13 @@ What a learning group may use (and nothing else):
   lms_vigilance) can learn it;
 * ``pre`` — the presynaptic activity ``(B, *src_shape)`` the link read this tick;
 * ``W`` — the weights, to read (a decay term, Oja's rule);
-* :meth:`apply_delta` — the one way to change the weights. A kind whose weights have a structure
-  to keep (the sparsity mask of ``random``) overrides it.
+* :meth:`apply_delta` — the one way to change the weights, all of them or some columns (see
+  :func:`support`). A kind whose weights have a structure to keep (the sparsity mask of
+  ``random``) overrides ``_masked``.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import ClassVar, Literal
 
@@ -111,9 +113,14 @@ class Link:
     def forward(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def apply_delta(self, dW: np.ndarray) -> None:
-        """Change the weights by ``dW`` (the shape of ``W``): ``W <- W + dW``, in place (a view
-        of ``W`` a kind keeps, such as one_to_all's ``W.T``, follows).
+    def apply_delta(self, dW: np.ndarray, columns: np.ndarray | None = None) -> None:
+        """Change the weights by ``dW``: ``W <- W + dW``, in place (a view of ``W`` a kind keeps,
+        such as one_to_all's ``W.T``, follows).
+
+        ``dW`` has the shape of ``W``, or, with ``columns`` (source indices), ``(n_target,
+        len(columns))``: only those columns change, ``W[:, columns] += dW``. A rule whose change
+        is zero outside a few columns (an outer product with a one-hot presynaptic activity, see
+        :func:`support`) gives only those, the same numbers without the work on the others.
 
         Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
         """
@@ -121,12 +128,20 @@ class Link:
         if W is None:
             raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
         dW = np.asarray(dW, dtype=float)
-        if dW.shape != W.shape:
-            raise ValueError(f"a change of shape {dW.shape} for the weights {W.shape} of {self.name}")
-        W += self._masked(dW)
+        shape = W.shape if columns is None else (W.shape[0], len(columns))
+        if dW.shape != shape:
+            raise ValueError(f"a change of shape {dW.shape} for the weights {shape} of {self.name}")
+        if columns is None:
+            W += self._masked(dW)
+        elif len(columns) == 1:                 # one column (a winner's): a view, not a copy
+            c = columns[0]
+            W[:, c:c + 1] += self._masked(dW, columns)
+        else:
+            W[:, columns] += self._masked(dW, columns)
 
-    def _masked(self, dW: np.ndarray) -> np.ndarray:
-        """The part of ``dW`` the link's structure allows (all of it, by default)."""
+    def _masked(self, dW: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
+        """The part of ``dW`` (of all the weights, or of ``columns``) the link's structure allows
+        (all of it, by default)."""
         return dW
 
     def init_weights(self, shape: tuple) -> np.ndarray:
@@ -168,3 +183,30 @@ class Link:
             raise ShapeError(f"a {kind} link needs a target port with a declared size "
                              "(this port takes whatever its source gives; use one_to_one)")
         return tuple(port_shape)
+
+
+#: A change is given by columns (:meth:`Link.apply_delta`) when at most this fraction of the
+#: presynaptic activity is non-zero ...
+SPARSE_FRACTION = 0.25
+#: ... and the whole change has at least this many entries (below, the few numpy calls the
+#: columns take cost more than the arithmetic they save: measured on a 36 x 200 matrix, the
+#: columns of a one-hot input take about half the time of the whole product, on 36 x 50 more).
+SPARSE_SIZE = 4096
+
+
+def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | None:
+    """The columns a change ``post pre^T`` can make non-zero, when few: the indices where ``pre``
+    (1-D) is non-zero, or None for all of them: when more than :data:`SPARSE_FRACTION` of
+    ``pre`` is non-zero or the product is small (:data:`SPARSE_SIZE`), and when ``post`` is not
+    finite (``inf x 0`` is NaN in every column of the whole product).
+
+    In the other columns every term of the product is an exact zero (``x * 0``), and adding it
+    leaves a weight as it was, so a rule may compute and apply only these columns.
+    """
+    if pre.size * post.size < SPARSE_SIZE:
+        return None
+    cols = pre.nonzero()[0]
+    # a sum is finite only if every term is (a finite sum that overflows gives the whole product)
+    if len(cols) > SPARSE_FRACTION * pre.size or not math.isfinite(post.sum()):
+        return None
+    return cols

@@ -168,7 +168,7 @@ class Random(Link):
     ``mask`` (n_target, n_source) is drawn once from the link's RNG: each connection with
     probability ``p``, or exactly ``n`` distinct sources per target neuron; then the weights
     are drawn as ``init`` says and zeroed outside the mask. :meth:`apply_delta` multiplies a
-    change by ``mask``, so learning keeps the connectivity.
+    change by ``mask`` (its ``columns``), so learning keeps the connectivity.
     """
 
     matrix = True
@@ -203,8 +203,8 @@ class Random(Link):
         b = x.shape[0]
         return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
 
-    def _masked(self, dW):
-        return dW * self.mask
+    def _masked(self, dW, columns=None):
+        return dW * (self.mask if columns is None else self.mask[:, columns])
 
 
 @link_kind("modulation")

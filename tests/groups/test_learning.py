@@ -77,6 +77,40 @@ def test_lms_keeps_a_random_links_mask():
     assert np.any(link.W != 0) and np.all(link.W[~link.mask] == 0)
 
 
+@pytest.mark.parametrize("sparse_size", [0, 4096])
+@pytest.mark.parametrize("kind", [{"kind": "one_to_all"}, {"kind": "random", "p": 0.6}])
+def test_lms_with_one_hot_inputs_gives_the_weights_of_the_whole_outer_product(kind, sparse_size, monkeypatch):
+    # one-hot inputs (a winner's, as in PerAc) change one column a tick; the group computes only
+    # that column (forced on this small matrix by SPARSE_SIZE 0, and not with the default): the
+    # weights must be those of W += rate (d - s) x^T over the whole matrix, bit for bit (and the
+    # mask of a random link kept)
+    monkeypatch.setattr("neurosim.links.base.SPARSE_SIZE", sparse_size)
+    rng = np.random.default_rng(3)
+    X = np.eye(12)[rng.integers(0, 12, 40)] * rng.uniform(0.5, 1.5, (40, 1))
+    X[7] = 0.0                                                          # no winner: nothing changes
+    X[9] = rng.normal(size=12)                                          # a dense input on one tick
+    D = rng.normal(size=(40, 5))
+    _, eng = run("lms", {"size": 5, "rate": 0.3}, {"input": X, "desired": D},
+                 {"input": {**kind, "learn": True, "init": {"dist": "normal", "std": 0.1}}})
+    link = eng.links[0]
+    mask = getattr(link, "mask", np.ones((5, 12), bool))
+    W = run("lms", {"size": 5, "rate": 0.0}, {"input": X[:1], "desired": D[:1]},    # the same initial draw
+            {"input": {**kind, "learn": True, "init": {"dist": "normal", "std": 0.1}}})[1].links[0].W
+    for x, d in zip(X, D):                                              # the whole product, by hand
+        s = W @ x
+        W = W + (0.3 * np.outer(d - s, x)) * mask
+    assert np.array_equal(link.W, W)
+
+
+@pytest.mark.filterwarnings("ignore:invalid value encountered in multiply")
+def test_lms_with_a_non_finite_error_falls_back_to_the_whole_product():
+    # d = inf: (d - s) x^T has inf x 0 = NaN in every column, as the whole product gives
+    x = [[0.0, 1.0, 0.0, 0.0, 0.0]]
+    _, eng = run("lms", {"size": 1, "rate": 0.5}, {"input": x, "desired": [[np.inf]]}, {"input": LEARN})
+    W = eng.links[0].W
+    assert np.isinf(W[0, 1]) and np.isnan(W[0, [0, 2, 3, 4]]).all()
+
+
 @pytest.mark.parametrize("link, match", [
     ({"kind": "one_to_all"}, "none is learnable"),
     ({"kind": "one_to_one", "learn": True}, "cannot learn the one_to_one link"),

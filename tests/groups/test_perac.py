@@ -254,6 +254,32 @@ def test_lms_vigilance_rate():
     np.testing.assert_allclose(W[4][:, 0], [.275, .7, .15]); np.testing.assert_allclose(W[4][:, 1], [0, .5, .5])
 
 
+@pytest.mark.parametrize("sparse_size", [0, 4096])
+def test_lms_vigilance_changes_the_weights_of_eq_5_over_the_whole_matrix(sparse_size, monkeypatch):
+    # Eq. 3-5 with one-hot places (a winner each tick, sometimes none, once two active places):
+    # the group computes only the columns of this and the previous winner (forced on this small
+    # matrix by SPARSE_SIZE 0; the default computes them all); the weights must be those of the
+    # whole matrices G^i, G^d, bit for bit
+    monkeypatch.setattr("neurosim.links.base.SPARSE_SIZE", sparse_size)
+    rng = np.random.default_rng(5)
+    T, nac, npl = 60, 4, 9
+    P = np.eye(npl)[rng.integers(0, npl, T)]
+    P[[3, 30]] = 0.0
+    P[17] = rng.uniform(size=npl) * (rng.uniform(size=npl) < 0.5)
+    Sd, V, eps = rng.uniform(size=(T, nac)), col(*rng.integers(0, 2, T)), col(*rng.integers(0, 2, T))
+    eng = []
+    drive("lms_vigilance", {"size": nac, "rate": 0.7}, steps=T, engine_out=eng,
+          inputs={"input": P, "desired": Sd, "vigilance": V, "epsilon": eps},
+          links={"input": {"kind": "one_to_all", "learn": True, "init": "zeros"}})
+    W, Gd = np.zeros((nac, npl)), 0.0
+    for t in range(T):                                    # the equations as printed, whole matrices
+        err = Sd[t] - W @ P[t]                            # S^d - s (Eq. 1)
+        Gi = np.outer(err * V[t, 0], P[t])             # Eq. 3
+        W = W + 0.7 * ((Gi + Gd) * eps[t, 0])          # Eq. 5, with G^d(t - dt)
+        Gd = np.outer(err * (eps[t, 0] <= 0), P[t])    # Eq. 4
+    assert np.array_equal(next(lk for lk in eng[0].links if lk.learnable).W, W)
+
+
 # -- sensorimotor_error -------------------------------------------------------------------------
 
 def test_sensorimotor_error_signed_wraparound():
