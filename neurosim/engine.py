@@ -296,7 +296,9 @@ class Engine(LiveParams, State):
         self._last_x = {g: {} for g in self.groups.values()}
 
     def _schedule(self) -> None:
-        """The per-tick plan from the feeds and each group's current ``every`` and ``phase``."""
+        """The per-tick plan from the feeds and each group's current ``every`` and ``phase``: for
+        each group, its bound ``update`` (taken now: a method replaced later is seen from the next
+        reset) and, when one link feeds it, that feed's ``(port, forward, source, key)``."""
         def plan(items):                 # the feeds, and how to gather them (see step)
             ports = [port for port, *_ in items]
             return tuple(items), _SUMMED if len(set(ports)) != len(ports) else min(len(items), _MANY)
@@ -306,7 +308,9 @@ class Engine(LiveParams, State):
         for name in self.order:
             g = self.groups[name]
             learns = g.learn is not None                 # its update's x is kept for its learn()
-            self._plan.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["update"]), learns))
+            feeds, gather = plan(self._feeds[name]["update"])
+            one = feeds[0] if gather == _ONE else (None,) * 4    # the one feed's (port, fwd, src, key)
+            self._plan.append((g, g.update, g.p.every, g.p.phase, *one, feeds, gather, learns))
             if learns:
                 self._learners.append((g, g.p.every, g.p.phase, *plan(self._feeds[name]["learn"])))
 
@@ -337,11 +341,10 @@ class Engine(LiveParams, State):
         last_x = self._last_x
         for dev in self.devices.values():
             dev.invalidate()
-        for g, every, phase, feeds, gather, learns in self._plan:
+        for g, update, every, phase, port, fwd, src, key, feeds, gather, learns in self._plan:
             if every != 1 and t % every != phase:
                 continue
-            if gather == _ONE:                         # the common case, without a comprehension's frame
-                port, fwd, src, key = feeds[0]
+            if gather == _ONE:                         # the common case: its feed is in the plan
                 x = {port: fwd(src[key])}
             elif gather == _NONE:
                 x = {}
@@ -351,7 +354,7 @@ class Engine(LiveParams, State):
                 x = gather_sum(feeds)
             if learns:
                 last_x[g] = x
-            g.update(x)
+            update(x)
         if self._learning:
             for g, every, phase, feeds, gather in self._learners:
                 if (every != 1 and t % every != phase) or not g.p.learning:
