@@ -15,8 +15,11 @@ Run:  .venv/bin/python benchmarks/peer_nengo.py [--ticks T] [--repeats R]
    benchmarks/engine_overhead.py). In Nengo: 10 ensembles of ``Tanh(tau_ref=1)`` neurons (rate
    tanh(J)) connected neuron to neuron by the same matrices, without synapses.
 
-Each is timed with ``time.process_time`` (the machine is shared), the three runs interleaved, best
-of ``R``; the steps/s of each and the ratios to the hand loop are printed. Before timing, the
+Each is timed with ``time.process_time`` (the machine is shared), the three runs interleaved (the
+order reversed every other repeat), ``R`` repeats; printed: the steps/s of each (median repeat)
+and its ratio to the hand loop as the median over the repeats of the ratio within each repeat,
+with the quartiles (a single run's speed drifts by up to 30 % on a shared virtual machine; the
+runs of one repeat see the same load). Before timing, the
 engine and the hand loop are checked to compute the same numbers.
 """
 from __future__ import annotations
@@ -159,29 +162,38 @@ def _nengo_runner(model):
 
 
 def timed(runners: dict, ticks: int, repeats: int) -> dict:
-    best = {k: float("inf") for k in runners}
-    for _ in range(repeats):
-        for name, run in runners.items():           # interleaved
+    """CPU seconds per tick of each runner in each repeat: ``{name: [s, ...]}``, the runners
+    interleaved, their order reversed every other repeat."""
+    times = {k: [] for k in runners}
+    items = list(runners.items())
+    for i in range(repeats):
+        for name, run in (items if i % 2 == 0 else items[::-1]):
             t0 = time.process_time()
             run(ticks)
-            best[name] = min(best[name], (time.process_time() - t0) / ticks)
-    return best
+            times[name].append((time.process_time() - t0) / ticks)
+    return times
 
 
-def report(title: str, best: dict) -> None:
-    hand = best["numpy loop"]
-    cells = [f"{k} {1 / v:9,.0f} steps/s ({v / hand:.2f}x the hand loop)" for k, v in best.items()]
+def report(title: str, times: dict) -> None:
+    """Steps/s (median over the repeats) and the ratio to the hand loop: the median, over the
+    repeats, of each repeat's ratio (both ran side by side in it), with its quartiles."""
+    hand = times["numpy loop"]
+    cells = []
+    for k, v in times.items():
+        ratios = np.array(v) / np.array(hand)
+        q1, med, q3 = np.percentile(ratios, [25, 50, 75])
+        cells.append(f"{k:10s} {1 / np.median(v):9,.0f} steps/s, {med:.2f}x the hand loop (quartiles {q1:.2f}-{q3:.2f})")
     print(f"{title}:\n  " + "\n  ".join(cells))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--ticks", type=int, default=2000)
-    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--ticks", type=int, default=500, help="ticks per timed run")
+    ap.add_argument("--repeats", type=int, default=40)
     ap.add_argument("--size", type=int, default=32, help="neurons per group in the chain")
     args = ap.parse_args()
     print(f"numpy {np.__version__}, nengo {nengo.__version__ if nengo else '(not installed)'}, "
-          f"python {sys.version.split()[0]}; CPU time, best of {args.repeats} x {args.ticks} ticks")
+          f"python {sys.version.split()[0]}; CPU time, {args.repeats} interleaved repeats x {args.ticks} ticks")
     report(f"LMS, {PLACES} one-hot places -> {ACTIONS} actions", timed(lms_runners(args.ticks), args.ticks,
                                                                        args.repeats))
     report(f"chain of 10 groups x {args.size} tanh neurons", timed(chain_runners_with_peer(args.size), args.ticks,
