@@ -57,6 +57,8 @@ def test_apply_delta_by_columns_changes_only_those_columns():
     link = make_link("one_to_all", (3,), (2,), learn=True, init={"dist": "constant", "value": 1.0})
     link.apply_delta([[0.5], [-2.0]], columns=np.array([2]))
     np.testing.assert_array_equal(link.W, [[1.0, 1.0, 1.5], [1.0, 1.0, -1.0]])   # column 2 only
+    link.apply_delta([[1.0, 1.0], [1.0, 1.0]], columns=slice(0, 2))
+    np.testing.assert_array_equal(link.W, [[2.0, 2.0, 1.5], [2.0, 2.0, -1.0]])   # a slice: columns 0, 1
     with pytest.raises(ValueError, match=r"shape \(2, 2\) for the weights \(2, 1\)"):
         link.apply_delta(np.zeros((2, 2)), columns=np.array([0]))
 
@@ -68,13 +70,15 @@ def test_apply_delta_by_columns_keeps_the_mask_of_a_random_link():
     link.apply_delta(np.full((2, 2), 0.25), columns=np.array([1, 2]))
     # column 1: only (1, 1) is connected -> 1.25; column 2: only (0, 2) -> 1.25; column 0 untouched
     np.testing.assert_array_equal(link.W, [[1.0, 0.0, 1.25], [0.0, 1.25, 0.0]])
+    link.apply_delta(np.full((2, 1), 0.25), columns=slice(0, 1))
+    np.testing.assert_array_equal(link.W, [[1.25, 0.0, 1.25], [0.0, 1.25, 0.0]])  # (1, 0) stays 0
 
 
 def test_support_gives_the_few_non_zero_columns_or_none():
     from neurosim.links.base import SPARSE_SIZE, support
     post = np.ones(-(-SPARSE_SIZE // 100))              # a product of 100 x that: just large enough
     one_hot = np.zeros(100); one_hot[5] = 0.7
-    np.testing.assert_array_equal(support(one_hot, post), [5])
+    assert support(one_hot, post) == slice(5, 6)                          # one column: a slice
     np.testing.assert_array_equal(support(np.zeros(100), post), np.zeros(0, int))   # nothing to change
     quarter = np.zeros(100); quarter[:25] = -1.0
     np.testing.assert_array_equal(support(quarter, post), np.arange(25))           # 25 of 100: the limit

@@ -332,7 +332,12 @@ class LMSVigilance(Group):
         if cols is None or self._gd is None:
             return cols
         before = support(self._gd[1][0], self._gd[0][0])
-        return None if before is None else np.union1d(cols, before)
+        if before is None:
+            return None
+        if isinstance(cols, slice) and isinstance(before, slice) and cols == before:   # the same winner
+            return cols
+        idx = np.arange(p.shape[1])
+        return np.union1d(idx[cols], idx[before])
 
 
 @group_type("sensorimotor_error")

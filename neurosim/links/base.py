@@ -113,14 +113,14 @@ class Link:
     def forward(self, x: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def apply_delta(self, dW: np.ndarray, columns: np.ndarray | None = None) -> None:
+    def apply_delta(self, dW: np.ndarray, columns: np.ndarray | slice | None = None) -> None:
         """Change the weights by ``dW``: ``W <- W + dW``, in place (a view of ``W`` a kind keeps,
         such as one_to_all's ``W.T``, follows).
 
-        ``dW`` has the shape of ``W``, or, with ``columns`` (source indices), ``(n_target,
-        len(columns))``: only those columns change, ``W[:, columns] += dW``. A rule whose change
-        is zero outside a few columns (an outer product with a one-hot presynaptic activity, see
-        :func:`support`) gives only those, the same numbers without the work on the others.
+        ``dW`` has the shape of ``W``, or, with ``columns`` (source indices, or a slice), the shape
+        of ``W[:, columns]``: only those columns change. A rule whose change is zero outside a
+        few columns (an outer product with a one-hot presynaptic activity, see :func:`support`)
+        gives only those, the same numbers without the work on the others.
 
         Raises ``ValueError`` for a link without weights or a ``dW`` of another shape.
         """
@@ -128,15 +128,15 @@ class Link:
         if W is None:
             raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
         dW = np.asarray(dW, dtype=float)
-        shape = W.shape if columns is None else (W.shape[0], len(columns))
+        if columns is None:
+            shape = W.shape
+        else:
+            shape = (W.shape[0], len(range(W.shape[1])[columns]) if isinstance(columns, slice) else len(columns))
         if dW.shape != shape:
             raise ValueError(f"a change of shape {dW.shape} for the weights {shape} of {self.name}")
         if columns is None:
             W += self._masked(dW)
-        elif len(columns) == 1:                 # one column (a winner's): a view, not a copy
-            c = columns[0]
-            W[:, c:c + 1] += self._masked(dW, columns)
-        else:
+        else:                                   # a slice changes a view in place
             W[:, columns] += self._masked(dW, columns)
 
     def _masked(self, dW: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
@@ -194,11 +194,12 @@ SPARSE_FRACTION = 0.25
 SPARSE_SIZE = 4096
 
 
-def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | None:
+def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:
     """The columns a change ``post pre^T`` can make non-zero, when few: the indices where ``pre``
-    (1-D) is non-zero, or None for all of them: when more than :data:`SPARSE_FRACTION` of
-    ``pre`` is non-zero or the product is small (:data:`SPARSE_SIZE`), and when ``post`` is not
-    finite (``inf x 0`` is NaN in every column of the whole product).
+    (1-D) is non-zero (a slice when there is one, a winner's), or None for all of them: when more
+    than :data:`SPARSE_FRACTION` of ``pre`` is non-zero or the product is small
+    (:data:`SPARSE_SIZE`), and when ``post`` is not finite (``inf x 0`` is NaN in every column of
+    the whole product).
 
     In the other columns every term of the product is an exact zero (``x * 0``), and adding it
     leaves a weight as it was, so a rule may compute and apply only these columns.
@@ -207,6 +208,6 @@ def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | None:
         return None
     cols = pre.nonzero()[0]
     # a sum is finite only if every term is (a finite sum that overflows gives the whole product)
-    if len(cols) > SPARSE_FRACTION * pre.size or not math.isfinite(post.sum()):
+    if len(cols) > SPARSE_FRACTION * pre.size or not math.isfinite(np.add.reduce(post)):
         return None
-    return cols
+    return slice(int(cols[0]), int(cols[0]) + 1) if len(cols) == 1 else cols
