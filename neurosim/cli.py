@@ -330,6 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", type=POSITIVE, default=None, help="starts per side of the grid (default: run.basin)")
     p.add_argument("--headings", type=POSITIVE, default=None, help="headings per grid point (default: run.basin)")
     p.add_argument("--steps", type=POSITIVE, default=None, help="ticks each start is run (default: run.basin)")
+    p.add_argument("--extend", type=COUNT, default=None, help="while a start is unsettled, run on by a window, at "
+                   "most this many times (default: run.basin, 0)")
     p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
     p.add_argument("--chunk", type=int, help="evaluate the starts as Dask tasks of this many starts each")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "

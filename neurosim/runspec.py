@@ -65,11 +65,17 @@ class BasinParams(Params):
     grid: int = Field(10, ge=1, description="starts per side of the grid over the world")
     headings: int = Field(4, ge=1, description="headings per grid point")
     steps: int = Field(2000, ge=1, description="ticks each start is run")
+    extend: int = Field(0, ge=0, description="while a start is unsettled (its last window's halves differ), run "
+                                             "the starts on by a window, at most this many times (0: never)")
 
-    def given(self, grid: int | None, headings: int | None, steps: int | None) -> "BasinParams":
+    def given(self, grid: int | None, headings: int | None, steps: int | None,
+              extend: int | None = None) -> "BasinParams":
         """This grid with the command line's values put in where they were given."""
         flags = {"grid": grid, "headings": headings, "steps": steps}
-        return self.model_copy(update={k: v for k, v in flags.items() if v})
+        update = {k: v for k, v in flags.items() if v}
+        if extend is not None:
+            update["extend"] = extend
+        return self.model_copy(update=update)
 
 
 class RunParams(Params):

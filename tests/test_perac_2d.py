@@ -64,7 +64,7 @@ def test_basin_of_a_short_run(short_run, capsys):
     assert "basin fraction" in capsys.readouterr().out
     b = json.loads((short_run / "basin.json").read_text())
     for key in ("starts", "grid", "headings", "steps", "window", "counts", "basin_fraction", "n_attractors",
-                "n_parasitic", "attractors", "route_attractor", "tolerances", "wall_s"):
+                "n_parasitic", "attractors", "route_attractor", "tolerances", "wall_s", "extend", "unsettled"):
         assert key in b, key
     assert b["starts"] == 3 * 3 * 2 and b["steps"] == 200
     assert sum(b["counts"].values()) == b["starts"]
@@ -76,12 +76,16 @@ def test_basin_of_a_short_run(short_run, capsys):
 def test_basin_grid_from_the_network_file(short_run, tmp_path, capsys):
     """Without --grid/--headings/--steps the file's ``run.basin`` gives them; a flag overrides one."""
     out = tmp_path / "b"
-    status = main(["basin", str(short_run), "--set", "run.basin={grid: 2, headings: 1, steps: 150}",
+    status = main(["basin", str(short_run), "--set", "run.basin={grid: 2, headings: 1, steps: 150, extend: 1}",
                    "--headings", "3", "--out", str(out)])
     assert status == 0
     capsys.readouterr()
     b = json.loads((out / "basin.json").read_text())
-    assert (b["grid"], b["headings"], b["steps"], b["starts"]) == (2, 3, 150, 2 * 2 * 3)
+    assert (b["grid"], b["headings"], b["steps"], b["starts"], b["extend"]) == (2, 3, 150, 2 * 2 * 3, 1)
+    assert main(["basin", str(short_run), "--set", "run.basin={extend: 1}", "--extend", "0", "--grid", "2",
+                 "--headings", "1", "--steps", "150", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert json.loads((out / "basin.json").read_text())["extend"] == 0     # --extend 0 overrides the file
 
 
 def sharp_bends(route, min_turn: float = 90.0) -> np.ndarray:

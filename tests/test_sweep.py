@@ -177,6 +177,12 @@ def test_basin_in_chunks_gives_the_whole_grids_attractors(cluster, tmp_path):
     assert whole["starts"] == 32                         # 7 chunks, the last of 2 starts
     for k in ("counts", "n_attractors", "n_parasitic", "attractors", "basin_fraction"):
         assert parts[k] == whole[k], k
+    # each chunk runs its own unsettled starts on: the same windows as the whole grid's run-on
+    whole = basin_analysis(spec, run / "weights.npz", **kw, extend=2)
+    parts = basin_analysis(spec, run / "weights.npz", **kw, extend=2, run_starts=chunked(
+        str(run / "network.yaml"), [], str(run / "weights.npz"), 5, scheduler=cluster.address, quiet=True))
+    for k in ("counts", "n_attractors", "n_parasitic", "attractors", "basin_fraction"):
+        assert parts[k] == whole[k], k
 
 
 def test_a_killed_worker_task_is_run_elsewhere_once(cluster, tmp_path):

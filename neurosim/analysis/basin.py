@@ -12,6 +12,13 @@ teacher silent), from a grid of positions and headings, all at once on the batch
   any other is parasitic.
 
 The basin fraction is the share of starts that settle on the route's attractor.
+
+A start is **unsettled** when the two halves of its window are farther apart than ``merge_tol``:
+it is still on its way (e.g. back from a loop outside the arena, or away from the arena) or on a
+cycle longer than half the window. With ``extend`` > 0 the starts are run on by ``window`` ticks,
+at most ``extend`` times, while some start is unsettled, and each unsettled start's window is
+replaced by its latest one: a transient that ends within the extension is then classified where it
+ends, not as an attractor of its own.
 """
 from __future__ import annotations
 
@@ -125,37 +132,58 @@ def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
     return eng, dev
 
 
-def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int) -> np.ndarray:
+def unsettled(windows: np.ndarray, tol: float) -> np.ndarray:
+    """Starts whose window's two halves are farther apart than ``tol`` (:func:`window_distance`): (B,) bool."""
+    half = windows.shape[1] // 2
+    return np.array([window_distance(w[:half], w[half:]) > tol for w in windows], dtype=bool)
+
+
+def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int, extend: int = 0,
+           tol: float = np.inf) -> np.ndarray:
     """Run the starts ``poses`` for ``steps`` ticks; their last ``window`` positions, every 5th: (B, W/5, 2).
 
-    A start's trajectory does not depend on the other starts of the batch, so a grid can be run
-    in chunks (see :func:`chunk_windows`)."""
+    With ``extend`` > 0, while some start is :func:`unsettled` (halves farther apart than ``tol``)
+    all starts are run ``window`` ticks more, at most ``extend`` times, and the unsettled starts'
+    windows are replaced by their new ones. A start's trajectory does not depend on the other
+    starts of the batch, so a grid can be run in chunks (see :func:`chunk_windows`)."""
     eng.reset(batch=len(poses), poses=poses)
     keep = np.empty((window, len(poses), 2))
     for t in range(steps):
         eng.step()
         if t >= steps - window:
             keep[t - (steps - window)] = dev.pose()[:, :2]
-    return keep.transpose(1, 0, 2)[:, ::5]
+    windows = keep.transpose(1, 0, 2)[:, ::5].copy()
+    for _ in range(extend):
+        todo = unsettled(windows, tol)
+        if not todo.any():
+            break
+        for t in range(window):
+            eng.step()
+            keep[t] = dev.pose()[:, :2]
+        windows[todo] = keep.transpose(1, 0, 2)[todo, ::5]
+    return windows
 
 
-def chunk_windows(net: str, sets: list[str], weights: str, poses: np.ndarray, steps: int, window: int) -> np.ndarray:
+def chunk_windows(net: str, sets: list[str], weights: str, poses: np.ndarray, steps: int, window: int,
+                  extend: int = 0, tol: float = np.inf) -> np.ndarray:
     """:func:`settle` for some of the starts, from the files (what a Dask worker runs for a chunk)."""
     spec = load_network(net, sets)
     eng, dev = _learned_engine(spec, weights)
     try:
-        return settle(eng, dev, poses, steps, window)
+        return settle(eng, dev, poses, steps, window, extend, tol)
     finally:
         eng.close()
 
 
 def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4, steps: int = 2000,
                    window: int | None = None, merge_tol: float | None = None,
-                   route_tol: float | None = None, device: str | None = None, run_starts=None) -> dict:
+                   route_tol: float | None = None, device: str | None = None, run_starts=None,
+                   extend: int = 0) -> dict:
     """Run the learned network from a grid of starts and classify where each settles.
 
-    ``run_starts(poses, steps, window)`` gives the windows of the starts (default: :func:`settle`
-    here, all starts at once; :func:`basin_command` passes one that runs them in chunks on Dask).
+    ``run_starts(poses, steps, window, extend, tol)`` gives the windows of the starts (default:
+    :func:`settle` here, all starts at once; :func:`basin_command` passes one that runs them in
+    chunks on Dask); ``extend``: see :func:`settle` (``tol`` is ``merge_tol``).
     Returns a dict ready for ``basin.json`` (plus arrays under ``"_arrays"`` for figures).
     """
     eng, dev = _learned_engine(spec, weights, device)
@@ -169,7 +197,8 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     window = window or steps // 2
     t0 = time.perf_counter()
     try:
-        windows = (run_starts or (lambda p, s, w: settle(eng, dev, p, s, w)))(poses, steps, window)
+        windows = (run_starts or (lambda p, s, w, x, tol: settle(eng, dev, p, s, w, x, tol)))(
+            poses, steps, window, extend, merge_tol)
     finally:
         eng.close()
     wall = time.perf_counter() - t0
@@ -181,8 +210,10 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     on_route = np.isin(labels, route_ids)
     return {
         "starts": int(len(poses)), "grid": grid, "headings": headings, "steps": steps, "window": window,
+        "extend": extend,
         "counts": {"route": int(on_route.sum()), "other": int(((labels >= 0) & ~on_route).sum()),
                    "left": int(left.sum())},
+        "unsettled": int(unsettled(windows, merge_tol).sum()),    # left or not
         "basin_fraction": round(float(on_route.mean()), 4),
         "n_attractors": len(attractors),
         "n_parasitic": sum(1 for a in attractors if not a["route"]),
@@ -237,7 +268,7 @@ def write_basin(result: dict, out: Path, summary: dict, route) -> None:
 
 
 def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None, headings=None, steps=None,
-                  chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
+                  extend=None, chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
     """``neurosim basin``: the basin analysis of a run directory (or a network file with ``load``)."""
     target = Path(target)
     if target.is_dir():
@@ -262,18 +293,19 @@ def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None
             raise NetworkError("--world needs a network with a device", Loc(str(net)))
         sets.append(f"devices.{dev}.file={json.dumps(str(Path(world).resolve()))}")
     spec = load_network(net, sets)
-    b = spec.run.basin.given(grid, headings, steps)
+    b = spec.run.basin.given(grid, headings, steps, extend)
     run_starts = None
     if chunk:
         from neurosim.sweep.chunks import chunked
 
         run_starts = chunked(str(net), sets, str(weights), chunk, scheduler, jobs, quiet)
-    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps, run_starts=run_starts)
+    result = basin_analysis(spec, weights, grid=b.grid, headings=b.headings, steps=b.steps, run_starts=run_starts,
+                            extend=b.extend)
     write_basin(result, out, *result["_world"])
     c = result["counts"]
     print(f"{result['starts']} starts x {b.steps} ticks in {result['wall_s']:.1f} s: {c['route']} reach the route's "
-          f"attractor, {c['other']} another ({result['n_parasitic']} parasitic attractors), {c['left']} leave; "
-          f"basin fraction {result['basin_fraction']:.2f}")
+          f"attractor, {c['other']} another ({result['n_parasitic']} parasitic attractors), {c['left']} leave, "
+          f"{result['unsettled']} unsettled; basin fraction {result['basin_fraction']:.2f}")
     print(f"wrote {out / 'basin.json'} and {out / 'basin.png'}")
     return 0
 

@@ -1,0 +1,48 @@
+"""The basin analysis's settling check (``unsettled``) and the run-on of unsettled starts (``settle``),
+on hand-made windows and a scripted robot whose positions are known tick by tick."""
+import numpy as np
+import pytest
+
+from neurosim.analysis.basin import settle, unsettled, window_distance
+
+
+def test_window_distance_by_hand():
+    # {(0,0)} against {(3,4), (6,8)}: from a, nearest 5; from b, 5 and 10 -> mean 7.5; (5 + 7.5) / 2
+    assert window_distance(np.array([[0.0, 0.0]]), np.array([[3.0, 4.0], [6.0, 8.0]])) == pytest.approx(6.25)
+
+
+def test_unsettled_compares_the_two_halves_of_a_window():
+    windows = np.array([
+        [[0, 0], [1, 0], [0, 0], [1, 0]],        # a cycle of period 2: both halves {(0,0), (1,0)}: distance 0
+        [[0, 0], [0, 0], [10, 0], [10, 0]],      # on its way: halves {(0,0)} and {(10,0)}: distance 10
+    ], dtype=float)
+    assert unsettled(windows, 5.0).tolist() == [False, True]
+    assert unsettled(windows, 20.0).tolist() == [False, False]   # 10 < 20: settled at that tolerance
+
+
+class Scripted:
+    """Engine and device at once: start 0 drifts 0.01 px a tick, start 1 runs 1 px a tick up to x = 25."""
+
+    def reset(self, batch, poses):
+        self.n = 0
+
+    def step(self):
+        self.n += 1
+
+    def pose(self):
+        return np.array([[0.01 * self.n, 0.0, 0.0], [min(self.n, 25), 0.0, 0.0]])
+
+
+def test_settle_runs_unsettled_starts_on_until_they_settle():
+    eng = Scripted()
+    # steps 20, window 10: ticks 11..20 kept, every 5th -> ticks 11 and 16
+    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10)
+    assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [11, 16]])) and eng.n == 20
+    # start 1's halves 11 | 16 are 5 apart (> 1): run on 10 ticks -> ticks 21, 26: x 21 | 25, 4 apart,
+    # still unsettled; 10 more -> ticks 31, 36: 25 | 25, settled, and the run stops there (40 ticks,
+    # not 20 + 5 x 10). Start 0's halves are 0.05 apart: settled, its first window is kept.
+    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10, extend=5, tol=1.0)
+    assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [25, 25]])) and eng.n == 40
+    # at most `extend` windows: with 1, start 1 keeps the window of ticks 21..30
+    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10, extend=1, tol=1.0)
+    assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [21, 25]])) and eng.n == 30
