@@ -133,8 +133,12 @@ def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
 
 
 def unsettled(windows: np.ndarray, tol: float) -> np.ndarray:
-    """Starts whose window's two halves are farther apart than ``tol`` (:func:`window_distance`): (B,) bool."""
+    """Starts whose window's two halves are farther apart than ``tol`` (:func:`window_distance`): (B,) bool.
+
+    A window of a single point has no halves to compare: no start is unsettled."""
     half = windows.shape[1] // 2
+    if half == 0:
+        return np.zeros(len(windows), dtype=bool)
     return np.array([window_distance(w[:half], w[half:]) > tol for w in windows], dtype=bool)
 
 

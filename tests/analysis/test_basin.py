@@ -18,6 +18,7 @@ def test_unsettled_compares_the_two_halves_of_a_window():
     ], dtype=float)
     assert unsettled(windows, 5.0).tolist() == [False, True]
     assert unsettled(windows, 20.0).tolist() == [False, False]   # 10 < 20: settled at that tolerance
+    assert unsettled(windows[:, :1], 5.0).tolist() == [False, False]   # one point a window: no halves
 
 
 class Scripted:
