@@ -87,7 +87,7 @@ def test_support_gives_the_few_non_zero_columns_or_none():
     assert support(one_hot[:50], post) is None                                     # a small product
     assert support(one_hot, np.r_[post[1:], np.inf]) is None                       # inf x 0 = NaN everywhere
     assert support(one_hot, np.r_[post[1:], np.nan]) is None
-    assert support(one_hot, np.r_[post[2:], 1e308, 1e308]) is None                 # finite, but its sum is not
+    assert support(one_hot, np.r_[post[2:], 1e308, 1e308]) == slice(5, 6)         # finite (no overflow warning)
 
 
 def test_apply_delta_refuses_a_link_without_weights_or_a_change_of_another_shape():

@@ -29,7 +29,6 @@ What a learning group may use (and nothing else):
 """
 from __future__ import annotations
 
-import math
 from pathlib import Path
 from typing import ClassVar, Literal
 
@@ -207,7 +206,6 @@ def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:
     if pre.size * post.size < SPARSE_SIZE:
         return None
     cols = pre.nonzero()[0]
-    # a sum is finite only if every term is (a finite sum that overflows gives the whole product)
-    if len(cols) > SPARSE_FRACTION * pre.size or not math.isfinite(np.add.reduce(post)):
+    if len(cols) > SPARSE_FRACTION * pre.size or not np.isfinite(post).all():
         return None
     return slice(int(cols[0]), int(cols[0]) + 1) if len(cols) == 1 else cols
