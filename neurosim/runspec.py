@@ -70,12 +70,9 @@ class BasinParams(Params):
 
     def given(self, grid: int | None, headings: int | None, steps: int | None,
               extend: int | None = None) -> "BasinParams":
-        """This grid with the command line's values put in where they were given."""
-        flags = {"grid": grid, "headings": headings, "steps": steps}
-        update = {k: v for k, v in flags.items() if v}
-        if extend is not None:
-            update["extend"] = extend
-        return self.model_copy(update=update)
+        """This grid with the command line's values put in where they were given (not None)."""
+        flags = {"grid": grid, "headings": headings, "steps": steps, "extend": extend}
+        return self.model_copy(update={k: v for k, v in flags.items() if v is not None})
 
 
 class RunParams(Params):

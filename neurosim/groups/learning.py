@@ -15,14 +15,14 @@ import numpy as np
 
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
-from neurosim.links.base import support
+from neurosim.links.base import support, take_columns
 from neurosim.params import Field
 from neurosim.registry import group_type
 
 
-def _outer(post: np.ndarray, pre: np.ndarray, cols: np.ndarray | None) -> np.ndarray:
+def _outer(post: np.ndarray, pre: np.ndarray, cols) -> np.ndarray:
     """``post pre^T`` (n_post, n_pre), or only its columns ``cols`` (n_post, len(cols))."""
-    return post[:, None] * (pre[None, :] if cols is None else pre[cols])
+    return post[:, None] * take_columns(pre, cols)
 
 
 class _Learner(Group):

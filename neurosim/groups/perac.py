@@ -13,7 +13,7 @@ import numpy as np
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import angle_diff, decode, encode
-from neurosim.links.base import support
+from neurosim.links.base import support, take_columns
 from neurosim.params import Field
 from neurosim.registry import group_type
 
@@ -315,10 +315,10 @@ class LMSVigilance(Group):
             a = err * x["vigilance"][:, :1]                                # Eq. 3: G^i = a P^T
             b = err * (eps[:, :, 0] <= 0)                                  # Eq. 4: G^d = b P^T
             cols = self._columns(a, p)
-            gi = np.einsum("bk,bi->bki", a, p if cols is None else p[:, cols])
+            gi = np.einsum("bk,bi->bki", a, take_columns(p, cols))
             if self._gd is not None:
                 b0, p0 = self._gd
-                gi += np.einsum("bk,bi->bki", b0, p0 if cols is None else p0[:, cols])
+                gi += np.einsum("bk,bi->bki", b0, take_columns(p0, cols))
             link.apply_delta(self.p.rate * (gi * eps).sum(axis=0), cols)  # Eq. 5
             self._gd = b, p
 

@@ -145,7 +145,7 @@ class PointsOfInterest(Group):
         img = port_shape_of(inputs, "image", ndim=2)
         if img is None:
             return None
-        top = self.p.margin if self.p.margin_top is None else self.p.margin_top
+        top = self._margin_top()
         if img[0] <= top + self.p.margin + 2:
             raise ShapeError(f"image height {img[0]} leaves no rows inside the margins {top} (top) and "
                              f"{self.p.margin} (bottom)")
@@ -169,10 +169,13 @@ class PointsOfInterest(Group):
         g1 = cv2.GaussianBlur(mag, (0, 0), self.p.sigma1, borderType=cv2.BORDER_REFLECT)
         return g1 - cv2.GaussianBlur(mag, (0, 0), self.p.sigma2, borderType=cv2.BORDER_REFLECT)
 
+    def _margin_top(self) -> int:
+        """Rows ignored at the top: ``margin_top``, else ``margin``."""
+        return self.p.margin if self.p.margin_top is None else self.p.margin_top
+
     def select(self, resp: np.ndarray, width: int):
         """Rows, columns and strengths of the winners of the competition, strongest first."""
-        P, m = self._pad, self.p.margin
-        top = m if self.p.margin_top is None else self.p.margin_top
+        P, m, top = self._pad, self.p.margin, self._margin_top()
         is_max = resp >= cv2.dilate(resp, self._k3)
         band = slice(top, resp.shape[0] - m)
         core = resp[band, P:P + width]

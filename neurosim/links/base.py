@@ -138,7 +138,7 @@ class Link:
         else:                                   # a slice changes a view in place
             W[:, columns] += self._masked(dW, columns)
 
-    def _masked(self, dW: np.ndarray, columns: np.ndarray | None = None) -> np.ndarray:
+    def _masked(self, dW: np.ndarray, columns: np.ndarray | slice | None = None) -> np.ndarray:
         """The part of ``dW`` (of all the weights, or of ``columns``) the link's structure allows
         (all of it, by default)."""
         return dW
@@ -191,6 +191,12 @@ SPARSE_FRACTION = 0.25
 #: columns take cost more than the arithmetic they save: measured on a 36 x 200 matrix, the
 #: columns of a one-hot input take about half the time of the whole product, on 36 x 50 more).
 SPARSE_SIZE = 4096
+
+
+def take_columns(a: np.ndarray, columns: np.ndarray | slice | None) -> np.ndarray:
+    """``a`` restricted to ``columns`` of its last axis (all of it for None), as :func:`support`
+    gives them."""
+    return a if columns is None else a[..., columns]
 
 
 def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:

@@ -9,7 +9,7 @@ from pydantic import model_validator
 from scipy.ndimage import correlate
 
 from neurosim.errors import ShapeError
-from neurosim.links.base import Link, LinkParams
+from neurosim.links.base import Link, LinkParams, take_columns
 from neurosim.params import Field
 from neurosim.registry import link_kind
 
@@ -204,7 +204,7 @@ class Random(Link):
         return (x.reshape(b, -1) @ self.W.T).reshape(b, *self._shape)
 
     def _masked(self, dW, columns=None):
-        return dW * (self.mask if columns is None else self.mask[:, columns])
+        return dW * take_columns(self.mask, columns)
 
 
 @link_kind("modulation")
