@@ -48,7 +48,7 @@ def teachers(seeds: int, grid, headings, steps, tmp: Path) -> None:
     spec = load_network(NET)
     b = spec.run.basin.given(grid, headings, steps)
     tasks = expand(NET, [("groups.teacher.strategy", ["prescriptive", "proscriptive", "human_model"])], seeds,
-                   basin=(b.grid, b.headings, b.steps))
+                   basin=(b.grid, b.headings, b.steps, b.extend))
     print(f"teachers experiment: {len(tasks)} runs (3 strategies x {seeds} seeds), basin {b.grid} x {b.grid} x "
           f"{b.headings} starts x {b.steps} ticks")
     walls, found = {}, {}

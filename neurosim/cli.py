@@ -376,6 +376,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--basin-grid", type=POSITIVE, help="basin starts per side (default: the file's run.basin)")
     e.add_argument("--basin-headings", type=POSITIVE, help="basin headings per start (default: run.basin)")
     e.add_argument("--basin-steps", type=POSITIVE, help="basin ticks per start (default: run.basin)")
+    e.add_argument("--basin-extend", type=COUNT, help="run unsettled starts on by a window, at most this many "
+                   "times (default: run.basin)")
     e.set_defaults(func=cmd_experiment)
     return ap
 

@@ -19,7 +19,7 @@ from neurosim.fileio import check_output, save_figure, write_text
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
-        "teacher_active_fraction", "left_arena", "outside_ticks")
+        "teacher_active_fraction", "left_arena", "outside_ticks", "unsettled")
 
 
 def summarise(results: list[dict], strategies: list[str]) -> dict:
@@ -112,7 +112,7 @@ def figure(results: list[dict], strategies: list[str], path: Path) -> None:
 
 def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
                      strategies="prescriptive,proscriptive,human_model", basin_grid=None, basin_headings=None,
-                     basin_steps=None, jobs=None, scheduler=None, quiet=False) -> int:
+                     basin_steps=None, basin_extend=None, jobs=None, scheduler=None, quiet=False) -> int:
     """``neurosim experiment teachers``: each strategy x seed trained, tested and its basin analysed."""
     from neurosim.loader import load_network
     from neurosim.sweep import expand, run_tasks
@@ -124,10 +124,10 @@ def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
     teacher = next((n for n, g in probe.groups.items() if g.cls.type_name == "teacher"), None)
     if teacher is None:
         raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(file))
-    b = probe.run.basin.given(basin_grid, basin_headings, basin_steps)
+    b = probe.run.basin.given(basin_grid, basin_headings, basin_steps, basin_extend)
     # the experiment is a sweep over the teacher's strategy and the seeds, each run then analysed
     tasks = expand(file, [(f"groups.{teacher}.strategy", strategies)], seeds,
-                   [world] if world else [], sets, laps, basin=(b.grid, b.headings, b.steps),
+                   [world] if world else [], sets, laps, basin=(b.grid, b.headings, b.steps, b.extend),
                    name=lambda point, world, seed: f"{point[0][1]}/seed_{seed - probe.seed}")
     report = run_tasks(tasks, out, scheduler=scheduler, workers=jobs, quiet=quiet, desc="teachers")
     results = []

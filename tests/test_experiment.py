@@ -1,5 +1,6 @@
 """`neurosim experiment teachers` on the 2-D network: one short run per strategy, the summary files,
-and the basin grid taken from the file's ``run.basin`` unless a flag gives it."""
+and the basin grid (and its run-on, ``extend``) taken from the file's ``run.basin`` unless a flag
+gives it."""
 from __future__ import annotations
 
 import json
@@ -14,7 +15,7 @@ def test_teachers_experiment_short(tmp_path, capsys):
     out = tmp_path / "exp"
     status = main(["experiment", "teachers", str(NET), "--seeds", "1", "--strategies", "none,proscriptive",
                    "--laps", "0.2", "--jobs", "1", "--quiet", "--out", str(out),
-                   "--set", "run.basin={grid: 2, headings: 1, steps: 400}", "--basin-steps", "60"])
+                   "--set", "run.basin={grid: 2, headings: 1, steps: 400, extend: 1}", "--basin-steps", "60"])
     assert status == 0
     capsys.readouterr()
     results = json.loads((out / "results.json").read_text())
@@ -22,10 +23,21 @@ def test_teachers_experiment_short(tmp_path, capsys):
     assert all(r["ok"] for r in results["runs"])
     for s in ("none", "proscriptive"):
         b = json.loads((out / s / "seed_0" / "basin.json").read_text())
-        assert (b["grid"], b["headings"], b["steps"], b["starts"]) == (2, 1, 60, 4)
+        assert (b["grid"], b["headings"], b["steps"], b["starts"], b["extend"]) == (2, 1, 60, 4, 1)
+        assert results["strategies"][s]["unsettled"]["values"] == [b["unsettled"]]
     for s in ("none", "proscriptive"):                         # 0 or 1 per run (metrics.json's left_arena)
         values = results["strategies"][s]["left_arena"]["values"]
         assert len(values) == 1 and values[0] in (0.0, 1.0)
     table = (out / "results.md").read_text()
     assert "| proscriptive |" in table and "| none |" in table and "| left |" in table
     assert (out / "fig4.png").stat().st_size > 0
+
+
+def test_teachers_experiment_basin_extend_flag(tmp_path, capsys):
+    """``--basin-extend`` overrides the file's ``run.basin.extend`` (as ``--extend`` does for ``basin``)."""
+    out = tmp_path / "exp"
+    assert main(["experiment", "teachers", str(NET), "--seeds", "1", "--strategies", "none", "--laps", "0.1",
+                 "--jobs", "1", "--quiet", "--out", str(out), "--set",
+                 "run.basin={grid: 1, headings: 1, steps: 40, extend: 3}", "--basin-extend", "0"]) == 0
+    capsys.readouterr()
+    assert json.loads((out / "none" / "seed_0" / "basin.json").read_text())["extend"] == 0

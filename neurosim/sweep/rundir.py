@@ -42,10 +42,11 @@ def execute(task: Task, out: Path) -> dict:
         if task.basin is not None:
             from neurosim.analysis.basin import basin_analysis, write_basin
 
-            grid, headings, steps = task.basin
-            basin = basin_analysis(spec, out / "weights.npz", grid=grid, headings=headings, steps=steps)
+            grid, headings, steps, extend = task.basin
+            basin = basin_analysis(spec, out / "weights.npz", grid=grid, headings=headings, steps=steps,
+                                   extend=extend)
             write_basin(basin, out, *basin["_world"])
-            metrics.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic")})
+            metrics.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic", "unsettled")})
             metrics["basin_counts"] = basin["counts"]
         return {"ok": True, "metrics": metrics, "error": None}
     except Exception as exc:  # noqa: BLE001 - a failing task is reported, the others are kept

@@ -43,7 +43,8 @@ class Task:
     digest : str
         Hash of the resolved network with this seed (the first line of the run's network.yaml).
     basin : tuple of int or None
-        ``(grid, headings, steps)``: analyse the basins of the learned network after the run.
+        ``(grid, headings, steps, extend)``: analyse the basins of the learned network after the run
+        (see :func:`neurosim.analysis.basin.basin_analysis`).
     """
 
     rel: str
@@ -54,7 +55,7 @@ class Task:
     point: tuple[tuple[str, Any], ...]
     world: str | None
     digest: str
-    basin: tuple[int, int, int] | None = field(default=None)
+    basin: tuple[int, int, int, int] | None = field(default=None)
 
     @property
     def key(self) -> str:
@@ -94,7 +95,7 @@ def device_of(spec) -> str:
 
 
 def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list[str] = (), sets=(),
-           laps: float | None = None, basin: tuple[int, int, int] | None = None,
+           laps: float | None = None, basin: tuple[int, int, int, int] | None = None,
            name: Callable = default_name) -> list[Task]:
     """Every task of a sweep, each task's network loaded (a mistake raises before anything runs).
 
