@@ -127,16 +127,15 @@ class Link:
         if W is None:
             raise ValueError(f"the {self.type_name} link {self.name} has no weights to change")
         dW = np.asarray(dW, dtype=float)
-        if columns is None:
-            shape = W.shape
-        else:
-            shape = (W.shape[0], len(range(W.shape[1])[columns]) if isinstance(columns, slice) else len(columns))
-        if dW.shape != shape:
-            raise ValueError(f"a change of shape {dW.shape} for the weights {shape} of {self.name}")
+        target = W if columns is None else W[:, columns]     # a slice: a view; indices: a copy
+        if dW.shape != target.shape:
+            raise ValueError(f"a change of shape {dW.shape} for the weights {target.shape} of {self.name}")
         if columns is None:
             W += self._masked(dW)
-        else:                                   # a slice changes a view in place
-            W[:, columns] += self._masked(dW, columns)
+        elif isinstance(columns, slice):                      # the view changes W in place
+            target += self._masked(dW, columns)
+        else:
+            W[:, columns] = target + self._masked(dW, columns)
 
     def _masked(self, dW: np.ndarray, columns: np.ndarray | slice | None = None) -> np.ndarray:
         """The part of ``dW`` (of all the weights, or of ``columns``) the link's structure allows
@@ -214,4 +213,7 @@ def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:
     cols = pre.nonzero()[0]
     if len(cols) > SPARSE_FRACTION * pre.size or not np.isfinite(post).all():
         return None
-    return slice(int(cols[0]), int(cols[0]) + 1) if len(cols) == 1 else cols
+    if len(cols) == 1:
+        j = int(cols[0])
+        return slice(j, j + 1)
+    return cols
