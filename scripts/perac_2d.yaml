@@ -94,6 +94,14 @@ run:
   # robot after a long time"): 4 training laps (the paper's), then 2 autonomous laps not measured
   # (the robot settles on what it learned), then 2 measured autonomous laps. A robot that
   # diverges or sticks to a parasitic attractor ends a phase at max_steps.
+  # neurosim basin / experiment teachers: 10 x 10 positions x 4 headings, 2,000 ticks, classified on
+  # the last 1,000. A start still on its way then (its window's halves farther apart than the merge
+  # tolerance, `unsettled` in basin.json) is run on by 1,000 ticks, at most twice, and classified on
+  # its latest window: a robot that left the arena at a corner takes 1,300 ticks to come back
+  # round and follow the route (seeds 1 and 26 of the human model, docs/results.md), and counting
+  # its return as an attractor of its own was a measurement error. extend 0 gives the basins the
+  # README's 10-seed table was measured with (`--basin-extend 0`).
+  basin: {grid: 10, headings: 4, steps: 2000, extend: 2}
   phases:
     - {name: train, laps: 4, max_steps: 20000}
     - {name: settle, laps: 2, max_steps: 4000, learning: false, set: {teacher: {strategy: none}}}
