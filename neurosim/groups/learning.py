@@ -78,7 +78,7 @@ class LMS(_Learner):
     }
 
     def learn(self, x):
-        err = x["desired"][0] - self.out["out"][0]
+        err = (x["desired"] - self.out["out"])[0]          # batch 1: the one sample
         r = self._rate(x)
         for link in self._learned:
             pre = link.pre.reshape(-1)
