@@ -144,3 +144,22 @@ def test_encode_fast_wrap_gives_the_same_numbers():
     for theta in (inside, outside, inside[:4104].reshape(-1, 3)):
         for n, sigma in ((36, 6.0), (36, 15.0), (7, 30.0)):
             np.testing.assert_allclose(encode(theta, n, sigma), reference(theta, n, sigma), rtol=1e-12, atol=0)
+
+
+def test_interrupt_between_a_ticks_pose_and_its_winner_keeps_the_figure(tmp_path):
+    """Ctrl-C on tick 30 after the pose was logged, while the winner (run.centres) is read: the
+    figure is still drawn, from the 29 ticks that have both (it was skipped on a shape mismatch)."""
+    run = Run(load_network(NET), out=tmp_path / "run", steps=100, quiet=True)
+    output = run.engine.output
+
+    def interrupt_at_the_30th_winner(ref):
+        if ref == run.centres_ref and run.engine.t == 30:        # the 30th tick is done, its pose logged
+            raise KeyboardInterrupt
+        return output(ref)
+
+    run.engine.output = interrupt_at_the_30th_winner
+    with pytest.raises(KeyboardInterrupt):
+        run.execute()
+    assert len(run.logs[0].poses) == 30 and len(run.centre_hits) == 29
+    assert (tmp_path / "run" / "trajectory.png").stat().st_size > 0
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"

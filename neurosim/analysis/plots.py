@@ -73,7 +73,8 @@ def trajectory_figure(run, path: Path) -> None:
         ax.plot(p[:, 0], p[:, 1], label=label, **styles[lg.learning])
     if run.centre_hits:
         poses = np.concatenate([lg.track() for lg in run.logs])
-        c = place_centres(poses, np.asarray(run.centre_hits))
+        n = min(len(poses), len(run.centre_hits))      # a signal may land between a tick's pose and its winner
+        c = place_centres(poses[:n], np.asarray(run.centre_hits[:n]))
         ax.plot(c[:, 0], c[:, 1], "o", ms=4, mfc="#ffd000", mec="k", mew=0.5, label=f"place centres ({len(c)})")
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
