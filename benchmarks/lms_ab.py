@@ -4,9 +4,9 @@ against as it is now, in one process, interleaved, each beside the hand-written 
 Run:  PYTHONPATH=. .venv/bin/python benchmarks/lms_ab.py [COMMIT] [--repeats R]
 
 The other commit's ``Link.apply_delta`` and ``support`` are read with ``git show`` and patched in
-(the rest of the code is the current one); each version must learn the hand loop's weights. Printed: the
-median CPU time per tick of each and the median over the repeats of its ratio to the hand loop of
-the same repeat, with the quartiles.
+(the rest of the code is the current one); each version must learn the hand loop's weights. Timed and
+printed as by benchmarks/peer_nengo.py (``timed``, ``report``): steps/s, and the median over the
+repeats of each repeat's ratio to the hand loop, with the quartiles.
 """
 from __future__ import annotations
 
@@ -15,11 +15,8 @@ import neurosim  # noqa: F401  (first: one BLAS thread, see neurosim/__init__.py
 import argparse
 import subprocess
 import sys
-import time
 import types
 from pathlib import Path
-
-import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -27,7 +24,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import neurosim.groups.learning as learning  # noqa: E402
 import neurosim.links.base as base  # noqa: E402
-from peer_nengo import lms_runners  # noqa: E402
+from peer_nengo import lms_runners, report, timed  # noqa: E402
 
 
 def old_base(commit: str) -> types.ModuleType:
@@ -53,26 +50,19 @@ def main() -> None:
     for name in versions:            # each version learns the hand loop's weights (lms_runners checks)
         use(name)
         lms_runners(args.ticks)
-    use("now")
     r = lms_runners(args.ticks)
-    engine, hand = r["neurosim"], r["numpy loop"]
-    times = {"then": [], "now": [], "hand": []}
-    for i in range(args.repeats):
-        order = ["then", "now", "hand"] if i % 2 == 0 else ["hand", "now", "then"]
-        for name in order:
-            if name != "hand":
-                use(name)
-            run = hand if name == "hand" else engine
-            t0 = time.process_time()
-            run(args.ticks)
-            times[name].append((time.process_time() - t0) / args.ticks)
-    h = np.array(times["hand"])
-    print(f"LMS, {args.repeats} interleaved repeats x {args.ticks} ticks, links/base.py at {args.commit} vs now")
-    for name in ("then", "now"):
-        ratio = np.array(times[name]) / h
-        q1, med, q3 = np.percentile(ratio, [25, 50, 75])
-        print(f"  {name:4s} {np.median(times[name]) * 1e6:6.1f} us/tick, {med:.2f}x the hand loop (quartiles {q1:.2f}-{q3:.2f})")
-    print(f"  hand {np.median(h) * 1e6:6.1f} us/tick")
+    engine = r["neurosim"]
+
+    def with_version(name):
+        def run(n):
+            use(name)
+            engine(n)
+        return run
+
+    runners = {f"base.py {args.commit}": with_version("then"), "base.py now": with_version("now"),
+               "numpy loop": r["numpy loop"]}
+    report(f"LMS, {args.repeats} interleaved repeats x {args.ticks} ticks",
+           timed(runners, args.ticks, args.repeats))
 
 
 if __name__ == "__main__":
