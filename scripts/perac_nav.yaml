@@ -8,7 +8,11 @@ dt: 0.1                      # seconds per tick: 0.4 m/s gives 4 cm per tick
 seed: 1
 
 devices:
-  robot: {type: pybullet, file: ../robots/worlds/room_10x7.yaml}
+  # render_workers 1: a second process renders half of each panorama's 6 views while this one
+  # renders the other half. The same pixels, so the same run: the full main job took 52.9 -> 43.1 s
+  # wall on 2 idle cores (December 18, `record.npz` identical), ~20 % more CPU (the images cross a
+  # pipe). Set it to 0 when no core is free: `--set devices.robot.render_workers=0`.
+  robot: {type: pybullet, file: ../robots/worlds/room_10x7.yaml, render_workers: 1}
 
 groups:
   # -- Fig. 1: vision, at the camera's frame period (camera.every of the world file: 2 ticks) --------

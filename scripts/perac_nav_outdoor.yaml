@@ -10,7 +10,11 @@ dt: 0.25                     # seconds per tick: 0.4 m/s gives 10 cm per tick, a
 seed: 1
 
 devices:
-  robot: {type: pybullet, file: ../robots/worlds/outdoor_loop.yaml}
+  # render_workers 1: a second process renders half of each panorama's 6 views while this one
+  # renders the other half. The same pixels, so the same run (on the indoor main job: 52.9 -> 43.1 s
+  # wall on 2 idle cores, ~20 % more CPU). Set it to 0 when no core is free:
+  # `--set devices.robot.render_workers=0`.
+  robot: {type: pybullet, file: ../robots/worlds/outdoor_loop.yaml, render_workers: 1}
 
 groups:
   # -- Fig. 1: vision, as indoors (every 2 ticks = 0.5 s = 20 cm, the world file's camera period) --
