@@ -79,6 +79,7 @@ class PhaseLog:
     ticks: int = 0
     laps: float = 0.0
     poses: list = field(default_factory=list)
+    lap0: float | None = None                  # the lap count at the phase's start, while it runs
 
     def track(self) -> np.ndarray:
         """``(ticks, 3)``: the first robot's x, y and heading at each tick of the phase."""
@@ -181,6 +182,18 @@ class Run:
             return 0.0
         return float(np.asarray(self.device.laps())[0])
 
+    def _count_last_laps(self) -> None:
+        """The laps of a phase a signal, an error or a stopped device cut short (a finished phase
+        counts its own), so that the saved metrics and the figure's legend say how far it got."""
+        log = self.logs[-1] if self.logs else None
+        if log is None or log.lap0 is None:
+            return
+        try:
+            log.laps = self._laps() - log.lap0
+        except Exception:                       # a broken device: the save goes on without its laps
+            pass
+        log.lap0 = None
+
     def _report_now(self) -> dict:
         out = {}
         for name, rep in self.spec.run.report.items():
@@ -225,7 +238,7 @@ class Run:
                 eng.learning = ph.learning
                 log = PhaseLog(ph.name, ph.learning, ph.evaluate, eng.t)
                 self.logs.append(log)
-                lap0 = self._laps()
+                lap0 = log.lap0 = self._laps()
                 quiet = 0                               # ticks in a row with ph.quiet off
                 while True:
                     done = ((ph.steps is not None and log.ticks >= ph.steps)
@@ -274,6 +287,7 @@ class Run:
                     if eng.t % 50 == 0 and not self.quiet:
                         bar.set_postfix(self._postfix(ph, lap0), refresh=False)
                 log.laps = self._laps() - lap0
+                log.lap0 = None
             self.status = "finished"
         except KeyboardInterrupt:
             self.status = "interrupted"
@@ -290,6 +304,7 @@ class Run:
                 for dev in eng.devices.values():         # a real robot stops before anything is saved
                     dev.pause()
                 self.wall = time.perf_counter() - t0
+                self._count_last_laps()
                 sys.stderr = stderr
                 if bar is not None:
                     bar.close()

@@ -163,3 +163,24 @@ def test_interrupt_between_a_ticks_pose_and_its_winner_keeps_the_figure(tmp_path
     assert len(run.logs[0].poses) == 30 and len(run.centre_hits) == 29
     assert (tmp_path / "run" / "trajectory.png").stat().st_size > 0
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"
+
+
+def test_an_interrupted_phase_counts_its_laps(tmp_path):
+    """Ctrl-C mid-phase: metrics.json and the figure's legend give the laps the phase drove (they
+    were counted only when a phase ended, so a cut phase said 0.0 laps)."""
+    run = Run(load_network(NET), out=tmp_path / "run", steps=100000, quiet=True)
+    step = run.engine.step
+
+    def interrupt_at_tick_800():
+        if run.engine.t == 800:
+            raise KeyboardInterrupt
+        step()
+
+    run.engine.step = interrupt_at_tick_800
+    with pytest.raises(KeyboardInterrupt):
+        run.execute()
+    phase = json.loads((tmp_path / "run" / "metrics.json").read_text())["phases"][0]
+    assert phase["ticks"] == 800
+    # the default world's loop is ~550 ticks long: 800 ticks are between 1 and 2 laps
+    assert 1.0 < phase["laps"] < 2.0
+    assert phase["laps"] == pytest.approx(float(run.device.laps()[0]), abs=1e-3)
