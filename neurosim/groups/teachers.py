@@ -38,7 +38,14 @@ class Teacher(Group):
       1. he first shows the route: a demonstration of ``first_demo_laps`` laps (progress along
          the route, measured from the robot's projections);
       2. then cycles of demonstration (``demo_ticks``) and observation (``observe_ticks``), or of
-         observation then demonstration with ``demo_first`` false;
+         observation then demonstration with ``demo_first`` false; or, with ``demo_segments`` =
+         K > 0, by route position instead of ticks: each lap after the first demonstration is cut
+         into K stretches of equal arc length, demonstrated and observed in turn (stretch k of the
+         progress since the first demonstration, counted over all laps, is a demonstration when k
+         is even with ``demo_first``, odd without). K odd makes a lap the complement of the one
+         before: what he demonstrated on one lap he leaves to the robot on the next. (Tick cycles
+         whose length is close to a lap's ticks demonstrate the same stretches on every lap, and
+         the robot is never corrected there.);
       3. while observing he lets the robot act and reacts ``reaction_ticks`` (+ a uniform
          0..``reaction_jitter`` drawn from the group's rng) after the robot got farther than
          ``human_threshold`` (default ``threshold``) on straight parts, or ``bend_threshold``
@@ -79,6 +86,9 @@ class Teacher(Group):
         observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
         demo_first: bool = Field(True, description="human_model: a cycle starts with its demonstration "
                                                    "(false: with its observation)")
+        demo_segments: int = Field(0, ge=0, description="human_model: K > 0 alternates demonstration and "
+                                   "observation over K stretches of each lap (by route position; odd K: "
+                                   "each lap the complement of the one before) instead of tick cycles")
         reaction_ticks: int = Field(5, ge=0, description="human_model: reaction delay (ticks)")
         reaction_jitter: int = Field(3, ge=0, description="human_model: extra random delay, 0..jitter ticks")
         human_threshold: float | None = Field(None, gt=0, description="human_model: distance threshold on "
@@ -168,10 +178,15 @@ class Teacher(Group):
         else:
             self._lap.advance(s)
         first = (self._lap.laps() < p.first_demo_laps) & (p.first_demo_laps > 0)   # (laps < 0 driving backwards)
-        t = np.where(first, 0, self._t)
-        self._t = np.where(first, 0, self._t + 1)
-        phase = t % max(p.demo_ticks + p.observe_ticks, 1)
-        demo = first | ((phase < p.demo_ticks) if p.demo_first else (phase >= p.observe_ticks))
+        if p.demo_segments > 0:             # stretch k of the route progress since the first demonstration
+            k = np.floor((self._lap.laps() - p.first_demo_laps) * p.demo_segments).astype(int)
+            turn = (k % 2 == 0) if p.demo_first else (k % 2 == 1)
+        else:
+            t = np.where(first, 0, self._t)
+            self._t = np.where(first, 0, self._t + 1)
+            phase = t % max(p.demo_ticks + p.observe_ticks, 1)
+            turn = (phase < p.demo_ticks) if p.demo_first else (phase >= p.observe_ticks)
+        demo = first | turn
         # a demonstration supersedes whatever was going on; the observation count restarts after it
         self._mode[demo], self._far[demo] = OBSERVE, 0
         # observing: react to a robot too far for longer than the reaction delay

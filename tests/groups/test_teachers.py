@@ -123,6 +123,29 @@ def test_human_model_first_demonstration_lap():
     np.testing.assert_allclose(g._lap.progress, [410.0])
 
 
+def test_human_model_demonstrates_by_route_stretches_alternating_laps():
+    # the 400-long square, a first demonstration lap, then 3 stretches a lap (133.3 each) by route
+    # progress: k = floor((laps - 1) * 3); demo_first false demonstrates odd k. Lap 2 is
+    # observe / demo / observe, lap 3 demo / observe / demo (the complement), lap 4 as lap 2;
+    # on the route the trainer holds control only while demonstrating
+    world = StubWorld([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]], closed=True)
+    g = make(world, strategy="human_model", first_demo_laps=1.0, demo_segments=3, demo_first=False,
+             reaction_ticks=0, reaction_jitter=0)
+    square = [[50, 0], [100, 50], [50, 100], [0, 50]]            # s = 50, 150, 250, 350
+    lap1 = square + [[40, 0]]                                   # progress 0 .. 390: the first lap
+    # progress 410 (k 0), 500 (0), 600 (1), 700 (2), 790 (2), then lap 3: 810 (3), 900 (3),
+    # 1000 (4), 1100 (5), 1190 (5), lap 4: 1210 (6)
+    laps = [[60, 0], [100, 50], [50, 100], [0, 50], [40, 0]] * 2 + [[60, 0]]
+    active = run(g, world, lap1 + laps)[:, 0]
+    np.testing.assert_array_equal(active[:5], [1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(active[5:], [0, 0, 1, 0, 0, 1, 1, 0, 1, 1, 0])
+    np.testing.assert_allclose(g._lap.progress, [1210.0])
+    # demo_first: the even stretches instead
+    g = make(world, strategy="human_model", first_demo_laps=1.0, demo_segments=3, demo_first=True,
+             reaction_ticks=0, reaction_jitter=0)
+    np.testing.assert_array_equal(run(g, world, lap1 + laps)[5:, 0], [1, 1, 0, 1, 1, 0, 0, 1, 0, 0, 1])
+
+
 def test_human_model_settles_after_a_correction():
     world = StubWorld(STRAIGHT)
     pos = [[100, 30], [110, 3], [120, 3], [130, 3], [140, 3]]
