@@ -67,6 +67,14 @@ groups:
     release: 0.1             # m
     bend_threshold: 0.15     # m
     bend_window: 0.6         # m
+    # near bends he judges where the robot will be 20 ticks (2 s) on, going on as it moves: his
+    # reaction delay (5-8 ticks) plus the ~15 ticks a 90-degree turn takes at 60 deg/s (the rule
+    # of scripts/perac_2d.yaml). A robot that would run wide is taken over before the corner, and
+    # the corner's places learn his turn rather than the robot's own wide one. Seeds 1-5 of the
+    # default room and of the 4 other rooms of robots/worlds/ (docs/results.md): over the goal
+    # (1.5 widths here, 2 elsewhere) on 1 run of 25 instead of 3, mean max deviation 1.20 instead
+    # of 1.44 widths; 10 ticks: 2 of 25, 1.31
+    bend_anticipation: 20
     # he first shows the whole route once (one lap of demonstration), then alternates observing-
     # correcting and demonstrating. Without the first lap the robot's first, uninformed laps are
     # only corrected, and it learned the trainer's late corrections (the staircase on the diagonal
