@@ -150,6 +150,7 @@ CASES = {
         "demo_ticks": case(10, params=HUMAN),
         "observe_ticks": case(2, params={**HUMAN, "demo_ticks": 200, "demo_first": False}),
         "demo_first": case(False, params={**HUMAN, "demo_ticks": 200}),
+        "demo_segments": case(1, params=HUMAN),                           # stretch 0 of route progress: demonstrating
         "reaction_ticks": case(0, params=HUMAN),                          # reacts at once
         "reaction_jitter": case(5, params=HUMAN),                         # inert: read at the next reaction
         "human_threshold": case(50.0, params=HUMAN),                      # 30 < 50: no reaction at tick 4
