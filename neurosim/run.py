@@ -182,17 +182,13 @@ class Run:
             return 0.0
         return float(np.asarray(self.device.laps())[0])
 
-    def _count_last_laps(self) -> None:
-        """The laps of a phase a signal, an error or a stopped device cut short (a finished phase
-        counts its own), so that the saved metrics and the figure's legend say how far it got."""
+    def _end_phase_laps(self) -> None:
+        """Count the laps of the phase under way, once: when it ends, or when a signal, an error or
+        a stopped device cuts it short (so that the saved metrics and the figure's legend say how
+        far it got)."""
         log = self.logs[-1] if self.logs else None
-        if log is None or log.lap0 is None:
-            return
-        try:
-            log.laps = self._laps() - log.lap0
-        except Exception:                       # a broken device: the save goes on without its laps
-            pass
-        log.lap0 = None
+        if log is not None and log.lap0 is not None:
+            log.laps, log.lap0 = self._laps() - log.lap0, None
 
     def _report_now(self) -> dict:
         out = {}
@@ -286,8 +282,7 @@ class Run:
                     bar.update(1)
                     if eng.t % 50 == 0 and not self.quiet:
                         bar.set_postfix(self._postfix(ph, lap0), refresh=False)
-                log.laps = self._laps() - lap0
-                log.lap0 = None
+                self._end_phase_laps()
             self.status = "finished"
         except KeyboardInterrupt:
             self.status = "interrupted"
@@ -304,7 +299,10 @@ class Run:
                 for dev in eng.devices.values():         # a real robot stops before anything is saved
                     dev.pause()
                 self.wall = time.perf_counter() - t0
-                self._count_last_laps()
+                try:
+                    self._end_phase_laps()          # a phase cut short
+                except Exception:                   # a broken device: the save goes on without its laps
+                    pass
                 sys.stderr = stderr
                 if bar is not None:
                     bar.close()
