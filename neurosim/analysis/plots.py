@@ -51,6 +51,14 @@ def track_kind(learning: bool, evaluate: bool, phase: str, learns: bool) -> str:
     return "autonomous" if evaluate else phase
 
 
+def trajectory_title(kinds: list[str], learns: bool) -> str:
+    """What the figure shows: the route and the kinds of phase drawn, in the order they ran."""
+    if not learns or not kinds:
+        return "route and trajectory"
+    names = ", ".join(kinds[:-1]) + " and " + kinds[-1] if len(kinds) > 1 else kinds[0]
+    return f"route, {names} laps"
+
+
 def trajectory_figure(run, path: Path) -> None:
     """Route, training laps, autonomous laps and the centres of the learned places."""
     import matplotlib
@@ -61,7 +69,7 @@ def trajectory_figure(run, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(7, 7 * _aspect(summary, run.route)))
     draw_world(ax, summary, run.route)
     styles = {True: dict(color="#1f5fbf", lw=0.8, alpha=0.7), False: dict(color="#d1401f", lw=1.4)}
-    seen = set()
+    seen: list[str] = []
     learns = any(ls.params.learn for ls in run.spec.links)
     for lg in run.logs:
         if not lg.poses:
@@ -69,7 +77,8 @@ def trajectory_figure(run, path: Path) -> None:
         p = lg.track()
         kind = track_kind(lg.learning, lg.evaluate, lg.name, learns)
         label = f"{kind} ({lg.laps:.1f} laps)" if kind not in seen else None
-        seen.add(kind)
+        if kind not in seen:
+            seen.append(kind)
         ax.plot(p[:, 0], p[:, 1], label=label, **styles[lg.learning])
     if run.centre_hits:
         poses = np.concatenate([lg.track() for lg in run.logs])
@@ -78,8 +87,7 @@ def trajectory_figure(run, path: Path) -> None:
         ax.plot(c[:, 0], c[:, 1], "o", ms=4, mfc="#ffd000", mec="k", mew=0.5, label=f"place centres ({len(c)})")
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
-    ax.set_title(f"{run.spec.name}: route, training and autonomous laps" if learns
-                 else f"{run.spec.name}: route and trajectory")
+    ax.set_title(f"{run.spec.name}: {trajectory_title(seen, learns)}")
     fig.tight_layout()
     save_figure(fig, path, dpi=120)
     plt.close(fig)

@@ -9,3 +9,13 @@ def test_a_phase_is_training_only_when_something_can_learn():
     assert track_kind(False, True, "test", learns=True) == "autonomous"
     assert track_kind(True, True, "test", learns=False) == "autonomous"
     assert track_kind(False, False, "warmup", learns=True) == "warmup"
+
+
+def test_the_title_names_only_the_phases_drawn():
+    from neurosim.analysis.plots import trajectory_title
+    assert trajectory_title(["training", "autonomous"], True) == "route, training and autonomous laps"
+    assert trajectory_title(["training"], True) == "route, training laps"   # cut before the test
+    assert trajectory_title(["warmup", "training", "autonomous"], True) == \
+        "route, warmup, training and autonomous laps"
+    assert trajectory_title(["run"], False) == "route and trajectory"
+    assert trajectory_title([], True) == "route and trajectory"
