@@ -41,6 +41,22 @@ POSITIVE = _number(int, 1, "an integer >= 1")
 LAPS = _number(float, 0, "a finite number >= 0")
 
 
+def DISTANCE(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    value = LAPS(text)
+    if value == 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+def DISTANCES(text: str) -> list[float]:
+    """An argparse type: comma-separated finite numbers > 0."""
+    try:
+        return [DISTANCE(part) for part in text.split(",")]
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers > 0, got {text!r}") from None
+
+
 def _size(text: str) -> int:
     from neurosim.limits import parse_size
     try:
@@ -203,6 +219,12 @@ def cmd_basin(args) -> int:
     return basin_command(**values_for(basin_command, args))
 
 
+def cmd_field(args) -> int:
+    from neurosim.analysis.field import field_command
+
+    return field_command(**values_for(field_command, args))
+
+
 def cmd_robot_sim(args) -> int:
     from neurosim.devices.ros2.sim import robot_sim_command
 
@@ -339,6 +361,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--jobs", type=int, help="with --chunk: local worker processes (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_basin)
+
+    p = sub.add_parser("field", help="where a learned network steers a robot put beside its route")
+    p.add_argument("target", help="a run directory, or a network file with --load")
+    p.add_argument("--load", help="weights.npz (with a network file)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--spacing", type=DISTANCE, help="arc length between starts along the route "
+                   "(default: 1/40 of the route)")
+    p.add_argument("--offsets", type=DISTANCES, metavar="D1,D2,...", help="distances from the route, each "
+                   "side (default: 1/200, 1/100 and 1/50 of the route's length)")
+    p.add_argument("--ticks", type=POSITIVE, default=10, help="ticks run from each start (default: 10)")
+    p.add_argument("--out", help="where field.json/field.png go (default: the run directory)")
+    p.set_defaults(func=cmd_field)
 
     p = sub.add_parser("sweep", help="runs over a grid of values, seeds and worlds (on a Dask cluster)")
     p.add_argument("file", help="network file (YAML)")

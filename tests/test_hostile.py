@@ -153,6 +153,15 @@ def test_bad_flags_exit_2_with_the_flag_named(tmp_path, flag, value, expected):
     assert not (tmp_path / "run").exists()
 
 
+def test_bad_field_arguments_exit_2(tmp_path):
+    for flag, value in (("--offsets", "1,x"), ("--offsets", "0"), ("--offsets", "nan"), ("--spacing", "-1"),
+                        ("--ticks", "0")):
+        status, _, err = run_cli("field", tmp_path, flag, value)
+        assert status == 2 and f"argument {flag}: expected" in err, (flag, value, err)
+    status, _, err = run_cli("field", tmp_path)                       # not a run directory
+    assert status == 2 and "network.yaml is missing" in err and "Traceback" not in err
+
+
 def test_bad_basin_and_experiment_counts_exit_2(tmp_path):
     assert run_cli("basin", tmp_path, "--grid", "0")[0] == 2
     assert run_cli("experiment", "teachers", NET2D, "--out", tmp_path, "--seeds", "-3")[0] == 2

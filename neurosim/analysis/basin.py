@@ -57,15 +57,21 @@ def start_grid(lo, hi, grid: int, headings: int, margin: float = 0.05) -> np.nda
     return np.stack([X.ravel(), Y.ravel(), H.ravel()], axis=1)
 
 
-def free_starts(poses: np.ndarray, summary: dict) -> np.ndarray:
-    """Drop starts inside an object of the world (its bounding circle plus the robot's half-width)."""
+def free_mask(poses: np.ndarray, summary: dict) -> np.ndarray:
+    """(N,) whether each start is clear of the world's objects (their bounding circle plus the
+    robot's half-width)."""
     keep = np.ones(len(poses), dtype=bool)
     margin = 0.5 * float(summary.get("robot_width") or 0.0)
     for obj in summary.get("objects") or []:
         x, y = obj["position"][:2]
         radius = 0.5 * float(np.hypot(*obj["size"][:2])) + margin
         keep &= np.hypot(poses[:, 0] - x, poses[:, 1] - y) > radius
-    return poses[keep]
+    return keep
+
+
+def free_starts(poses: np.ndarray, summary: dict) -> np.ndarray:
+    """Drop starts inside an object of the world (see :func:`free_mask`)."""
+    return poses[free_mask(poses, summary)]
 
 
 def window_distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -271,9 +277,12 @@ def write_basin(result: dict, out: Path, summary: dict, route) -> None:
     basin_figure(result, summary, route, out / "basin.png")
 
 
-def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None, headings=None, steps=None,
-                  extend=None, chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
-    """``neurosim basin``: the basin analysis of a run directory (or a network file with ``load``)."""
+def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Path, Path, Path, list[str]]:
+    """The network file, weights, output directory and ``--set`` list of an analysis of ``target``:
+    a run directory (its network.yaml, its weights.npz or ``load``, its own copies of its world
+    and robot files unless ``world`` replaces them; output there by default), or a network file
+    with ``load`` (output beside the weights by default). ``world`` is a ``--set`` of the run's
+    device's file."""
     target = Path(target)
     if target.is_dir():
         net, weights = target / "network.yaml", Path(load) if load else target / "weights.npz"
@@ -296,6 +305,13 @@ def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None
         if dev is None:
             raise NetworkError("--world needs a network with a device", Loc(str(net)))
         sets.append(f"devices.{dev}.file={json.dumps(str(Path(world).resolve()))}")
+    return net, weights, out, sets
+
+
+def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None, headings=None, steps=None,
+                  extend=None, chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
+    """``neurosim basin``: the basin analysis of a run directory (or a network file with ``load``)."""
+    net, weights, out, sets = learned_target(target, load, out, world, sets)
     spec = load_network(net, sets)
     b = spec.run.basin.given(grid, headings, steps, extend)
     run_starts = None
