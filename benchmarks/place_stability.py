@@ -15,9 +15,13 @@ Printed, as cosine similarities of traced constellations:
 * revisit: each panorama of training laps 2-3 with the lap-1 panorama nearest in position (how a
   place's centre is recognised on a later lap), and how far that lap-1 panorama was;
 * at 1 m: the same panoramas with the lap-1 panoramas 1 m before and after along lap 1;
-* open-loop places: places a pass over the three training laps would recruit on P_M < 0.80 (the
-  network's tP-) alone: the vigilance's Ea term needs the closed loop and is left out, so this
-  is a lower bound of the run's count, comparable between variants on the same panoramas;
+* beside: the revisit similarity by the distance to that nearest lap-1 panorama (0-0.3, 0.3-1,
+  1-2, 2-4 m: how well a place recognises a robot beside the point where it was recruited, which
+  is what brings a displaced robot back);
+* open-loop places: places a pass over the three training laps would recruit on P_M < tP- (the
+  file's own vigilance threshold, 0.80 in scripts/perac_nav.yaml) alone: the vigilance's Ea term
+  needs the closed loop and is left out, so this is a lower bound of the run's count, comparable
+  between variants on the same panoramas;
 * the share of points of interest in the top rows (< 20: elevation above ~14 degrees).
 
 With ``--box`` the figures are also split inside / outside that rectangle of the room (metres),
@@ -49,6 +53,8 @@ def play(run: Path, file: Path, sets: list[str]):
     net["groups"] = {k: v for k, v in net["groups"].items() if k in VISION}
     net["links"] = [ln for ln in net["links"] if ln["from"].split(".")[0] in VISION and ln["to"] in VISION]
     net["record"], net["run"] = [], {"device": "robot"}
+    full = load_network(yaml.safe_load(file.read_text()), sets, base_dir=file.parent)
+    tp_minus = float(full.groups["vigilance"].params.tP_minus)
     eng = Engine(load_network(net, sets, base_dir=file.parent))
     eng.learning = True
     eng.reset()
@@ -62,7 +68,8 @@ def play(run: Path, file: Path, sets: list[str]):
             poses.append(np.array(dev.pose())[0, :2])
             laps.append(float(dev.laps()[0]))
             rows.append(eng.output("poi.points")[0][:, 0].copy())
-    return sp.vstack(traced).tocsr(), sp.vstack(single).tocsr(), np.array(poses), np.array(laps), np.array(rows)
+    return (sp.vstack(traced).tocsr(), sp.vstack(single).tocsr(), np.array(poses), np.array(laps), np.array(rows),
+            tp_minus)
 
 
 def unit(X):
@@ -87,7 +94,7 @@ def main():
     ap.add_argument("--box", type=float, nargs=4, metavar=("X0", "Y0", "X1", "Y1"))
     a = ap.parse_args()
     t0 = time.process_time()
-    traced, single, poses, laps, rows = play(a.run, a.file, a.set)
+    traced, single, poses, laps, rows, tp_minus = play(a.run, a.file, a.set)
     X, R = unit(traced.astype(float)), unit(single.astype(float))
     ff, ffr = successive(X), successive(R)
     first = np.flatnonzero(laps < 1.0)
@@ -114,7 +121,7 @@ def main():
         if x.nnz == 0:
             continue
         pm = 0.0 if protos is None else float((protos @ x.T).toarray().max())
-        if pm < 0.80:
+        if pm < tp_minus:
             protos = x if protos is None else sp.vstack([protos, x]).tocsr()
             per_lap[int(laps[i])] += 1
     top = rows[rows >= 0]
@@ -122,7 +129,11 @@ def main():
     print(f"  frame to frame, median (5 % quantile): {q(ff)}")
     print(f"  revisit (laps 2-3 against the nearest lap-1 panorama, {np.median(off):.2f} m away): {q(rev)}")
     print(f"  at 1 m along lap 1: median {np.median(away):.3f}; revisit - 1 m: {np.median(rev) - np.median(away):.3f}")
-    print(f"  open-loop places (P_M < 0.80) per training lap: {per_lap}, lap 1 {s0[-1]:.1f} m "
+    bands = [(0.0, 0.3), (0.3, 1.0), (1.0, 2.0), (2.0, 4.0)]
+    print("  beside (revisit by distance to the nearest lap-1 panorama): " + "; ".join(
+        f"{lo:g}-{hi:g} m {q(rev[(off >= lo) & (off < hi)])} n={int(((off >= lo) & (off < hi)).sum())}"
+        for lo, hi in bands))
+    print(f"  open-loop places (P_M < {tp_minus:.2f}) per training lap: {per_lap}, lap 1 {s0[-1]:.1f} m "
           f"({per_lap[0] / s0[-1]:.2f} per metre)")
     print(f"  points of interest in rows < 20: {np.mean(top < 20):.3f}")
     if a.box:
