@@ -21,7 +21,12 @@ from neurosim.registry import group_type
 
 
 def _outer(post: np.ndarray, pre: np.ndarray, cols) -> np.ndarray:
-    """``post pre^T`` (n_post, n_pre), or only its columns ``cols`` (n_post, len(cols))."""
+    """``post pre^T`` (n_post, n_pre), or only its columns ``cols`` (n_post, len(cols)).
+
+    A winner's one column of 1 is ``post`` itself (``post x 1`` is exact), copied without the
+    multiplication (:func:`support` gives a slice only for a finite ``post``)."""
+    if isinstance(cols, slice) and pre[cols.start] == 1.0:
+        return post[:, None].copy()
     return post[:, None] * take_columns(pre, cols)
 
 

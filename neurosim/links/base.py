@@ -198,6 +198,12 @@ def take_columns(a: np.ndarray, columns: np.ndarray | slice | None) -> np.ndarra
     return a if columns is None else a[..., columns]
 
 
+def _finite(v: np.ndarray) -> bool:
+    """``np.isfinite(v).all()``, without the reduction: no byte of the mask is False (0). About
+    half its time on the 36 errors of an LMS tick (0.97 against 1.78 µs, a twentieth of the tick)."""
+    return b"\x00" not in np.isfinite(v).tobytes()
+
+
 def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:
     """The columns a change ``post pre^T`` can make non-zero, when few: the indices where ``pre``
     (1-D) is non-zero (a slice when there is one, a winner's), or None for all of them: when more
@@ -211,7 +217,7 @@ def support(pre: np.ndarray, post: np.ndarray) -> np.ndarray | slice | None:
     if pre.size * post.size < SPARSE_SIZE:
         return None
     cols = pre.nonzero()[0]
-    if len(cols) > SPARSE_FRACTION * pre.size or not np.isfinite(post).all():
+    if len(cols) > SPARSE_FRACTION * pre.size or not _finite(post):
         return None
     if len(cols) == 1:
         j = int(cols[0])

@@ -87,6 +87,7 @@ def test_lms_with_one_hot_inputs_gives_the_weights_of_the_whole_outer_product(ki
     monkeypatch.setattr("neurosim.links.base.SPARSE_SIZE", sparse_size)
     rng = np.random.default_rng(3)
     X = np.eye(12)[rng.integers(0, 12, 40)] * rng.uniform(0.5, 1.5, (40, 1))
+    X[:20:2] = X[:20:2] != 0                                            # winners of exactly 1 (copied, not multiplied)
     X[7] = 0.0                                                          # no winner: nothing changes
     X[9] = rng.normal(size=12)                                          # a dense input on one tick
     D = rng.normal(size=(40, 5))
@@ -103,12 +104,17 @@ def test_lms_with_one_hot_inputs_gives_the_weights_of_the_whole_outer_product(ki
 
 
 @pytest.mark.filterwarnings("ignore:invalid value encountered in multiply")
-def test_lms_with_a_non_finite_error_falls_back_to_the_whole_product():
-    # d = inf: (d - s) x^T has inf x 0 = NaN in every column, as the whole product gives
+@pytest.mark.parametrize("sparse_size", [0, 4096])
+@pytest.mark.parametrize("d", [np.inf, -np.inf, np.nan])
+def test_lms_with_a_non_finite_error_falls_back_to_the_whole_product(d, sparse_size, monkeypatch):
+    # d = inf: (d - s) x^T has inf x 0 = NaN in every column, as the whole product gives (also
+    # when the columns path is forced on this small matrix, SPARSE_SIZE 0: support sees the error)
+    monkeypatch.setattr("neurosim.links.base.SPARSE_SIZE", sparse_size)
     x = [[0.0, 1.0, 0.0, 0.0, 0.0]]
-    _, eng = run("lms", {"size": 1, "rate": 0.5}, {"input": x, "desired": [[np.inf]]}, {"input": LEARN})
+    _, eng = run("lms", {"size": 2, "rate": 0.5}, {"input": x, "desired": [[d, 1.0]]}, {"input": LEARN})
     W = eng.links[0].W
-    assert np.isinf(W[0, 1]) and np.isnan(W[0, [0, 2, 3, 4]]).all()
+    assert (np.isnan(W[0, 1]) if np.isnan(d) else W[0, 1] == d) and W[1, 1] == 0.5
+    assert np.isnan(W[0, [0, 2, 3, 4]]).all() and (W[1, [0, 2, 3, 4]] == 0).all()
 
 
 @pytest.mark.parametrize("link, match", [
