@@ -17,9 +17,10 @@ heading is then compared with the tangent at its start:
   back to the route, 0: parallel to it, negative: away from it; 0 on the route itself).
 
 ``field.json`` has each start's s, y, pose, turn and approach, and per offset the mean approach
-over the route and how many starts head back (approach above sin 5 deg) and away (below -sin 5 deg); ``field.png`` an arrow per start. The approach is
-local: a network can still bring a robot back at the next bend (where it turns at the same
-places from either side of the route) with little approach along the sides.
+over the route and how many starts head back (approach above sin 5 deg) and away (below -sin 5
+deg); ``field.png`` an arrow per start. The approach is local: a network can still bring a robot
+back at the next bend (where it turns at the same places from either side of the route) with
+little approach along the sides.
 """
 from __future__ import annotations
 
