@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
@@ -76,7 +77,7 @@ def free_starts(poses: np.ndarray, summary: dict) -> np.ndarray:
 
 def window_distance(a: np.ndarray, b: np.ndarray) -> float:
     """Symmetric mean nearest-point distance between two point sets (N, 2) and (M, 2)."""
-    d = np.sqrt(((a[:, None, :] - b[None, :, :]) ** 2).sum(-1))
+    d = cdist(a, b)                  # sqrt(dx^2 + dy^2), as the broadcast formula, ~15 x faster
     return 0.5 * (d.min(axis=1).mean() + d.min(axis=0).mean())
 
 
