@@ -47,14 +47,15 @@ VISION = ["camera", "poi", "views", "what", "where", "merge", "trace"]
 
 
 def play(run: Path, file: Path, sets: list[str]):
-    """Traced and single constellations (sparse, one row per panorama), poses, laps, poi rows."""
-    net = yaml.safe_load(file.read_text())
+    """Traced and single constellations (sparse, one row per panorama), poses, laps, poi rows,
+    and the file's vigilance threshold tP-."""
+    text = file.read_text()
+    tp_minus = float(load_network(yaml.safe_load(text), sets, base_dir=file.parent).groups["vigilance"].params.tP_minus)
+    net = yaml.safe_load(text)
     net["devices"] = {"robot": {"type": "replay", "run": str(run.resolve())}}
     net["groups"] = {k: v for k, v in net["groups"].items() if k in VISION}
     net["links"] = [ln for ln in net["links"] if ln["from"].split(".")[0] in VISION and ln["to"] in VISION]
     net["record"], net["run"] = [], {"device": "robot"}
-    full = load_network(yaml.safe_load(file.read_text()), sets, base_dir=file.parent)
-    tp_minus = float(full.groups["vigilance"].params.tP_minus)
     eng = Engine(load_network(net, sets, base_dir=file.parent))
     eng.learning = True
     eng.reset()
