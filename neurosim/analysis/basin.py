@@ -149,29 +149,46 @@ def unsettled(windows: np.ndarray, tol: float) -> np.ndarray:
     return np.array([window_distance(w[:half], w[half:]) > tol for w in windows], dtype=bool)
 
 
+def _window(eng: Engine, dev, poses: np.ndarray, ticks: int, window: int) -> np.ndarray:
+    """Run the starts ``poses`` from a reset for ``ticks`` ticks; their last ``window`` positions,
+    every 5th: (B, W/5, 2)."""
+    eng.reset(batch=len(poses), poses=poses)
+    for _ in range(ticks - window):
+        eng.step()
+    return _go_on(eng, dev, window)
+
+
+def _go_on(eng: Engine, dev, window: int) -> np.ndarray:
+    """Run the engine's starts ``window`` ticks on; their positions, every 5th: (B, W/5, 2)."""
+    keep = np.empty((window, dev.pose().shape[0], 2))
+    for t in range(window):
+        eng.step()
+        keep[t] = dev.pose()[:, :2]
+    return keep.transpose(1, 0, 2)[:, ::5].copy()
+
+
 def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int, extend: int = 0,
            tol: float = np.inf) -> np.ndarray:
     """Run the starts ``poses`` for ``steps`` ticks; their last ``window`` positions, every 5th: (B, W/5, 2).
 
     With ``extend`` > 0, while some start is :func:`unsettled` (halves farther apart than ``tol``)
-    all starts are run ``window`` ticks more, at most ``extend`` times, and the unsettled starts'
-    windows are replaced by their new ones. A start's trajectory does not depend on the other
-    starts of the batch, so a grid can be run in chunks (see :func:`chunk_windows`)."""
-    eng.reset(batch=len(poses), poses=poses)
-    keep = np.empty((window, len(poses), 2))
-    for t in range(steps):
-        eng.step()
-        if t >= steps - window:
-            keep[t - (steps - window)] = dev.pose()[:, :2]
-    windows = keep.transpose(1, 0, 2)[:, ::5].copy()
+    the unsettled starts are run ``window`` ticks more, at most ``extend`` times, and their windows
+    are replaced by the new ones. A start's trajectory does not depend on the other starts of the
+    batch, so a grid can be run in chunks (see :func:`chunk_windows`), and a run-on is either the
+    whole batch going on or the unsettled starts alone run again from their starts, whichever
+    costs fewer robot-ticks: the same windows."""
+    windows = _window(eng, dev, poses, steps, window)
+    ticks, whole = steps, True          # the engine holds every start, at tick `ticks`
     for _ in range(extend):
         todo = unsettled(windows, tol)
         if not todo.any():
             break
-        for t in range(window):
-            eng.step()
-            keep[t] = dev.pose()[:, :2]
-        windows[todo] = keep.transpose(1, 0, 2)[todo, ::5]
+        ticks += window
+        if whole and todo.sum() * ticks > len(poses) * window:
+            windows[todo] = _go_on(eng, dev, window)[todo]
+        else:
+            windows[todo] = _window(eng, dev, poses[todo], ticks, window)
+            whole = False
     return windows
 
 

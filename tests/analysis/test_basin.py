@@ -22,28 +22,44 @@ def test_unsettled_compares_the_two_halves_of_a_window():
 
 
 class Scripted:
-    """Engine and device at once: start 0 drifts 0.01 px a tick, start 1 runs 1 px a tick up to x = 25."""
+    """Engine and device at once, a start's path set by its start's x: x = 0 drifts 0.01 px a tick,
+    x = 1 runs 1 px a tick up to x = 25. Counts the robot-ticks it is stepped."""
+
+    robot_ticks = 0
 
     def reset(self, batch, poses):
-        self.n = 0
+        self.n, self.kind = 0, np.asarray(poses)[:, 0]
 
     def step(self):
         self.n += 1
+        self.robot_ticks += len(self.kind)
 
     def pose(self):
-        return np.array([[0.01 * self.n, 0.0, 0.0], [min(self.n, 25), 0.0, 0.0]])
+        x = np.where(self.kind == 0, 0.01 * self.n, min(self.n, 25))
+        return np.stack([x, np.zeros_like(x), np.zeros_like(x)], axis=1)
 
 
 def test_settle_runs_unsettled_starts_on_until_they_settle():
-    eng = Scripted()
+    eng, poses = Scripted(), np.array([[0.0, 0, 0], [1.0, 0, 0]])
     # steps 20, window 10: ticks 11..20 kept, every 5th -> ticks 11 and 16
-    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10)
+    w = settle(eng, eng, poses, steps=20, window=10)
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [11, 16]])) and eng.n == 20
     # start 1's halves 11 | 16 are 5 apart (> 1): run on 10 ticks -> ticks 21, 26: x 21 | 25, 4 apart,
     # still unsettled; 10 more -> ticks 31, 36: 25 | 25, settled, and the run stops there (40 ticks,
     # not 20 + 5 x 10). Start 0's halves are 0.05 apart: settled, its first window is kept.
-    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10, extend=5, tol=1.0)
+    w = settle(eng, eng, poses, steps=20, window=10, extend=5, tol=1.0)
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [25, 25]])) and eng.n == 40
     # at most `extend` windows: with 1, start 1 keeps the window of ticks 21..30
-    w = settle(eng, eng, np.zeros((2, 3)), steps=20, window=10, extend=1, tol=1.0)
+    w = settle(eng, eng, poses, steps=20, window=10, extend=1, tol=1.0)
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [21, 25]])) and eng.n == 30
+
+
+def test_a_run_on_of_few_starts_runs_them_alone_again_with_the_same_windows():
+    # 9 settled starts and 1 unsettled: going on with all 10 costs 10 x 10 robot-ticks a window,
+    # running start 9 alone again for 30 then 40 ticks: 20 x 10 + 30 + 40 = 270 robot-ticks instead of
+    # 400, and the windows of the all-going-on run above (start 9: ticks 31 and 36, 25 | 25)
+    poses = np.array([[0.0, 0, 0]] * 9 + [[1.0, 0, 0]])
+    eng = Scripted()
+    w = settle(eng, eng, poses, steps=20, window=10, extend=5, tol=1.0)
+    assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16]] * 9 + [[25, 25]]))
+    assert eng.robot_ticks == 270
