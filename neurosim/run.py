@@ -30,7 +30,7 @@ from tqdm.contrib import DummyTqdmFile
 from neurosim.engine import Engine
 from neurosim.errors import DeviceStopped
 from neurosim.fileio import save_figure, save_npz, write_text
-from neurosim.rundir import RunDir, copy_inputs
+from neurosim.rundir import HEADER, RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
 
@@ -109,7 +109,9 @@ class Run:
     record_sensors : bool
         Record what the devices give the network into ``sensors.npz``.
     force : bool
-        Clear ``out`` first if it holds an earlier run (else such a directory is refused).
+        Clear ``out`` first if it holds an earlier run: that run's own files (neurosim/rundir.py), nothing
+        else. Without it a directory that holds anything is refused; with it, one that holds anything
+        but a run.
     """
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -217,7 +219,7 @@ class Run:
         t0 = self._t0 = due = time.perf_counter()
         try:
             write_text(self.out / "network.yaml",
-                       f"# resolved network file; sha256[:16] = {self.spec.digest()}\n" + self.spec.resolved_yaml())
+                       f"{HEADER}{self.spec.digest()}\n" + self.spec.resolved_yaml())
             copy_inputs(self.out, eng)
             has_pose = self._has_pose()
             total_budget = sum((ph.steps or 0) for ph in self.phases)

@@ -2,8 +2,10 @@
 
 * **One run per directory.** :class:`RunDir` takes an exclusive ``fcntl.flock`` on the directory
   itself for the whole run (the kernel drops it when the process dies, so no stale lock survives
-  a crash, and no lock file is left); a second run into the same directory is refused. A directory that already holds
-  anything else is refused too, unless ``force``, which empties it first.
+  a crash, and no lock file is left); a second run into the same directory is refused. A directory
+  that holds an earlier run (:func:`is_run`) is refused too, unless ``force``, which deletes the
+  files that run wrote (:func:`run_entries`) and nothing else; a directory that holds anything
+  else is always refused: nothing of the user's is ever deleted.
 * **Self-contained.** The files each device read (its world, its robot) are copied into
   ``inputs/<device>/`` with their SHA-256 in ``inputs.json``; ``neurosim basin RUN_DIR`` runs on
   the copies and warns when an original has changed since (:func:`input_overrides`).
@@ -15,15 +17,22 @@ from __future__ import annotations
 import fcntl
 import json
 import os
-import shutil
+import re
 import sys
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import check_output, sha256, write_bytes, write_text
 
 INPUTS = "inputs.json"
 WHERE = Loc("--out")
+#: the first line of a run's network.yaml (the hash follows): what marks a directory as a neurosim run
+HEADER = "# resolved network file; sha256[:16] = "
+#: the files a run directory may hold: a run's (neurosim/run.py), a live session's, the analyses', a
+#: sweep task's; besides them only ``inputs/`` (the copies inputs.json lists) and ``replay/`` (a run)
+FILES = frozenset({"network.yaml", "metrics.json", "record.npz", "weights.npz", "trajectory.png", "panorama.png",
+                   "sensors.npz", INPUTS, "inputs.jsonl", "weights_start.npz", "basin.json", "basin.png",
+                   "field.json", "field.png", "task.json"})
 
 
 class RunDir:
@@ -35,7 +44,8 @@ class RunDir:
         self._fd: int | None = None
 
     def acquire(self) -> "RunDir":
-        """Create the directory and lock it; a NetworkError if it is in use or holds an earlier run."""
+        """Create the directory and lock it; a NetworkError if it is in use or holds anything (with
+        ``force``: anything but an earlier run, whose files are then deleted)."""
         check_output(self.path, "--out", directory=True, what="run directory")
         try:
             self.path.mkdir(parents=True, exist_ok=True)
@@ -50,23 +60,141 @@ class RunDir:
                                WHERE) from None
         self._fd = fd
         try:
-            others = sorted(p.name for p in self.path.iterdir())
-            if others and not self.force:
-                raise NetworkError(f"the run directory {self.path} already holds a run ({', '.join(others[:4])}"
-                                   f"{' ...' if len(others) > 4 else ''}); give another --out, or --force to "
-                                   "clear it first", WHERE)
-            for name in others:
-                p = self.path / name
-                shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+            self._clear()
         except BaseException:
             self.release()
             raise
         return self
 
+    def _clear(self) -> None:
+        """Refuse a directory that holds anything but an earlier run; with ``force``, delete that run."""
+        names = sorted(p.name for p in self.path.iterdir())
+        if not names:
+            return
+        if not is_run(self.path):
+            raise NetworkError(f"the run directory {self.path} holds files that are not a neurosim run "
+                               f"({_listing(names)}); give another --out (--force clears only an earlier run)",
+                               WHERE)
+        own, others = run_entries(self.path)
+        if others:
+            raise NetworkError(f"the run directory {self.path} holds an earlier run and files that are not its "
+                               f"own ({_listing([str(p.relative_to(self.path)) for p in others])}); move them "
+                               "or give another --out (--force clears only a run's own files)", WHERE)
+        if not self.force:
+            raise NetworkError(f"the run directory {self.path} already holds a run; give another --out, or "
+                               "--force to clear it first", WHERE)
+        if self.path.is_symlink():
+            raise NetworkError(f"the run directory {self.path} is a symbolic link; --force does not clear "
+                               "through one: give the directory it points to as --out", WHERE)
+        for p in own:                                   # each directory after its content
+            p.rmdir() if p.is_dir() else p.unlink()
+
     def release(self) -> None:
         if self._fd is not None:
             os.close(self._fd)          # closing drops the flock
             self._fd = None
+
+
+def _listing(names: list[str]) -> str:
+    return ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+
+
+def is_run(path: Path) -> bool:
+    """Whether the directory ``path`` holds a neurosim run: a ``network.yaml`` (a file, not a link)
+    whose first line is the run's :data:`HEADER`."""
+    net = path / "network.yaml"
+    if net.is_symlink() or not net.is_file():
+        return False
+    try:
+        with open(net, "rb") as f:
+            return f.readline().startswith(HEADER.encode())
+    except OSError:
+        return False
+
+
+def _temporary(name: str, own: set[str]) -> bool:
+    """Whether ``name`` is the temporary file of one of ``own`` that a write cut by SIGKILL left
+    (:mod:`neurosim.fileio`: ``.<name>.<random>.tmp<suffix>``)."""
+    m = re.fullmatch(r"\.(.+)\.\w+\.tmp(\.\w+)?", name)
+    return m is not None and m.group(1) in own and (m.group(2) or "") == Path(m.group(1)).suffix
+
+
+def run_entries(path: Path) -> tuple[list[Path], list[Path]]:
+    """The entries of the run directory ``path`` that neurosim wrote, each directory after its content
+    (what ``--force`` deletes), and the others (what it must not).
+
+    A run's own entries are the :data:`FILES`, the copies ``inputs.json`` lists under ``inputs/`` with
+    the directories that hold them, ``replay/`` when it holds a run (a replay's: its own entries) or
+    nothing, and
+    the temporary files of any of them. A symbolic link is never a run's: neurosim writes none.
+    """
+    own: list[Path] = []
+    others: list[Path] = []
+    try:
+        copies = {path / f["copy"] for files in read_inputs(path).values() for f in files}
+    except NetworkError:                       # an unreadable inputs.json: no copy is known
+        copies = set()
+
+    def sort(folder: Path, names: set[str], subfolder) -> None:
+        for p in sorted(folder.iterdir()):
+            if p.is_symlink():
+                others.append(p)
+            elif p.is_dir() and subfolder(p):
+                own.append(p)                  # after its content, which subfolder() sorted
+            elif p.is_file() and (p.name in names or _temporary(p.name, names)):
+                own.append(p)
+            else:
+                others.append(p)
+
+    def inputs(folder: Path) -> bool:          # inputs/ and the folders in it: the copies only
+        sort(folder, {c.name for c in copies if c.parent == folder}, inputs)
+        return True
+
+    def top(folder: Path) -> bool:
+        if folder.name == "inputs":
+            return inputs(folder)
+        if folder.name == "replay" and (is_run(folder) or not any(folder.iterdir())):
+            sub_own, sub_others = run_entries(folder)
+            own.extend(sub_own)
+            others.extend(sub_others)
+            return True
+        return False
+
+    sort(path, set(FILES), top)
+    return own, others
+
+
+def read_inputs(run_dir: Path) -> dict[str, list[dict]]:
+    """The ``inputs.json`` of a run directory, checked: for each device, its files' ``role``, ``copy``
+    (a path under ``inputs/``), ``original`` and ``sha256``; empty when there is none (a run directory
+    from before it, or devices that read no file). A NetworkError names the file otherwise."""
+    path = run_dir / INPUTS
+    where = Loc(str(path))
+    if not path.exists():
+        return {}
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), exc.lineno, exc.colno)) from None
+    except (OSError, ValueError) as exc:       # a directory, unreadable, not UTF-8
+        raise NetworkError(f"cannot read it: {getattr(exc, 'strerror', None) or exc}", where) from None
+    if not isinstance(record, dict):
+        raise NetworkError(f"expected an object with a list of files per device, got {_json_type(record)}", where)
+    for dev, files in record.items():
+        if not (isinstance(files, list) and all(
+                isinstance(f, dict) and all(isinstance(f.get(k), str) for k in ("role", "copy", "original", "sha256"))
+                for f in files)):
+            raise NetworkError("expected a list of files, each with the strings role, copy, original and sha256",
+                               where, key=dev)
+        for f in files:
+            parts = PurePosixPath(f["copy"]).parts
+            if parts[:1] != ("inputs",) or ".." in parts:
+                raise NetworkError(f"the copy {f['copy']!r} is not under the run's inputs/", where, key=dev)
+    return record
+
+
+def _json_type(value) -> str:
+    return {list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(type(value), "a number")
 
 
 def copy_inputs(out: Path, engine) -> dict:
@@ -99,21 +227,15 @@ def input_overrides(run_dir: Path) -> list[str]:
     content no longer matches its recorded hash. A run directory from before inputs.json: no change.
     """
     path = run_dir / INPUTS
-    if not path.exists():
-        return []
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise NetworkError(f"cannot read {INPUTS}: {exc}", Loc(str(path))) from None
     sets = []
-    for dev, files in record.items():
+    for dev, files in read_inputs(run_dir).items():
         for f in files:
             copy = run_dir / f["copy"]
-            if not copy.exists() or sha256(copy) != f["sha256"]:
+            if not copy.is_file() or sha256(copy) != f["sha256"]:
                 raise NetworkError(f"the run's copy {f['copy']} is missing or was modified (sha256 differs "
                                    "from inputs.json)", Loc(str(path)), key=dev)
             orig = Path(f["original"])
-            if not orig.exists():
+            if not orig.is_file():
                 print(f"warning: {orig} (the {f['role']} file of device {dev!r}) is gone; using the run's copy "
                       f"{copy}", file=sys.stderr)
             elif sha256(orig) != f["sha256"]:

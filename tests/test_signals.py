@@ -171,12 +171,52 @@ def test_a_signal_during_the_save_does_not_cut_it(tmp_path, monkeypatch):
 def test_a_finished_directory_is_refused_unless_force(tmp_path):
     out = tmp_path / "run"
     Run(load_network(NET), out=out, steps=5, quiet=True).execute()
-    (out / "stale.txt").write_text("from another network")
-    with pytest.raises(NetworkError, match="already holds a run .*--force"):
+    with pytest.raises(NetworkError, match="already holds a run; .*--force"):
         Run(load_network(NET), out=out, steps=5, quiet=True).execute()
+    # what an earlier run of another network, a replay, an analysis and a write cut by SIGKILL leave
+    (out / "panorama.png").write_bytes(b"png")
+    (out / ".metrics.json.k2x_9q1a.tmp.json").write_text("{")
+    (out / "basin.json").write_text("{}")
+    Run(load_network(NET), out=out / "replay", steps=3, quiet=True).execute()
     Run(load_network(NET), out=out, steps=7, quiet=True, force=True).execute()
-    assert not (out / "stale.txt").exists()
+    assert sorted(p.name for p in out.iterdir()) == sorted(REQUIRED | {"trajectory.png"})
     assert json.loads((out / "metrics.json").read_text())["ticks"] == 7
+
+
+def test_force_never_deletes_what_is_not_a_run(tmp_path):
+    """A folder of the user's, a run with the user's files beside it, links: refused, nothing deleted."""
+    notes = tmp_path / "notes"
+    (notes / ".git").mkdir(parents=True)
+    (notes / ".git" / "HEAD").write_text("ref: refs/heads/main\n")
+    (notes / "notes.txt").write_text("mine")
+    (notes / "network.yaml").write_text("name: mine\n")                  # a network file, not a run's
+    for force in (False, True):
+        with pytest.raises(NetworkError, match=r"holds files that are not a neurosim run \(\.git, network\.yaml, "
+                                               r"notes\.txt\)"):
+            Run(load_network(NET), out=notes, steps=3, quiet=True, force=force).execute()
+    assert (notes / "notes.txt").read_text() == "mine" and (notes / ".git" / "HEAD").exists()
+
+    out, victim = tmp_path / "run", tmp_path / "victim"
+    Run(load_network(NET), out=out, steps=3, quiet=True).execute()
+    victim.mkdir()
+    (victim / "thesis.tex").write_text("\\documentclass{article}")
+    (out / "thesis.tex").write_text("mine")
+    (out / "inputs" / "world" / "notes.txt").write_text("mine")          # beside the run's own copies
+    (out / "replay").symlink_to(victim)
+    for force in (False, True):
+        with pytest.raises(NetworkError, match=r"holds an earlier run and files that are not its own "
+                                               r"\(inputs/world/notes\.txt, replay, thesis\.tex\)"):
+            Run(load_network(NET), out=out, steps=3, quiet=True, force=force).execute()
+    assert (victim / "thesis.tex").exists() and (out / "thesis.tex").exists()
+    assert (out / "inputs" / "world" / "notes.txt").exists() and (out / "metrics.json").exists()
+    link = tmp_path / "link"
+    (out / "replay").unlink()
+    (out / "thesis.tex").unlink()
+    (out / "inputs" / "world" / "notes.txt").unlink()
+    link.symlink_to(out)
+    with pytest.raises(NetworkError, match="is a symbolic link; --force does not clear through one"):
+        Run(load_network(NET), out=link, steps=3, quiet=True, force=True).execute()
+    assert (out / "metrics.json").exists()
 
 
 def test_runs_one_after_another_close_their_devices(tmp_path, monkeypatch):
