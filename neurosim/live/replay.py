@@ -4,44 +4,205 @@ The run directory's ``network.yaml`` (resolved, with its seed) is run again from
 started from; each logged input (a person's command, a parameter edit, learning on/off) is applied
 at the tick boundary it was applied at live, and the run stops at the tick the session stopped at.
 Same network, same inputs at the same ticks: the same ``record.npz``, bit for bit.
+
+Everything the replay reads from the run directory is checked before the first tick (each line of
+``inputs.jsonl`` against its kind's declaration below, then its groups and parameters against the
+built network; ``metrics.json``'s ticks; the live ``record.npz``): a mistake is a NetworkError naming
+the file, line and key. The replay goes to ``RUN_DIR/replay`` (an earlier replay there is replaced,
+anything else there is refused) or to ``--out``.
 """
 from __future__ import annotations
 
 import json
-from pathlib import Path
+import zipfile
+from pathlib import Path, PurePosixPath
+from typing import Any
 
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
 from neurosim.live.params import set_param
+from neurosim.params import Field, Params, validate
+from neurosim.yamlio import closest
+
+LOG = "inputs.jsonl"
 
 
-def read_log(run_dir: Path) -> list[dict]:
-    path = run_dir / "inputs.jsonl"
+class Entry(Params):
+    """A line of ``inputs.jsonl``: what was applied at the boundary before tick ``tick``."""
+
+    tick: int = Field(..., ge=0, description="the tick boundary it was applied at")
+    input: str = Field(..., description="what it is (the keys of KINDS)")
+
+
+class StartEntry(Entry):
+    load: str | None = Field(None, description="the weights the session started from, in the run directory")
+    laps: float | None = Field(None, ge=0, description="the run's --laps")
+    steps: int | None = Field(None, ge=0, description="the run's --steps")
+
+
+class SessionEntry(Entry):
+    paused: bool = Field(False, description="whether the session started paused")
+
+
+class PersonEntry(Entry):
+    group: str = Field(..., description="the teacher group the person drives")
+    active: bool = Field(..., description="whether the person holds control")
+    turn: float = Field(..., description="steering, [-1, 1]")
+
+
+class ParamEntry(Entry):
+    group: str = Field(..., description="the group edited")
+    key: str = Field(..., description="its parameter")
+    old: Any = Field(None, description="the value before")
+    new: Any = Field(..., description="the value after")
+
+
+class LearningEntry(Entry):
+    on: bool = Field(..., description="learning on or off")
+
+
+class SpeedEntry(Entry):
+    value: Any = Field(None, description="the page's speed (changes no result)")
+
+
+#: the kinds of line a live session writes (neurosim/live/session.py)
+KINDS = {"start": StartEntry, "session": SessionEntry, "person": PersonEntry, "param": ParamEntry,
+         "learning": LearningEntry, "pause": Entry, "resume": Entry, "step": Entry, "speed": SpeedEntry}
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number JSON allows")
+
+
+def _json(text: str, path: Path, line: int = 0):
+    """``text`` parsed as JSON (no NaN or infinity); a NetworkError at its line and column otherwise."""
+    try:
+        return json.loads(text, parse_constant=_no_constant)
+    except json.JSONDecodeError as exc:
+        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), line or exc.lineno, exc.colno)) from None
+    except ValueError as exc:
+        raise NetworkError(str(exc), Loc(str(path), line or 1, 1)) from None
+
+
+def _read(path: Path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:                         # a directory, unreadable
+        raise NetworkError(f"cannot read it: {exc.strerror}", Loc(str(path))) from None
+
+
+def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
+    """The lines of ``run_dir/inputs.jsonl``, each checked against its kind, with its place in the file.
+
+    A last line that is not JSON was cut by a crash: it is dropped.
+    """
+    path = run_dir / LOG
     if not path.exists():
-        raise NetworkError("no inputs.jsonl: not the run directory of a live session", Loc(str(run_dir)))
+        raise NetworkError(f"no {LOG}: not the run directory of a live session", Loc(str(run_dir)))
+    lines = _read(path).split(b"\n")
+    if lines[-1] == b"":
+        lines.pop()
     entries = []
-    for i, line in enumerate(path.read_text().splitlines(), 1):
+    for i, raw in enumerate(lines, 1):
+        where = Loc(str(path), i, 1)
         try:
-            entries.append(json.loads(line))
-        except ValueError:
-            if i == len(path.read_text().splitlines()):      # a last line cut by a crash
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise NetworkError(f"not UTF-8: byte 0x{raw[exc.start]:02x}", Loc(str(path), i, exc.start + 1)) from None
+        if not text.strip():
+            continue
+        try:
+            value = _json(text, path, i)
+        except NetworkError:
+            if i == len(lines):                    # a last line cut by a crash
                 break
-            raise NetworkError("not a JSON line", Loc(str(path), i, 1)) from None
+            raise
+        entries.append((where, _entry(value, where)))
     return entries
 
 
-class Replayer:
-    """``run.before_tick`` of a replay: the logged inputs of each tick, then a stop at the last one."""
+def _entry(value, where: Loc) -> Entry:
+    if not isinstance(value, dict):
+        raise NetworkError(f"expected a JSON object with 'tick' and 'input', got {type(value).__name__}", where)
+    if "input" not in value:
+        raise NetworkError(f"no 'input': what the line is, one of {', '.join(KINDS)}", where, key="input")
+    kind = value["input"]
+    if kind not in KINDS:
+        hint = closest(kind, KINDS) if isinstance(kind, str) else ""
+        raise NetworkError(f"expected one of {', '.join(KINDS)}, got {kind!r}{hint}", where, key="input")
+    return validate(KINDS[kind], value, f"a {kind!r} input", where)
 
-    def __init__(self, run, entries: list[dict], ticks: int | None):
+
+def read_ticks(run_dir: Path) -> int | None:
+    """The ticks the session ran (``metrics.json``), or None when it has none (a session killed)."""
+    path = run_dir / "metrics.json"
+    if not path.exists():
+        return None
+    try:
+        metrics = _json(_read(path).decode("utf-8"), path)
+    except UnicodeDecodeError as exc:
+        raise NetworkError(f"not UTF-8: {exc.reason}", Loc(str(path))) from None
+    ticks = metrics.get("ticks") if isinstance(metrics, dict) else None
+    if not isinstance(ticks, int) or isinstance(ticks, bool) or ticks < 0:
+        raise NetworkError(f"expected the run's metrics, with ticks an integer >= 0 (got {ticks!r})",
+                           Loc(str(path)), key="ticks")
+    return ticks
+
+
+def read_record(path: Path) -> dict[str, np.ndarray]:
+    """The arrays of a ``record.npz``, read without pickle; a NetworkError naming it otherwise."""
+    from neurosim.limits import check_bytes
+
+    where = Loc(str(path))
+    try:
+        f = np.load(path, allow_pickle=False)
+        if not isinstance(f, np.lib.npyio.NpzFile):
+            raise NetworkError("not a record: a single .npy array, expected an .npz archive", where)
+        with f:
+            check_bytes(sum(i.file_size for i in f.zip.infolist()), "reading this record")
+            return {k: f[k] for k in f.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        why = str(exc).split(". ")[0]                 # numpy's advice to unpickle it is not for a record
+        raise NetworkError(f"cannot read the record (truncated or corrupt?): {why}", where) from None
+
+
+def weights_of(run_dir: Path, start: tuple[Loc, StartEntry] | None) -> Path | None:
+    """The weights the session started from: a file of the run directory (the session copies them there)."""
+    if start is None or start[1].load is None:
+        return None
+    where, load = start
+    parts = PurePosixPath(load.load).parts
+    if not parts or PurePosixPath(load.load).is_absolute() or ".." in parts:
+        raise NetworkError(f"the weights must be a file in the run directory (weights_start.npz), got "
+                           f"{load.load!r}", where, key="load")
+    return run_dir / load.load
+
+
+class Replayer:
+    """``run.before_tick`` of a replay: the logged inputs of each tick, then a stop at the last one.
+
+    The inputs that change the run are checked against its network when it is made (a person's
+    group must be a teacher, an edit's value valid for its parameter), before the first tick.
+    """
+
+    def __init__(self, run, entries: list[tuple[Loc, Entry]], ticks: int | None):
+        from neurosim.groups.teachers import Teacher
+
         self.run = run
         self.ticks = ticks
         self.done = False
-        self.by_tick: dict[int, list[dict]] = {}
-        for e in entries:
-            if e["input"] in ("person", "param", "learning"):
-                self.by_tick.setdefault(int(e["tick"]), []).append(e)
+        self.by_tick: dict[int, list[Entry]] = {}
+        eng = run.engine
+        for where, e in entries:
+            if isinstance(e, PersonEntry) and not isinstance(eng.groups.get(e.group), Teacher):
+                teachers = [n for n, g in eng.groups.items() if isinstance(g, Teacher)]
+                raise NetworkError(f"no teacher group named {e.group!r} in the network{closest(e.group, teachers)}",
+                                   where, key="group")
+            if isinstance(e, ParamEntry):
+                eng.check_params(e.group, {e.key: e.new}, where)      # changes nothing
+            if isinstance(e, (PersonEntry, ParamEntry, LearningEntry)):
+                self.by_tick.setdefault(e.tick, []).append(e)
         run.before_tick = self
 
     def __call__(self, run) -> None:
@@ -51,12 +212,25 @@ class Replayer:
             run._stop = True
             return
         for e in self.by_tick.get(eng.t, ()):
-            if e["input"] == "person":
-                eng.groups[e["group"]].command(e["active"], e["turn"])
-            elif e["input"] == "param":
-                set_param(eng, e["group"], e["key"], e["new"])
-            elif e["input"] == "learning":
-                eng.learning = e["on"]
+            if isinstance(e, PersonEntry):
+                eng.groups[e.group].command(e.active, e.turn)
+            elif isinstance(e, ParamEntry):
+                set_param(eng, e.group, e.key, e.new)
+            else:
+                eng.learning = e.on
+
+
+def replay_dir(run_dir: Path) -> Path:
+    """``RUN_DIR/replay``, where a replay goes by default, if it is free or holds an earlier replay."""
+    from neurosim.rundir import is_run
+
+    out = run_dir / "replay"
+    if out.is_symlink() or (out.exists() and not (out.is_dir() and (is_run(out) or not any(out.iterdir())))):
+        what = ("a symbolic link" if out.is_symlink() else "a file" if not out.is_dir()
+                else "a directory that holds files that are not a run")
+        raise NetworkError(f"{out} is not an earlier replay but {what}; it is left as it is: move it, or give "
+                           "--out", Loc(str(run_dir)))
+    return out
 
 
 def replay(run_dir, out=None, quiet: bool = True):
@@ -72,29 +246,30 @@ def replay(run_dir, out=None, quiet: bool = True):
     if not (run_dir / "network.yaml").exists():
         raise NetworkError("no network.yaml: not a run directory", Loc(str(run_dir)))
     entries = read_log(run_dir)
-    start = next((e for e in entries if e["input"] == "start"), {})
-    ticks = None
-    if (run_dir / "metrics.json").exists():
-        ticks = json.loads((run_dir / "metrics.json").read_text()).get("ticks")
-    load = run_dir / start["load"] if start.get("load") else None
+    start = next(((w, e) for w, e in entries if isinstance(e, StartEntry)), None)
+    ticks = read_ticks(run_dir)
+    live = read_record(run_dir / "record.npz") if (run_dir / "record.npz").exists() else None
+    load = weights_of(run_dir, start)
+    default = out is None
+    out = replay_dir(run_dir) if default else Path(out)
     spec = load_network(run_dir / "network.yaml", input_overrides(run_dir))   # on the run's own world copies
-    run = Run(spec, out=out or run_dir / "replay", steps=start.get("steps"), laps=start.get("laps"),
-              load=load, quiet=quiet, force=out is None)       # the default replay directory is replaced
-    replayer = Replayer(run, entries, ticks)
+    steps, laps = (start[1].steps, start[1].laps) if start else (None, None)
+    run = Run(spec, out=out, steps=steps, laps=laps, load=load, quiet=quiet,
+              force=default)                                # an earlier replay there is replaced
+    try:
+        replayer = Replayer(run, entries, ticks)
+    except BaseException:
+        run.engine.close()
+        raise
     try:
         run.execute()
     except KeyboardInterrupt:
         if not replayer.done:                         # a real Ctrl-C during the replay
             raise
-    return run, same_record(run_dir / "record.npz", run.out / "record.npz")
+    return run, live is not None and same_record(live, read_record(run.out / "record.npz"))
 
 
-def same_record(a: Path, b: Path) -> bool:
-    """Whether two ``record.npz`` hold the same arrays, bit for bit."""
-    if not a.exists() or not b.exists():
-        return False
-    with np.load(a) as fa, np.load(b) as fb:
-        if sorted(fa.files) != sorted(fb.files):
-            return False
-        return all(fa[k].dtype == fb[k].dtype and fa[k].shape == fb[k].shape and fa[k].tobytes() == fb[k].tobytes()
-                   for k in fa.files)
+def same_record(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
+    """Whether two records (:func:`read_record`) hold the same arrays, bit for bit."""
+    return sorted(a) == sorted(b) and all(a[k].dtype == b[k].dtype and a[k].shape == b[k].shape
+                                          and a[k].tobytes() == b[k].tobytes() for k in a)
