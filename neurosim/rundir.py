@@ -172,12 +172,7 @@ def read_inputs(run_dir: Path) -> dict[str, list[dict]]:
     where = Loc(str(path))
     if not path.exists():
         return {}
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), exc.lineno, exc.colno)) from None
-    except (OSError, ValueError) as exc:       # a directory, unreadable, not UTF-8
-        raise NetworkError(f"cannot read it: {getattr(exc, 'strerror', None) or exc}", where) from None
+    record = _read_json(path)
     if not isinstance(record, dict):
         raise NetworkError(f"expected an object with a list of files per device, got {_json_type(record)}", where)
     for dev, files in record.items():
@@ -191,6 +186,29 @@ def read_inputs(run_dir: Path) -> dict[str, list[dict]]:
             if parts[:1] != ("inputs",) or ".." in parts:
                 raise NetworkError(f"the copy {f['copy']!r} is not under the run's inputs/", where, key=dev)
     return record
+
+
+def read_metrics(run_dir: Path) -> dict | None:
+    """The ``metrics.json`` of a run directory; None when it has none (an incomplete run: killed before
+    its save ended, docs/reliability.md); a NetworkError naming it when it cannot be read or is not
+    an object."""
+    path = run_dir / "metrics.json"
+    if not path.exists():
+        return None
+    metrics = _read_json(path)
+    if not isinstance(metrics, dict):
+        raise NetworkError(f"expected the run's metrics (an object), got {_json_type(metrics)}", Loc(str(path)))
+    return metrics
+
+
+def _read_json(path: Path):
+    """The JSON value in ``path``; a NetworkError naming it (with the line and column of a syntax error)."""
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), exc.lineno, exc.colno)) from None
+    except (OSError, ValueError) as exc:       # a directory, unreadable, not UTF-8
+        raise NetworkError(f"cannot read it: {getattr(exc, 'strerror', None) or exc}", Loc(str(path))) from None
 
 
 def _json_type(value) -> str:

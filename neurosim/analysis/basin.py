@@ -23,6 +23,7 @@ ends, not as an attractor of its own.
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -34,7 +35,7 @@ from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import check_output, save_figure, write_text
 from neurosim.loader import load_network
-from neurosim.rundir import input_overrides
+from neurosim.rundir import input_overrides, read_metrics
 from neurosim.spec import NetworkSpec
 
 
@@ -122,8 +123,9 @@ def evaluation_settings(spec: NetworkSpec) -> dict:
     return phases[-1].set if phases else {}
 
 
-def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
-    """The learned network, learning off, with the evaluation phase's settings; and its device."""
+def _learned_engine(spec: NetworkSpec, weights, device: str | None = None, what: str = "basin"):
+    """The learned network, learning off, with the evaluation phase's settings; and its device, whose
+    route (of finite length, in finite bounds) the ``what`` analysis measures against."""
     eng = Engine(spec, batch=1, learning=False)
     eng.load(weights)
     for gname, changes in evaluation_settings(spec).items():
@@ -131,11 +133,17 @@ def _learned_engine(spec: NetworkSpec, weights, device: str | None = None):
     dev_name = device or spec.run_device()
     if dev_name is None:
         eng.close()
-        raise NetworkError("the basin analysis needs a network with a device", Loc(str(spec.path)))
+        raise NetworkError(f"the {what} analysis needs a network with a device", Loc(str(spec.path)))
     dev = eng.devices[dev_name]
-    if dev.route() is None:
+    route = dev.route()
+    if route is None:
         eng.close()
         raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
+    if not (np.isfinite(route.length) and route.length > 0 and np.isfinite(bounds(dev.summary(), route)).all()):
+        eng.close()
+        raise NetworkError(f"the {what} analysis needs a route of finite, non-zero length in a finite arena "
+                           f"(this one's length is {route.length:g})", Loc(str(dev.files().get("world", spec.path))),
+                           key="route")
     return eng, dev
 
 
@@ -295,6 +303,18 @@ def write_basin(result: dict, out: Path, summary: dict, route) -> None:
     basin_figure(result, summary, route, out / "basin.png")
 
 
+def warn_incomplete(run_dir: Path) -> None:
+    """A warning (stderr) when a run directory has no metrics.json, or one that cannot be read: the run
+    may not have saved its last weights (docs/reliability.md); they are analysed as they are."""
+    try:
+        if read_metrics(run_dir) is not None:
+            return
+        why = f"{run_dir} has no metrics.json: an incomplete run (killed before its save ended?)"
+    except NetworkError as exc:
+        why = f"{exc.loc}: {exc.message}: the run may be incomplete"
+    print(f"warning: {why}; analysing its weights.npz as they are", file=sys.stderr)
+
+
 def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Path, Path, Path, list[str]]:
     """The network file, weights, output directory and ``--set`` list of an analysis of ``target``:
     a run directory (its network.yaml, its weights.npz or ``load``, its own copies of its world
@@ -307,9 +327,12 @@ def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Pa
         for f in (net, weights):
             if not f.exists():
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
+        warn_incomplete(target)
         out = Path(out) if out else target
         # the run's own copies of its world and robot files (a warning if the originals changed since)
         copies = [] if world else input_overrides(target)
+    elif not target.exists():
+        raise NetworkError(f"no such run directory or network file: {target}", Loc("command line"))
     else:
         if not load:
             raise NetworkError("with a network file, give the weights with --load", Loc("command line"), key="--load")

@@ -65,7 +65,7 @@ def field_analysis(spec: NetworkSpec, weights, spacing: float | None = None, off
     """Run the learned network ``ticks`` ticks from the starts of :func:`field_starts`.
 
     Returns a dict ready for ``field.json`` (plus arrays under ``"_arrays"`` for the figure)."""
-    eng, dev = _learned_engine(spec, weights, device)
+    eng, dev = _learned_engine(spec, weights, device, what="field")
     route, summary = dev.route(), dev.summary()
     spacing = spacing or SPACING * route.length
     offsets = np.asarray(offsets if offsets is not None else [f * route.length for f in OFFSETS], float)

@@ -85,13 +85,6 @@ def _json(text: str, path: Path, line: int = 0):
         raise NetworkError(str(exc), Loc(str(path), line or 1, 1)) from None
 
 
-def _read(path: Path) -> bytes:
-    try:
-        return path.read_bytes()
-    except OSError as exc:                         # a directory, unreadable
-        raise NetworkError(f"cannot read it: {exc.strerror}", Loc(str(path))) from None
-
-
 def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
     """The lines of ``run_dir/inputs.jsonl``, each checked against its kind, with its place in the file.
 
@@ -100,7 +93,10 @@ def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
     path = run_dir / LOG
     if not path.exists():
         raise NetworkError(f"no {LOG}: not the run directory of a live session", Loc(str(run_dir)))
-    lines = _read(path).split(b"\n")
+    try:
+        lines = path.read_bytes().split(b"\n")
+    except OSError as exc:                         # a directory, unreadable
+        raise NetworkError(f"cannot read it: {exc.strerror}", Loc(str(path))) from None
     if lines[-1] == b"":
         lines.pop()
     entries = []
@@ -136,17 +132,15 @@ def _entry(value, where: Loc) -> Entry:
 
 def read_ticks(run_dir: Path) -> int | None:
     """The ticks the session ran (``metrics.json``), or None when it has none (a session killed)."""
-    path = run_dir / "metrics.json"
-    if not path.exists():
+    from neurosim.rundir import read_metrics
+
+    metrics = read_metrics(run_dir)
+    if metrics is None:
         return None
-    try:
-        metrics = _json(_read(path).decode("utf-8"), path)
-    except UnicodeDecodeError as exc:
-        raise NetworkError(f"not UTF-8: {exc.reason}", Loc(str(path))) from None
-    ticks = metrics.get("ticks") if isinstance(metrics, dict) else None
+    ticks = metrics.get("ticks")
     if not isinstance(ticks, int) or isinstance(ticks, bool) or ticks < 0:
         raise NetworkError(f"expected the run's metrics, with ticks an integer >= 0 (got {ticks!r})",
-                           Loc(str(path)), key="ticks")
+                           Loc(str(run_dir / "metrics.json")), key="ticks")
     return ticks
 
 

@@ -1,9 +1,15 @@
 """The basin analysis's settling check (``unsettled``) and the run-on of unsettled starts (``settle``),
-on hand-made windows and a scripted robot whose positions are known tick by tick."""
+on hand-made windows and a scripted robot whose positions are known tick by tick; the run directory
+it is given (``learned_target``): its inputs.json, an incomplete run, a world it cannot measure."""
+import re
+import shutil
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from neurosim.analysis.basin import settle, unsettled, window_distance
+from neurosim.cli import main
 
 
 def test_window_distance_by_hand():
@@ -63,3 +69,62 @@ def test_a_run_on_of_few_starts_runs_them_alone_again_with_the_same_windows():
     w = settle(eng, eng, poses, steps=20, window=10, extend=5, tol=1.0)
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16]] * 9 + [[25, 25]]))
     assert eng.robot_ticks == 270
+
+
+# -- the run directory it is given ------------------------------------------------------------------
+ROOT = Path(__file__).resolve().parents[2]
+NET2D = ROOT / "scripts" / "perac_2d.yaml"
+BASIN = ("--grid", 2, "--headings", 1, "--steps", 4, "--quiet")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A 5-tick run of perac_2d (a run directory to analyse; copy it to change it)."""
+    out = tmp_path_factory.mktemp("basin") / "run"
+    assert main(["run", str(NET2D), "--steps", "5", "--quiet", "--out", str(out)]) == 0
+    return out
+
+
+def big_route_world(tmp_path: Path) -> Path:
+    """arena_loop.yaml with a route whose length overflows to infinity."""
+    text = (ROOT / "robots" / "worlds" / "arena_loop.yaml").read_text()
+    path = tmp_path / "big.yaml"
+    path.write_text(re.sub(r"(?m)^  points: .*$", "  points: [[0, 0], [1.0e+308, 0], [-1.0e+308, 0]]", text))
+    return path
+
+
+@pytest.mark.parametrize("text, message", [
+    ("[]", "inputs.json: error: expected an object with a list of files per device, got a list"),
+    ('{"world": 5}', "inputs.json: error: 'world': expected a list of files, each with the strings role, copy"),
+    ('{"world": [{"role": "world", "copy": "../../etc/passwd", "original": "/etc/passwd", "sha256": "0"}]}',
+     "inputs.json: error: 'world': the copy '../../etc/passwd' is not under the run's inputs/"),
+    ('{"world": ', "inputs.json:1:11: error: not JSON: Expecting value"),
+], ids=["a list", "a number of files", "a copy outside", "cut"])
+def test_a_bad_inputs_json_is_an_error_naming_it(run_dir, tmp_path, cli, text, message):
+    run = shutil.copytree(run_dir, tmp_path / "run")
+    (run / "inputs.json").write_text(text)
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 2 and message in err, err
+
+
+def test_an_incomplete_run_is_analysed_with_a_warning(run_dir, tmp_path, cli):
+    run = shutil.copytree(run_dir, tmp_path / "run")
+    (run / "metrics.json").unlink()
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 0 and f"warning: {run} has no metrics.json: an incomplete run" in err, err
+    (run / "metrics.json").write_text("garbage")
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 0 and f"warning: {run / 'metrics.json'}:1:1: not JSON: Expecting value: the run may be " \
+                           "incomplete" in err, err
+
+
+def test_a_target_that_does_not_exist(tmp_path, cli):
+    status, _, err = cli("basin", tmp_path / "nothere", *BASIN)
+    assert status == 2 and f"error: no such run directory or network file: {tmp_path / 'nothere'}" in err, err
+
+
+def test_a_route_of_infinite_length_is_an_error_naming_the_world(run_dir, tmp_path, cli):
+    world = big_route_world(tmp_path)
+    status, _, err = cli("basin", run_dir, "--world", world, *BASIN)
+    assert status == 2 and f"{world}: error: 'route': the basin analysis needs a route of finite, non-zero " \
+                           "length in a finite arena (this one's length is inf)" in err, err

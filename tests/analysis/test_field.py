@@ -79,3 +79,20 @@ run: {{device: world, steps: 1}}
     assert rows[0.0]["back"] is None
     assert rows[10.0]["approach"] == pytest.approx(0.0, abs=1e-6)          # as many back as away
     assert (run / "field.png").stat().st_size > 0
+
+
+def test_the_field_needs_a_device_and_a_finite_route(tmp_path, cli, write):
+    from pathlib import Path
+
+    from tests.analysis.test_basin import big_route_world
+    from tests.conftest import NET
+
+    run = tmp_path / "run"
+    assert cli("run", write(NET), "--out", run, "--quiet")[0] == 0          # a network without a device
+    status, _, err = cli("field", run)
+    assert status == 2 and "error: the field analysis needs a network with a device" in err, err
+    net2d = Path(__file__).resolve().parents[2] / "scripts" / "perac_2d.yaml"
+    assert cli("run", net2d, "--out", tmp_path / "run2d", "--steps", 3, "--quiet")[0] == 0
+    world = big_route_world(tmp_path)
+    status, _, err = cli("field", tmp_path / "run2d", "--world", world, "--ticks", 1)
+    assert status == 2 and f"{world}: error: 'route': the field analysis needs a route of finite" in err, err
