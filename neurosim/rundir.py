@@ -124,9 +124,9 @@ def run_entries(path: Path) -> tuple[list[Path], list[Path]]:
     (what ``--force`` deletes), and the others (what it must not).
 
     A run's own entries are the :data:`FILES`, the copies ``inputs.json`` lists under ``inputs/`` with
-    the directories that hold them, ``replay/`` when it holds a run (a replay's: its own entries) or
-    nothing, and
-    the temporary files of any of them. A symbolic link is never a run's: neurosim writes none.
+    the directories that hold them, ``replay/`` when it is empty or holds a run (a replay's: its own
+    entries), and the temporary files of any of them. A symbolic link is never a run's: neurosim
+    writes none.
     """
     own: list[Path] = []
     others: list[Path] = []

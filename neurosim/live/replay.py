@@ -75,14 +75,14 @@ def _no_constant(name: str):
     raise ValueError(f"{name} is not a number JSON allows")
 
 
-def _json(text: str, path: Path, line: int = 0):
-    """``text`` parsed as JSON (no NaN or infinity); a NetworkError at its line and column otherwise."""
+def _json_line(text: str, path: Path, line: int):
+    """Line ``line`` of ``path`` parsed as JSON (no NaN or infinity); a NetworkError at its column otherwise."""
     try:
         return json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
-        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), line or exc.lineno, exc.colno)) from None
+        raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), line, exc.colno)) from None
     except ValueError as exc:
-        raise NetworkError(str(exc), Loc(str(path), line or 1, 1)) from None
+        raise NetworkError(str(exc), Loc(str(path), line, 1)) from None
 
 
 def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
@@ -109,7 +109,7 @@ def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
         if not text.strip():
             continue
         try:
-            value = _json(text, path, i)
+            value = _json_line(text, path, i)
         except NetworkError:
             if i == len(lines):                    # a last line cut by a crash
                 break

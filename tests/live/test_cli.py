@@ -155,6 +155,8 @@ def test_replay_of_a_tampered_session_is_refused_before_it_runs(session, tmp_pat
 
 def test_replay_replaces_only_an_earlier_replay(session, tmp_path, capsys):
     d = _copy(session, tmp_path / "s")
+    with open(d / "inputs.jsonl", "a") as f:
+        f.write('{"tick": 3, "inp')                          # a last line cut by a crash: dropped
     for _ in range(2):                                       # the second replaces the first
         assert main(["replay", str(d), "--quiet"]) == 0
         assert "identical to the live session's" in capsys.readouterr().out
