@@ -4,19 +4,88 @@ Every file neurosim writes goes to a temporary file beside its destination and i
 (``os.replace``, atomic on POSIX): a reader, a crash or a signal sees the old file or the new one,
 never a part. Files get mode 0644 (``tempfile.mkstemp`` would leave 0600). A destination under
 a path that is a regular file is refused with a NetworkError, not a NotADirectoryError.
+
+Every file neurosim reads (network files, includes, worlds, weights, signal and ``init`` files)
+goes through :func:`read_input`: a FIFO, a device (``/dev/zero``) or a file larger than a limit is
+refused before it is read, so that it cannot hang the command or fill the memory.
 """
 from __future__ import annotations
 
+import errno
 import hashlib
+import io
 import os
+import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.limits import human, memory_limit
 
 MODE = 0o644
+#: Largest text file (YAML) read: a network or world file is a few kilobytes; the YAML reader takes
+#: about a second a megabyte.
+MAX_TEXT = 8 * 1024 ** 2
+
+
+def read_input(path: str | Path, limit: int = MAX_TEXT, why: str = "for a YAML file") -> bytes:
+    """The content of the regular file ``path``, if it has at most ``limit`` bytes.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to read.
+    limit : int
+        Its largest size in bytes (:data:`MAX_TEXT` for YAML; :func:`read_data` for data files).
+    why : str
+        What the limit is, for the message.
+
+    Raises
+    ------
+    OSError
+        With a ``strerror`` to show: a missing file, a FIFO, a device or a directory (which would
+        block or never end), a file over ``limit``.
+    """
+    info = os.stat(path)                    # a stat does not block on a FIFO, as an open would
+    if not stat.S_ISREG(info.st_mode):
+        raise OSError(errno.EINVAL, "not a regular file (a FIFO, a device or a directory)", str(path))
+    def too_big(size: int) -> OSError:
+        return OSError(errno.EFBIG, f"the file has {human(size)}, more than the {human(limit)} allowed {why}",
+                       str(path))
+    if info.st_size > limit:
+        raise too_big(info.st_size)
+    chunks, size = [], 0
+    with open(path, "rb") as f:            # read on if it grows (a /proc file has size 0), up to the limit
+        while chunk := f.read(min(max(info.st_size, 1 << 16), limit + 1 - size)):
+            chunks.append(chunk)
+            size += len(chunk)
+            if size > limit:
+                raise too_big(size)
+    return b"".join(chunks)
+
+
+def read_data(path: str | Path) -> bytes:
+    """:func:`read_input` for a data file (NPY, NPZ, CSV): at most the memory limit."""
+    return read_input(path, memory_limit(), "(the memory limit; raise it with --max-memory)")
+
+
+def read_npy(path: str | Path) -> np.ndarray:
+    """The array of an NPY file ``path`` (no pickle), as floats.
+
+    Raises ``OSError`` as :func:`read_data` does, ``ValueError``
+    for a file that is not NPY (a text file, an ``.npz`` archive) or an array that is not of
+    real numbers (strings, objects, complex numbers, whose imaginary part would be dropped).
+    """
+    raw = read_data(path)
+    if not raw.startswith(b"\x93NUMPY"):
+        raise ValueError("not an NPY file" + (" (an .npz archive?)" if raw.startswith(b"PK") else "")
+                         + ": save the array with numpy.save")
+    data = np.load(io.BytesIO(raw), allow_pickle=False)
+    if data.dtype.kind not in "biuf":
+        raise ValueError(f"it holds {data.dtype} values, not real numbers")
+    return np.asarray(data, dtype=float)
 
 
 def check_output(path: str | Path, key: str, directory: bool = False, what: str = "directory") -> Path:

@@ -91,12 +91,14 @@ def _describe_expected(err: dict) -> str:
     return msg[0].lower() + msg[1:] if msg else msg
 
 
-def _follow(data: Any, path: tuple, base: Loc | None) -> tuple[list, Loc | None, int]:
+def _follow(data: Any, path: tuple, base: Loc | None, missing: bool = True) -> tuple[list, Loc | None, int]:
     """Follow a pydantic error path into the data read from YAML.
 
     Returns the keys of the file it names (without the names pydantic gives to the members of a
-    union, such as ``'float'`` or ``'InitSpec'``), the location of the deepest one, and how many
-    of them exist in the data.
+    union, such as ``'float'``, ``'InitSpec'`` or ``'function-after[_explicit(), InitSpec]'``), the
+    location of the deepest one, and how many of them exist in the data. A last name that is not
+    in the data is a required key that is missing when ``missing`` (the error says so), else such
+    a member's name.
     """
     node, loc, keys, depth = data, base, [], 0
     for i, part in enumerate(path):
@@ -104,7 +106,7 @@ def _follow(data: Any, path: tuple, base: Loc | None) -> tuple[list, Loc | None,
             loc = node.where(part) if isinstance(node, LocDict) else loc
         elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
             loc = node.where(part) if isinstance(node, LocList) else loc
-        elif isinstance(part, str) and (i < len(path) - 1 or not isinstance(node, dict)):
+        elif isinstance(part, str) and (i < len(path) - 1 or not isinstance(node, dict) or not missing):
             continue  # the name of a member of a union, not a key of the file
         else:
             keys.append(part)  # a required key that is missing
@@ -153,10 +155,13 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         # the errors about the first bad key; several when its type is a union (one per member):
         # report the one that got deepest into the value, or all of them when none did
         errors = [e for e in exc.errors() if e.get("loc", ())[:1] == exc.errors()[0].get("loc", ())[:1]]
-        followed = [(_follow(data, tuple(p for p in e.get("loc", ()) if p != "__root__"), base), e)
+        followed = [(_follow(data, tuple(p for p in e.get("loc", ()) if p != "__root__"), base,
+                             missing=e.get("type") == "missing"), e)
                     for e in errors]
         deepest = max(depth for (_, _, depth), _ in followed)
         best = [(keys, loc, e) for (keys, loc, depth), e in followed if depth == deepest]
+        # a member's own validator (a value error) took the value's type: its reason is the one to give
+        best = [b for b in best if b[2].get("type") == "value_error"] or best
         keys, loc, err = best[0]
         expected = "; or ".join(dict.fromkeys(_describe_expected(e) for k, _, e in best if k == keys))
         got = err.get("input")

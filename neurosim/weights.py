@@ -10,6 +10,7 @@ warning (the shapes are checked by :meth:`Engine.load_state_dict`).
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import zipfile
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.fileio import sha256
+from neurosim.fileio import read_data, sha256
 from neurosim.limits import check_bytes
 
 
@@ -62,7 +63,7 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
     path = Path(path)
     where = Loc(str(path))
     try:
-        f = np.load(path, allow_pickle=False)
+        f = np.load(io.BytesIO(read_data(path)), allow_pickle=False)
     except OSError as exc:
         raise NetworkError(f"cannot read weights: {exc.strerror or exc}", where) from None
     except (ValueError, EOFError, zipfile.BadZipFile) as exc:

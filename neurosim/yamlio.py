@@ -12,6 +12,7 @@ from typing import Any
 import yaml
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import read_input
 
 #: Most nodes a file may expand to once its aliases are followed (a "billion laughs" file is refused).
 MAX_NODES = 1_000_000
@@ -148,10 +149,11 @@ def load_text(text: str, filename: str = "<string>") -> Any:
 
 
 def read_text_file(path: str | Path) -> str:
-    """The UTF-8 text of ``path``; a missing file or one that is not UTF-8 is a NetworkError with its place."""
+    """The UTF-8 text of ``path``; a missing file, one that is not a regular file, one over
+    :data:`~neurosim.fileio.MAX_TEXT` or not UTF-8 is a NetworkError with its place."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        raw = read_input(path)
     except OSError as exc:
         raise NetworkError(f"cannot read file: {exc.strerror or exc}", Loc(str(path))) from None
     try:

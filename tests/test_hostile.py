@@ -8,6 +8,8 @@ from __future__ import annotations
 import io
 import contextlib
 import json
+import os
+import signal
 import stat
 import subprocess
 import sys
@@ -199,6 +201,46 @@ def test_a_signal_file_with_nan_or_strings_is_refused(tmp_path):
         net = write(tmp_path, f"groups:\n  s: {{type: signal, file: {name}}}\n")
         status, _, err = run_cli("check", net)
         assert status == 2 and err.startswith(f"{net}:2:") and expected in err, err
+
+
+# -- files that are not files -----------------------------------------------------------------------
+@contextlib.contextmanager
+def within(seconds: int):
+    """Fail (rather than hang the suite) when the block blocks longer than ``seconds``."""
+    def alarm(*_):
+        raise TimeoutError(f"blocked more than {seconds} s")
+    previous = signal.signal(signal.SIGALRM, alarm)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def test_a_device_a_fifo_or_a_huge_file_is_refused_before_it_is_read(tmp_path, trained):
+    """/dev/zero was read until the OOM killer came, a FIFO blocked for ever (as a network file, a
+    weights file, a signal or init file); an 8 MB limit on YAML text, the memory limit on data."""
+    fifo = tmp_path / "f.yaml"
+    os.mkfifo(fifo)
+    huge = tmp_path / "huge.yaml"
+    with open(huge, "wb") as f:
+        f.truncate(9 * 1024 ** 2)                                    # sparse: nothing is written
+    with within(20):
+        for path, expected in (("/dev/zero", "not a regular file"), (fifo, "not a regular file"),
+                               (tmp_path, "not a regular file"), (huge, "the file has 9.0 MB, more than the 8.0 MB allowed for a YAML file")):
+            status, _, err = run_cli("check", path)
+            assert status == 2 and err.startswith(f"{path}: error: cannot read file: {expected}"), err
+        net, _ = trained
+        for path in ("/dev/zero", fifo):
+            status, _, err = run_cli("run", net, "--load", path, "--out", tmp_path / "run", "--quiet")
+            assert status == 2 and err.startswith(f"{path}: error:") and "not a regular file" in err, err
+            assert not (tmp_path / "run").exists()
+            for group in (f"s: {{type: signal, file: {path}}}",
+                          f"s: {{type: constant, value: [1.0]}}\n  a: {{type: neurons, size: 1}}\n"
+                          f"links:\n  - {{from: s, to: a, kind: one_to_all, init: {{file: {path}}}}}"):
+                status, _, err = run_cli("check", write(tmp_path, f"groups:\n  {group}\n"))
+                assert status == 2 and "not a regular file" in err and "Traceback" not in err, err
 
 
 # -- weights files ----------------------------------------------------------------------------------

@@ -10,6 +10,7 @@ import numpy as np
 from pydantic import model_validator
 
 from neurosim.errors import ShapeError
+from neurosim.fileio import read_data, read_npy
 from neurosim.group import NO_LEARNING, Group, GroupParams, Port
 from neurosim.params import Field
 from neurosim.registry import group_type
@@ -150,6 +151,22 @@ WAVEFORMS = {  # w(t, period); out = offset + amplitude * w
 }
 
 
+def _csv_rows(text: str) -> np.ndarray:
+    """The rows of a signal's CSV ``text`` (``#`` comments and blank lines skipped, an optional
+    header line), ``(T, n)``; a ValueError naming the first line that is not comma-separated numbers."""
+    rows = [(n, r) for n, r in enumerate(text.splitlines(), 1) if r.strip() and not r.lstrip().startswith("#")]
+    header = rows[:1] if rows and not _is_numbers(rows[0][1]) else []
+    rows = rows[len(header):]
+    for n, r in rows:
+        if not _is_numbers(r):
+            raise ValueError(f"line {n} is not comma-separated numbers: {r[:100]!r}")
+    if not rows:
+        raise ValueError("it has no rows of numbers" + (
+            f" (its one line, {header[0][1][:100]!r}, is read as a header; values are separated by commas)"
+            if header else ""))
+    return np.loadtxt([r for _, r in rows], delimiter=",", ndmin=2)
+
+
 def _is_numbers(row: str) -> bool:
     try:
         [float(v) for v in row.split(",")]
@@ -218,17 +235,16 @@ class Signal(Group):
         path = Path(self.base_dir) / file  # an absolute file stays as it is
         try:
             if path.suffix.lower() == ".npy":
-                data = np.load(path, allow_pickle=False)
-                if not isinstance(data, np.ndarray):
-                    raise ValueError("not a .npy array (an .npz archive?)")
+                data = read_npy(path)
             else:
-                rows = [r for r in path.read_text().splitlines() if r.strip() and not r.lstrip().startswith("#")]
-                if rows and not _is_numbers(rows[0]):
-                    rows = rows[1:]  # a header line
-                data = np.loadtxt(rows, delimiter=",", ndmin=2)
-            data = np.asarray(data, dtype=float)
-        except (OSError, ValueError, TypeError, EOFError) as exc:
+                data = _csv_rows(read_data(path).decode("utf-8-sig"))
+        except OSError as exc:
+            raise ShapeError(f"cannot read signal file {str(path)!r}: {exc.strerror or exc}") from None
+        except (ValueError, EOFError) as exc:
             raise ShapeError(f"cannot read signal file {str(path)!r}: {exc}") from None
+        if data.ndim == 0:
+            raise ShapeError(f"signal file {str(path)!r} holds a single number (a 0-d array), not rows: "
+                             "save a (T,) or (T, *shape) array, one row per tick")
         if not np.all(np.isfinite(data)):
             raise ShapeError(f"signal file {str(path)!r} holds NaN or infinite values")
         if data.ndim == 1:

@@ -30,29 +30,36 @@ What a learning group may use (and nothing else):
 from __future__ import annotations
 
 from pathlib import Path
-from typing import ClassVar, Literal
+from typing import Annotated, ClassVar, Literal
 
 import numpy as np
 from pydantic import model_validator
 
 from neurosim.errors import InitError, ShapeError
+from neurosim.fileio import read_npy
 from neurosim.limits import check_shape
 from neurosim.params import Field, Params
+
+
+#: Largest initial weight (in absolute value): beyond it, a tick's products overflow to infinity.
+MAX_WEIGHT = 1e6
+_WEIGHT = dict(ge=-MAX_WEIGHT, le=MAX_WEIGHT)
 
 
 class InitSpec(Params):
     """How a link's weights start: ``init: zeros``, ``init: {dist: normal, std: 0.1}``, or given
     explicitly: ``init: {matrix: [[1, 0], [0, 1]]}`` or ``init: {file: w.npy}`` (a NumPy array,
     relative to the network file's directory). An explicit matrix has exactly the shape of the
-    link's weights (one_to_all: ``(n_target, n_source)``)."""
+    link's weights (one_to_all: ``(n_target, n_source)``). Weights lie within ±:data:`MAX_WEIGHT`."""
 
     dist: Literal["zeros", "constant", "uniform", "normal"] = Field("constant", description="distribution")
-    value: float = Field(1.0, description="constant: the value")
-    low: float = Field(0.0, description="uniform: lower bound")
-    high: float = Field(1.0, description="uniform: upper bound")
-    mean: float = Field(0.0, description="normal: mean")
-    std: float = Field(0.1, ge=0.0, description="normal: standard deviation")
-    matrix: list[float] | list[list[float]] | None = Field(None, description="the weights themselves (rows)")
+    value: float = Field(1.0, **_WEIGHT, description="constant: the value")
+    low: float = Field(0.0, **_WEIGHT, description="uniform: lower bound")
+    high: float = Field(1.0, **_WEIGHT, description="uniform: upper bound (>= low)")
+    mean: float = Field(0.0, **_WEIGHT, description="normal: mean")
+    std: float = Field(0.1, ge=0.0, le=MAX_WEIGHT, description="normal: standard deviation")
+    matrix: list[Annotated[float, Field(**_WEIGHT)]] | list[list[Annotated[float, Field(**_WEIGHT)]]] | None = Field(
+        None, description="the weights themselves (rows of equal length)")
     file: str | None = Field(None, description="an .npy file holding the weights")
 
     @model_validator(mode="after")
@@ -61,6 +68,11 @@ class InitSpec(Params):
             raise ValueError("init takes a matrix or a file, not both")
         if (self.matrix is not None or self.file is not None) and "dist" in self.model_fields_set:
             raise ValueError("init takes a dist or explicit weights (matrix, file), not both")
+        if self.matrix and isinstance(self.matrix[0], list) and len({len(row) for row in self.matrix}) > 1:
+            raise ValueError(f"the rows of an init matrix must have the same length (got lengths "
+                             f"{', '.join(str(len(row)) for row in self.matrix[:10])}{' ...' if len(self.matrix) > 10 else ''})")
+        if self.low > self.high:
+            raise ValueError(f"uniform: low ({self.low:g}) must not be above high ({self.high:g})")
         return self
 
 
@@ -162,17 +174,22 @@ class Link:
 
     def _explicit_weights(self, init: InitSpec, shape: tuple) -> np.ndarray:
         if init.matrix is not None:
-            what, w = "init matrix", np.array(init.matrix, dtype=float)
+            what, w = "init matrix", np.array(init.matrix, dtype=float)   # rectangular: InitSpec checks it
         else:
             path = Path(self.base_dir) / init.file          # an absolute path stays as it is
             what = f"init file {str(path)!r}"
             try:
-                w = np.array(np.load(path, allow_pickle=False), dtype=float)
-            except (OSError, ValueError) as exc:
-                reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
-                raise InitError(f"cannot read {what}: {reason}") from None
+                w = read_npy(path)
+            except OSError as exc:
+                raise InitError(f"cannot read {what}: {exc.strerror or exc}") from None
+            except (ValueError, EOFError) as exc:
+                raise InitError(f"cannot read {what}: {exc}") from None
+            if not np.all(np.isfinite(w)):
+                raise InitError(f"{what} holds NaN or infinite values")
         if w.shape != tuple(shape):
             raise InitError(f"{what} has shape {w.shape}; the weights of this link have shape {tuple(shape)}")
+        if np.abs(w).max(initial=0.0) > MAX_WEIGHT:
+            raise InitError(f"{what} holds weights beyond ±{MAX_WEIGHT:g}")
         return w
 
     @staticmethod

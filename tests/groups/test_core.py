@@ -1,5 +1,6 @@
 """constant, neurons, signal, wta: values checked by hand."""
 import textwrap
+import warnings
 
 import numpy as np
 import pytest
@@ -218,6 +219,27 @@ def test_signal_errors(tmp_path):
     for params in ("{type: signal}", "{type: signal, waveform: sine, file: a.csv}"):
         with pytest.raises(NetworkError, match="exactly one of 'file' and 'waveform'"):
             run_yaml(tmp_path, f"groups:\n  s: {params}\n")
+
+
+@pytest.mark.parametrize("name, content, match", [
+    ("scalar.npy", np.array(3.0), r"holds a single number \(a 0-d array\), not rows"),      # was a TypeError
+    ("text.npy", "a: 1\n", "not an NPY file"),
+    ("semi.csv", "1;2\n", r"no rows of numbers \(its one line, '1;2', is read as a header; values are "
+                          r"separated by commas\)"),
+    ("bad.csv", "a,b\n1,2\n3;4\n", r"line 3 is not comma-separated numbers: '3;4'"),
+    ("empty.csv", "", "no rows of numbers"),                                                 # numpy warned
+    ("comments.csv", "# nothing\n\n", "no rows of numbers"),
+])
+def test_signal_file_errors_say_what_is_wrong_without_a_warning(tmp_path, name, content, match):
+    if isinstance(content, str):
+        (tmp_path / name).write_text(content)
+    else:
+        np.save(tmp_path / name, content)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(NetworkError, match=match) as info:
+            run_yaml(tmp_path, f"groups:\n  s: {{type: signal, file: {name}}}\n")
+    assert info.value.loc.line == 2 and info.value.key == "s"
 
 
 # -- wta ------------------------------------------------------------------------------------------

@@ -1,4 +1,5 @@
 """The built-in link kinds, checked against hand-computed values."""
+import re
 import textwrap
 
 import numpy as np
@@ -200,6 +201,43 @@ def test_init_file_errors_name_the_link_line(tmp_path, content, match):
     assert info.value.loc.file == str(path) and info.value.loc.line == 6     # the link's line
     assert "link from a.out to b.input" in info.value.message and "does not fit" not in info.value.message
     assert info.value.key == "init"
+
+
+@pytest.mark.parametrize("init, key, match", [
+    ("{matrix: [[1, 2], [3]]}", "init", "rows of an init matrix must have the same length"),   # was numpy's
+    ("{dist: uniform, low: 1, high: 0}", "init", r"low \(1\) must not be above high \(0\)"),  # "inhomogeneous"
+    ("{dist: normal, std: 1.0e+300}", "init.std", "less than or equal to 1000000"),
+    ("{dist: constant, value: -1.0e+300}", "init.value", "greater than or equal to -1000000"),
+    ("{matrix: [[1, 2], [3, 4]], file: w.npy}", "init", "a matrix or a file, not both"),     # not 'init.function-after[...]'
+])
+def test_init_that_cannot_give_weights_is_refused_at_its_key(error, init, key, match):
+    e = error(f"""
+    groups:
+      s: {{type: constant, value: [1.0, 2.0]}}
+      a: {{type: neurons, size: 2}}
+    links:
+      - {{from: s, to: a, kind: one_to_all, init: {init}}}
+    """)
+    assert e.key == key and e.loc.line == 5 and re.search(match, e.message), str(e)
+    assert "or input should be" not in e.message                 # not the reasons of the dist names too
+
+
+@pytest.mark.parametrize("content, match", [
+    (np.array([[1.0, np.nan], [0.0, 1.0], [1.0, 1.0]]), "holds NaN or infinite values"),   # as a matrix would
+    (np.array([[1 + 2j, 0], [0, 1], [1, 1]]), "holds complex128 values, not real numbers"),  # was dropped
+    (np.full((3, 2), 1e7), r"holds weights beyond ±1e\+06"),
+    ("a: 1\n", "not an NPY file: save the array with numpy.save"),                          # was "pickled"
+])
+def test_init_file_that_is_not_real_finite_weights_is_refused(tmp_path, content, match):
+    if isinstance(content, str):
+        (tmp_path / "b.npy").write_text(content)
+    else:
+        np.save(tmp_path / "b.npy", content)
+    path = tmp_path / "net.yaml"
+    path.write_text(textwrap.dedent(NPY_NET.format(file="b.npy")))
+    with pytest.raises(NetworkError, match=match) as info:
+        Engine(load_network(path))
+    assert info.value.key == "init" and info.value.loc.line == 6
 
 
 # -- one_to_neighborhood --------------------------------------------------------------------------
