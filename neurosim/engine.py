@@ -17,7 +17,7 @@ import numpy as np
 
 from neurosim.errors import InitError, Loc, NetworkError, ShapeError
 from neurosim.group import LearningSwitch
-from neurosim.limits import allocation_guard, check_bytes, explain, footprint
+from neurosim.limits import allocation_guard, check_bytes, delay_buffers, explain, footprint
 from neurosim.liveparams import LiveParams
 from neurosim.state import State
 from neurosim.periods import Followers
@@ -248,13 +248,15 @@ class Engine(LiveParams, State):
         self._check_memory(built=True)
 
     def _check_memory(self, built: bool = False) -> None:
-        """Refuse a network over the memory limit (neurosim/limits.py): its outputs for the batch
-        before they are allocated, everything it holds once built; the error points at the largest part."""
+        """Refuse a network over the memory limit (neurosim/limits.py): its outputs for the batch and
+        its delay buffers before they are allocated, everything it holds once built; the error
+        points at the largest part."""
         if built:
             sizes = footprint(self)
         else:
             sizes = {f"group:{n}": 8 * self.batch * sum(int(np.prod(s)) for s in g.shapes.values())
                      for n, g in self.groups.items()}
+            sizes.update(delay_buffers(self))        # allocated by _compile, after this check
         part = max(sizes, key=sizes.get)
         kind, _, name = part.partition(":")
         ls = self.spec.links[int(name)] if kind == "link" else None

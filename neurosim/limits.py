@@ -2,7 +2,7 @@
 
 A size of 10⁹ in a network file must not reach numpy and die with a MemoryError: the engine
 refuses, with the place in the file, any network whose arrays (group outputs for the batch, link
-weights, group state, delay buffers) add up to more than :func:`memory_limit`. The limit is
+weights, group state, delay buffers: :func:`footprint`) add up to more than :func:`memory_limit`. The limit is
 ``NEUROSIM_MAX_MEMORY`` (bytes, or a number with ``K``, ``M``, ``G`` or ``T``), which
 ``neurosim --max-memory`` sets; the default is 4 GB.
 """
@@ -12,6 +12,7 @@ import contextlib
 import math
 import os
 import re
+import sys
 
 import numpy as np
 
@@ -80,13 +81,36 @@ def _held(obj) -> int:
     return total
 
 
+#: Bytes a small array takes besides its data (its header, and its place in a delay's deque).
+ARRAY_OVERHEAD = sys.getsizeof(np.zeros(0)) + 8
+
+
+def delay_buffers(engine) -> dict[str, int]:
+    """Bytes of the delay ring buffers of an engine whose shapes are known: a delay of k ticks holds
+    k arrays of its source's output for the batch, one buffer for each (source, output, delay),
+    counted at the first link that has it (``link:<index>``)."""
+    sizes: dict[str, int] = {}
+    seen = set()
+    for ls in engine.spec.links:
+        key = (ls.src, ls.output, ls.params.delay)
+        if ls.params.delay and key not in seen:
+            seen.add(key)
+            shape = engine.groups[ls.src].shapes[ls.output]
+            per_tick = 8.0 * engine.batch * float(np.prod([float(n) for n in shape])) + ARRAY_OVERHEAD
+            sizes[f"link:{ls.index}"] = int(min(per_tick * ls.params.delay, 2.0 ** 62))
+    return sizes
+
+
 def footprint(engine) -> dict[str, int]:
-    """Bytes held by each group (outputs for the batch and state) and each link (weights) of a built engine."""
+    """Bytes held by each group (outputs for the batch and state) and each link (weights and the
+    delay buffer it reads, :func:`delay_buffers`) of a built engine."""
     sizes: dict[str, int] = {}
     for name, g in engine.groups.items():
         sizes[f"group:{name}"] = _held(g)
+    delays = delay_buffers(engine)
     for ls, link in zip(engine.spec.links, engine.links):
-        sizes[f"link:{ls.index}"] = int(link.W.nbytes) if link.W is not None else 0
+        weights = int(link.W.nbytes) if link.W is not None else 0
+        sizes[f"link:{ls.index}"] = weights + delays.get(f"link:{ls.index}", 0)
     return sizes
 
 

@@ -128,6 +128,21 @@ def test_a_network_too_large_to_allocate_is_refused_at_its_line(tmp_path):
     assert status == 2 and err.startswith(f"{net}:5:") and "the largest part: group 's'" in err, err
 
 
+def test_delay_buffers_count_in_the_memory(tmp_path):
+    """A delay of k ticks holds k copies of its source's output: 10^8 was OOM-killed, 10^5 was
+    counted as nothing by `check`."""
+    from neurosim.engine import Engine
+
+    def delayed(k):
+        return write(tmp_path, SMALL.replace("- {from: a, to: b}", f"- {{from: a, to: b, delay: {k}}}"))
+    with pytest.raises(NetworkError) as info:
+        load_network_and_build(delayed(10 ** 8))
+    e = info.value
+    assert e.loc.line == 7 and "the largest part: a.out->b.input" in e.message and "limit of 4.0 GB" in e.message, str(e)
+    one, many = (Engine(load_network(delayed(k))).memory() for k in (1, 1001))
+    assert many - one >= 1000 * (2 * 8 + 100)          # 1000 more arrays (1, 2), with their headers
+
+
 def test_the_memory_limit_can_be_raised_or_lowered(tmp_path, monkeypatch):
     net = write(tmp_path, SMALL.replace("size: 3}", "size: 1000}"))   # W (1000, 2): 16000 B
     monkeypatch.setenv(limits.ENV, "10K")
