@@ -25,6 +25,14 @@ class Params(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False)
 
 
+def check_rows(rows: list | None, what: str) -> None:
+    """A ValueError (for a pydantic validator) when ``rows``, a list of lists, has rows of unequal
+    length (``what`` names it); a flat list or None passes."""
+    if rows and isinstance(rows[0], list) and len({len(row) for row in rows}) > 1:
+        lengths = ", ".join(str(len(row)) for row in rows[:10]) + (" ..." if len(rows) > 10 else "")
+        raise ValueError(f"the rows of {what} must have the same length (got lengths {lengths})")
+
+
 def _scalar_mismatch(annotation, value) -> tuple[tuple, str] | None:
     """Where in a YAML ``value`` a scalar does not match ``annotation`` strictly, and what it should be.
 

@@ -38,7 +38,7 @@ from pydantic import model_validator
 from neurosim.errors import InitError, ShapeError
 from neurosim.fileio import read_npy
 from neurosim.limits import check_shape
-from neurosim.params import Field, Params
+from neurosim.params import Field, Params, check_rows
 
 
 #: Largest initial weight (in absolute value): beyond it, a tick's products overflow to infinity.
@@ -68,9 +68,7 @@ class InitSpec(Params):
             raise ValueError("init takes a matrix or a file, not both")
         if (self.matrix is not None or self.file is not None) and "dist" in self.model_fields_set:
             raise ValueError("init takes a dist or explicit weights (matrix, file), not both")
-        if self.matrix and isinstance(self.matrix[0], list) and len({len(row) for row in self.matrix}) > 1:
-            raise ValueError(f"the rows of an init matrix must have the same length (got lengths "
-                             f"{', '.join(str(len(row)) for row in self.matrix[:10])}{' ...' if len(self.matrix) > 10 else ''})")
+        check_rows(self.matrix, "an init matrix")
         if self.low > self.high:
             raise ValueError(f"uniform: low ({self.low:g}) must not be above high ({self.high:g})")
         return self

@@ -5,12 +5,12 @@ import math
 from typing import Literal
 
 import numpy as np
-from pydantic import model_validator
+from pydantic import field_validator, model_validator
 from scipy.ndimage import correlate
 
 from neurosim.errors import ShapeError
 from neurosim.links.base import Link, LinkParams, take_columns
-from neurosim.params import Field
+from neurosim.params import Field, check_rows
 from neurosim.registry import link_kind
 
 
@@ -111,7 +111,9 @@ class OneToNeighborhood(Link):
     ``[a, b, c]`` gives ``out[i] = a x[i-1] + b x[i] + c x[i+1]`` (a correlation). Source and
     target have the same map shape. ``gaussian``: ``K[d] = exp(-|d|^2 / (2 sigma^2))`` (peak 1)
     for offsets ``|d_axis| <= radius`` (default ``ceil(3 sigma)``); ``box``: ``K[d] = 1`` for
-    ``|d_axis| <= radius`` (default 1). ``wrap: true`` joins opposite edges (a ring or torus);
+    ``|d_axis| <= radius`` (default 1). On an axis of n neurons the kernel reaches at most n - 1
+    neurons away (every neuron): a wider default radius stops there, a radius given wider than
+    every axis is refused. ``wrap: true`` joins opposite edges (a ring or torus);
     otherwise the map is padded with zeros. When learnable, ``W`` is the kernel ``weight * K``
     (shared by all positions); otherwise ``W`` is None and the kernel is fixed. ``init`` is not
     used: the kernel gives the weights.
@@ -125,22 +127,30 @@ class OneToNeighborhood(Link):
         weight: float = Field(1.0, description="gain multiplying the kernel")
         wrap: bool = Field(False, description="wrap around at the edges")
 
-    def _kernel(self, ndim: int) -> np.ndarray:
+        @field_validator("kernel")
+        @classmethod
+        def _rectangular(cls, kernel):
+            check_rows(kernel if isinstance(kernel, list) else None, "a kernel")
+            return kernel
+
+    def _kernel(self, shape: tuple) -> np.ndarray:
         p = self.p
         if isinstance(p.kernel, list):
             k = np.asarray(p.kernel, dtype=float)
-            if k.ndim != ndim:
-                raise ShapeError(f"a {k.ndim}-D kernel on a {ndim}-D map")
+            if k.ndim != len(shape):
+                raise ShapeError(f"a {k.ndim}-D kernel on a {len(shape)}-D map")
             if any(n % 2 == 0 for n in k.shape):
                 raise ShapeError(f"the kernel needs an odd size on each axis (got {k.shape})")
             return k * p.weight
+        if p.radius is not None and p.radius >= max(shape):
+            raise ShapeError(f"radius {p.radius} is wider than the map {shape}: a radius of {max(shape) - 1} "
+                             "already reaches every neuron")
+        r = p.radius if p.radius is not None else 1 if p.kernel == "box" else math.ceil(3 * p.sigma)
+        radii = [min(r, n - 1) for n in shape]          # beyond n - 1 on an axis: nothing more to reach
         if p.kernel == "box":
-            r = 1 if p.radius is None else p.radius
-            return np.full((2 * r + 1,) * ndim, p.weight)
-        r = math.ceil(3 * p.sigma) if p.radius is None else p.radius
-        d = np.arange(-r, r + 1, dtype=float)
-        g = np.exp(-d ** 2 / (2 * p.sigma ** 2))
-        return p.weight * (g if ndim == 1 else np.outer(g, g))
+            return np.full([2 * ri + 1 for ri in radii], p.weight)
+        g = [np.exp(-(np.arange(-ri, ri + 1, dtype=float) / p.sigma) ** 2 / 2) for ri in radii]
+        return p.weight * (g[0] if len(shape) == 1 else np.outer(g[0], g[1]))
 
     def build(self, src_shape, port_shape):
         src_shape = tuple(src_shape)
@@ -149,7 +159,7 @@ class OneToNeighborhood(Link):
                              f"vs port {tuple(port_shape)}")
         if len(src_shape) not in (1, 2):
             raise ShapeError(f"one_to_neighborhood works on 1-D or 2-D maps, not {src_shape}")
-        self.kernel = self._kernel(len(src_shape))
+        self.kernel = self._kernel(src_shape)
         if self.spec.learn:
             self.W = self.kernel
         self._mode = "wrap" if self.p.wrap else "constant"

@@ -342,6 +342,33 @@ def test_neighborhood_errors(src, port, opts, msg):
         make("one_to_neighborhood", src, port, **opts)
 
 
+def test_neighborhood_kernel_reaches_at_most_the_whole_map():
+    """radius: 300000000 on 3 neurons passed `check` and took 14 GB; sigma: 1e300 overflowed np.arange."""
+    with pytest.raises(ShapeError, match=r"radius 300000000 is wider than the map \(3,\): a radius of 2"):
+        make("one_to_neighborhood", (3,), (3,), kernel="box", radius=300_000_000)
+    wide = make("one_to_neighborhood", (3,), (3,), sigma=1e300)          # default radius 3e300 -> 2
+    np.testing.assert_array_equal(wide.kernel, np.ones(5))               # flat: every neuron, once
+    np.testing.assert_allclose(wide.forward(np.array([[1.0, 10.0, 100.0]])), [[111.0] * 3])
+    # without wrap, taps beyond n - 1 see only the zero padding: the same numbers as before
+    x = np.array([[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]])
+    k = np.exp(-np.arange(-3, 4) ** 2 / 2.0)                            # sigma 1: radius 3
+    from scipy.ndimage import correlate
+    expected = correlate(x, np.outer(k, k)[None], mode="constant")
+    np.testing.assert_allclose(make("one_to_neighborhood", (2, 3), (2, 3)).forward(x), expected)
+    assert make("one_to_neighborhood", (2, 3), (2, 3)).kernel.shape == (3, 5)   # radii 1 and 2
+
+
+def test_neighborhood_ragged_kernel_is_refused_at_its_key(error):
+    e = error("""
+    groups:
+      s: {type: constant, value: [1.0, 2.0, 3.0]}
+      a: {type: neurons, size: 3}
+    links:
+      - {from: s, to: a, kind: one_to_neighborhood, kernel: [[1, 2, 3], [1]]}
+    """)
+    assert e.key == "kernel" and e.loc.line == 5 and "rows of a kernel must have the same length" in e.message
+
+
 # -- random ---------------------------------------------------------------------------------------
 def test_random_p_statistics():
     link = make("random", (300,), (200,), p=0.1)
