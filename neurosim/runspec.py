@@ -14,8 +14,22 @@ from neurosim.params import Field, Params, validate
 from neurosim.yamlio import LocDict, closest, loc_of, require_mapping
 
 
+#: Keys ``metrics.json`` holds besides the ``report:`` figures (neurosim/run.py and the devices write
+#: them): a report of one of these names would overwrite one or be overwritten, so it is refused.
+METRIC_KEYS = frozenset({
+    "status", "network", "hash", "seed", "ticks", "wall_s", "ticks_per_s", "realtime_factor", "phases",
+    "stop_reason", "overruns", "late_ticks", "tick_rate_requested_hz", "tick_rate_hz", "laps_trained",
+    "laps_tested", "outside_ticks", "outside_ticks_eval", "left_arena", "e_t", "e_t_integral", "e_p",
+    "max_deviation", "max_deviation_widths", "perception_hz", "perception_hz_wall",
+    # the devices' own (Device.metrics)
+    "bridge_problems", "commands", "commands_not_sent", "commands_sent", "connections", "disconnected_s",
+    "recorded_device", "replayed_from", "stale_ticks", "zero_commands"})
+
+
 class PhaseParams(Params):
-    """One phase of a run: it lasts ``steps`` ticks or ``laps`` laps of the route, whichever first."""
+    """One phase of a run: it lasts ``steps`` ticks, or ``laps`` laps of the route (``max_steps``
+    capping them), or ``max_steps`` ticks when it has neither (the loader refuses a phase with
+    none of the three, or with both steps and laps)."""
 
     name: str = Field("run", description="label of the phase in metrics and figures")
     steps: int | None = Field(None, ge=0, description="ticks in this phase")
@@ -25,7 +39,7 @@ class PhaseParams(Params):
     evaluate: bool = Field(False, description="measure the trajectory against the route in this phase (e_t, e_p ...)")
     quiet: str | None = Field(None, description="an output (e.g. teacher.active): once its steps or laps are done, "
                                                 "the phase goes on until its first neuron has been <= 0.5 for "
-                                                "quiet_ticks ticks in a row (max_steps still caps it)")
+                                                "quiet_ticks ticks in a row (max_steps, required, caps it)")
     quiet_ticks: int = Field(0, ge=0, description="ticks in a row that `quiet` must have been off before the phase ends")
     set: dict[str, dict[str, Any]] = Field(
         default_factory=dict, description="group parameters changed when the phase starts: {group: {param: value}}; "
@@ -120,10 +134,8 @@ def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
                 split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
                            loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
     phases_raw = run_raw.get("phases") if isinstance(run_raw, dict) else None
-    for i, ph in enumerate(run.phases):
-        if ph.quiet:
-            split_ref(ph.quiet, f"run.phases[{i}].quiet", loc_of(phases_raw, i, loc_of(run_raw, "phases", top)),
-                      groups, f"run.phases[{i}].quiet")
+    _check_phases(run.phases, phases_raw, loc_of(run_raw, "phases", top), groups)
+    _check_report(run, loc_of(run_raw, "report", top))
     current = {}                                  # each group's parameters as the phases leave them
     for i, ph in enumerate(run.phases):
         ph_loc = loc_of(phases_raw, i, loc_of(run_raw, "phases", top))
@@ -154,3 +166,46 @@ def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
             validate(model, merged, f"phase {ph.name!r} sets group {gname!r}", g_loc)
             current[gname] = dict(merged)
     return run
+
+
+def _check_phases(phases: list[PhaseParams], raw, where, groups: dict) -> None:
+    """Each phase ends (steps, laps or max_steps; max_steps with quiet:), once, under its own name."""
+    from neurosim.spec import split_ref
+    names = {}
+    for i, ph in enumerate(phases):
+        ph_loc = loc_of(raw, i, where)
+        ph_raw = raw[i] if isinstance(raw, list) and isinstance(raw[i], dict) else {}
+        key = f"run.phases.{i}"
+        if ph.name in names:
+            raise NetworkError(f"two phases are named {ph.name!r} (phases {names[ph.name]} and {i}): give each "
+                               "its own name (metrics.json and report: phases: tell them apart by it)",
+                               loc_of(ph_raw, "name", ph_loc), key=f"{key}.name")
+        names[ph.name] = i
+        if ph.steps is not None and ph.laps is not None:
+            raise NetworkError(f"phase {ph.name!r} has both steps and laps: give one (max_steps caps a phase of laps)",
+                               ph_loc, key=key)
+        if ph.steps is None and ph.laps is None and ph.max_steps is None:
+            raise NetworkError(f"phase {ph.name!r} has neither steps nor laps (nor max_steps): it would run no tick",
+                               ph_loc, key=key)
+        if ph.quiet:
+            split_ref(ph.quiet, f"run.phases[{i}].quiet", ph_loc, groups, f"{key}.quiet")
+            if ph.max_steps is None:
+                raise NetworkError(f"phase {ph.name!r} has quiet: but no max_steps: the output may never go off, "
+                                   "and the phase would never end", loc_of(ph_raw, "quiet", ph_loc), key=f"{key}.quiet")
+            if ph.quiet_ticks >= ph.max_steps:
+                raise NetworkError(f"quiet_ticks ({ph.quiet_ticks}) must be below max_steps ({ph.max_steps}): "
+                                   "the output could never have been off that long",
+                                   loc_of(ph_raw, "quiet_ticks", ph_loc), key=f"{key}.quiet_ticks")
+
+
+def _check_report(run: RunParams, where) -> None:
+    """Report names that are not metrics.json's own keys; report phases that exist."""
+    phase_names = [ph.name for ph in run.phases] or ["run"]
+    for rname, rep in run.report.items():
+        if rname in METRIC_KEYS:
+            raise NetworkError(f"a report cannot be named {rname!r}: metrics.json has its own {rname!r}; "
+                               "choose another name", where, key=f"run.report.{rname}")
+        for ph in rep.phases or ():
+            if ph not in phase_names:
+                raise NetworkError(f"report {rname!r}: no phase named {ph!r}{closest(ph, phase_names)}; "
+                                   f"phases: {', '.join(phase_names)}", where, key=f"run.report.{rname}.phases")

@@ -6,6 +6,7 @@ after the opening quotes); columns are 1-based and point at the key (or the item
 """
 from __future__ import annotations
 
+import re
 
 import pytest
 
@@ -492,6 +493,42 @@ def test_bad_value_set_by_a_phase(error):
     """)
     assert e.key == "bias" and e.loc.line == 6 and e.loc.col == 41     # the phase's own key
     assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
+
+
+RUN_NET = """
+groups:
+  a: {type: neurons, size: 2}
+run:
+  phases: PHASES
+  report: REPORT
+"""
+
+
+@pytest.mark.parametrize("phases, report, key, line, match", [
+    # quiet: with no max_steps never ended when the output stayed on (or quiet_ticks: 99999999999)
+    ("[{name: a, steps: 5, quiet: a, quiet_ticks: 3}]", "{}", "run.phases.0.quiet", 4, "no max_steps"),
+    ("[{name: a, steps: 5, max_steps: 9, quiet: a, quiet_ticks: 99999999999}]", "{}",
+     "run.phases.0.quiet_ticks", 4, r"quiet_ticks \(99999999999\) must be below max_steps \(9\)"),
+    ("[{name: a, steps: 5}, {name: a, steps: 2}]", "{}", "run.phases.1.name", 4, "two phases are named 'a'"),
+    ("[{name: a}]", "{}", "run.phases.0", 4, "neither steps nor laps"),                      # ran 0 ticks
+    ("[{name: a, steps: 5, laps: 2}]", "{}", "run.phases.0", 4, "both steps and laps"),
+    ("[{name: a, steps: 5}]", "{status: {output: a}}", "run.report.status", 5, "metrics.json has its own"),
+    ("[{name: a, steps: 5}]", "{ticks: {output: a}}", "run.report.ticks", 5, "metrics.json has its own"),
+    ("[{name: a, steps: 5}]", "{e_t: {output: a}}", "run.report.e_t", 5, "metrics.json has its own"),  # was dropped
+    ("[{name: a, steps: 5}]", "{x: {output: a, phases: [nothere]}}", "run.report.x.phases", 5,
+     "no phase named 'nothere'; phases: a"),
+    ("[]", "{x: {output: a, phases: [test]}}", "run.report.x.phases", 5, "phases: run"),       # the one default phase
+])
+def test_a_run_section_that_would_hang_or_lose_figures_is_refused(error, phases, report, key, line, match):
+    e = error(RUN_NET.replace("PHASES", phases).replace("REPORT", report))
+    assert e.key == key and e.loc.line == line and re.search(match, e.message), str(e)
+
+
+def test_a_run_section_with_good_phases_and_report_loads(load):
+    spec = load(RUN_NET.replace("PHASES", "[{name: a, steps: 5, max_steps: 9, quiet: a, quiet_ticks: 2}, "
+                                          "{name: b, max_steps: 3}, {name: c, laps: 1, max_steps: 5}]")
+                .replace("REPORT", "{x: {output: a, phases: [a, c]}}"))
+    assert [ph.name for ph in spec.run.phases] == ["a", "b", "c"] and spec.run.report["x"].phases == ["a", "c"]
 
 
 # -- --set --------------------------------------------------------------------------------------

@@ -91,7 +91,7 @@ def test_a_phase_with_quiet_goes_on_until_the_output_has_been_off(cli, write, tm
     # and ends after tick 6: 7 ticks. Without `quiet` it would stop after 3.
     net = write(NET.replace("run: {steps: 7}\n", """run:
   phases:
-    - {name: train, steps: 3, quiet: tr, quiet_ticks: 2}
+    - {name: train, steps: 3, max_steps: 20, quiet: tr, quiet_ticks: 2}
     - {name: test, steps: 2, learning: false}
 """).replace("groups:\n", "groups:\n  tr: {type: signal, waveform: pulse, start: 2, duration: 3, size: 1}\n")
             .replace("record: [b, noise.out]", "record: [b, tr]"))
@@ -104,7 +104,7 @@ def test_a_phase_with_quiet_goes_on_until_the_output_has_been_off(cli, write, tm
     # already quiet long enough when the steps are done: the phase ends on time
     plain = write(NET.replace("run: {steps: 7}\n", """run:
   phases:
-    - {name: train, steps: 2, quiet: tr, quiet_ticks: 2}
+    - {name: train, steps: 2, max_steps: 20, quiet: tr, quiet_ticks: 2}
 """).replace("groups:\n", "groups:\n  tr: {type: signal, waveform: pulse, start: 2, duration: 3, size: 1}\n"))
     assert cli("run", plain, "--out", tmp_path / "plain", "--quiet")[0] == 0
     assert json.loads((tmp_path / "plain" / "metrics.json").read_text())["ticks"] == 2
