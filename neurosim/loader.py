@@ -68,11 +68,10 @@ def apply_override(data: dict, assignment: str) -> None:
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):
-            try:
-                idx = int(part)
-                node[idx]
-            except (ValueError, IndexError):
-                raise NetworkError(f"no item {part!r} in a list of {len(node)}", where, key=path) from None
+            idx = int(part) if part.isascii() and part.isdigit() else -1   # no negative index: items count from 0
+            if not 0 <= idx < len(node):
+                raise NetworkError(f"no item {part!r} in a list of {len(node)} (items count from 0)", where,
+                                   key=path)
             if last:
                 node[idx] = value
             node = node[idx]
@@ -140,8 +139,9 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
         frag = _without_templates(frag)
         _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
         _expand_includes(frag, target, (*stack, target))
-        prefix = str(item.get("prefix", target.stem))
+        prefix = _check_prefix(item.get("prefix", target.stem), loc_of(item, "prefix", iloc))
         fgroups = require_mapping(frag.get("groups"), "groups", loc_of(frag, "groups", frag.loc))
+        _check_names(fgroups, "group")
         local = set(fgroups)
         groups = data["groups"] = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", data.loc))
         for gname, g in fgroups.items():
@@ -169,6 +169,25 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
             if isinstance(rec, LocList):
                 rec.item_locs.append(frec.where(j) if isinstance(frec, LocList) else frag.loc)
+
+
+def _check_names(names: dict, what: str) -> None:
+    """The keys of ``groups:`` or ``devices:`` are strings: YAML reads ``5:`` as a number and ``yes:``
+    as a boolean, which would meet a ``"5"`` elsewhere only after a str()."""
+    for name in names:
+        if not isinstance(name, str):
+            hint = ("YAML reads yes, no, on, off as booleans: quote it" if isinstance(name, bool)
+                    else f"quote it: \"{name}\"")
+            raise NetworkError(f"{what} name {name!r} is read as {kind_of(name)}: a {what} name must be a "
+                               f"string ({hint})", loc_of(names, name), key=str(name))
+
+
+def _check_prefix(prefix, where: Loc) -> str:
+    """An include's ``prefix``: a non-empty string without '.' (it becomes part of group names)."""
+    if not isinstance(prefix, str) or not prefix or "." in prefix:
+        raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {prefix!r})",
+                           where, key="prefix")
+    return prefix
 
 
 def _check_periods(groups: dict[str, GroupSpec], raw_groups) -> None:
@@ -226,6 +245,10 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
             raise NetworkError(f"{key} must be a string, got {kind_of(data[key])}", loc_of(data, key, top), key=key)
+    if not name or "/" in name or "\\" in name or name.startswith("."):
+        raise NetworkError(f"the network's name names its run directory (runs/<name>-<time>): it must be non-empty, "
+                           f"without '/' or '\\' and not start with '.' (got {name!r})", loc_of(data, "name", top),
+                           key="name")
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
     if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
@@ -236,6 +259,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     # devices ---------------------------------------------------------------------------------
     devices: dict[str, tuple[type, Any, Loc]] = {}
     raw_devices = require_mapping(data.get("devices"), "devices", loc_of(data, "devices", top))
+    _check_names(raw_devices, "device")
     for dname, d in raw_devices.items():
         dloc = loc_of(raw_devices, dname, top)
         d = require_mapping(d, f"device {dname!r}", dloc)
@@ -257,6 +281,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     raw_groups = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", top))
     if not raw_groups:
         raise NetworkError("a network needs at least one group", loc_of(data, "groups", top), key="groups")
+    _check_names(raw_groups, "group")
     for gname, g in raw_groups.items():
         gloc = loc_of(raw_groups, gname, top)
         gname = str(gname)

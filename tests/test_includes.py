@@ -3,7 +3,7 @@ groups come in under a prefix; errors inside a fragment name the fragment's file
 """
 from __future__ import annotations
 
-
+import pytest
 
 from neurosim import registry
 from neurosim.engine import Engine
@@ -322,3 +322,18 @@ def test_set_on_an_included_group(write, load):
       main_out: {type: neurons, size: 2}
     """, ["groups.frag/y.transfer=tanh"])
     assert spec.groups["frag/y"].params.transfer == "tanh"
+
+
+@pytest.mark.parametrize("prefix", ['""', "[1]", "a.b"])
+def test_include_prefix_must_be_a_name(write, error, prefix):
+    """prefix: "" gave a group '/c', prefix: [1] a group '[1]/c'."""
+    write("""
+    groups:
+      c: {type: constant, value: 1.0}
+    """, "frag.yaml")
+    e = error(f"""
+    include: [{{file: frag.yaml, prefix: {prefix}}}]
+    groups:
+      x: {{type: constant, value: 1.0}}
+    """)
+    assert e.key == "prefix" and e.loc.line == 1 and "non-empty string without '.'" in e.message

@@ -531,6 +531,31 @@ def test_a_run_section_with_good_phases_and_report_loads(load):
     assert [ph.name for ph in spec.run.phases] == ["a", "b", "c"] and spec.run.report["x"].phases == ["a", "c"]
 
 
+@pytest.mark.parametrize("key, line, words", [
+    ("5", 3, ["group name 5 is read as a number", 'quote it: "5"']),          # was a KeyError '5' (every:)
+    ("True", 4, ["group name True is read as a boolean", "yes, no, on, off"]),
+])
+def test_a_group_name_is_a_string(error, key, line, words):
+    e = error("""
+    groups:
+      a: {type: constant, value: 1.0}
+      5: {type: neurons, size: 1, every: a}
+      yes: {type: neurons, size: 1}
+    links:
+      - {from: a, to: "5"}
+    """.replace("  5:" if key == "True" else "  yes:", "  q:"))
+    assert e.key == key and e.loc.line == line and all(w in e.message for w in words), str(e)
+
+
+def test_group_names_that_meet_after_str_are_not_merged(error):
+    e = error("""
+    groups:
+      1: {type: constant, value: 1.0}
+      "1": {type: neurons, size: 1}
+    """)
+    assert e.key == "1" and e.loc.line == 2 and "read as a number" in e.message
+
+
 # -- --set --------------------------------------------------------------------------------------
 SET_NET = """
 name: setme
@@ -574,6 +599,9 @@ def test_set_a_whole_group(load):
     ("grups.b.size=3", "grups.b.size", ["no top-level key 'grups'", "did you mean 'groups'?"]),
     ("sed=3", "sed", ["no top-level key 'sed'", "did you mean 'seed'?"]),
     ("links.3.delay=1", "links.3.delay", ["no item '3' in a list of 1"]),
+    ("links.-1.delay=1", "links.-1.delay", ["no item '-1' in a list of 1 (items count from 0)"]),  # was the last
+    ("name=../../escaped", "name", ["names its run directory", "got '../../escaped'"]),   # runs/../../escaped-...
+    ("name=.hidden", "name", ["not start with '.'"]),
     ("groups.b.size", "groups.b.size", ["expected KEY=VALUE"]),
     ("groups.a.value=[1, 2", "groups.a.value", ["YAML syntax error"]),
     ("name.x=1", "name.x", ["name is not a mapping or list"]),
