@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from neurosim.errors import ShapeError
+from neurosim.errors import Loc, NetworkError, ShapeError
 
 ENV = "NEUROSIM_MAX_MEMORY"
 DEFAULT = 4 * 1024 ** 3
@@ -35,11 +35,15 @@ def parse_size(text: str) -> int:
 
 
 def memory_limit() -> int:
-    """The limit in bytes: ``NEUROSIM_MAX_MEMORY`` or 4 GB (a bad value is ignored with the default)."""
-    try:
-        return parse_size(os.environ[ENV])
-    except (KeyError, ValueError):
+    """The limit in bytes: ``NEUROSIM_MAX_MEMORY`` or 4 GB; a NetworkError (at the variable's
+    name) for a value that is not a size, as ``--max-memory`` refuses it."""
+    text = os.environ.get(ENV)
+    if text is None:
         return DEFAULT
+    try:
+        return parse_size(text)
+    except ValueError as exc:
+        raise NetworkError(str(exc), Loc(ENV)) from None
 
 
 def human(nbytes: float) -> str:

@@ -24,7 +24,7 @@ from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
 from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
-                             require_list, require_mapping, unshared)
+                             require_list, require_mapping, shown, unshared)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
             "include", "plugins", "run", "templates")
@@ -49,7 +49,7 @@ def apply_override(data: dict, assignment: str) -> None:
     """Apply ``a.b.c=value`` (value parsed as YAML) to ``data`` in place."""
     where = Loc("--set")
     if "=" not in assignment:
-        raise NetworkError(f"expected KEY=VALUE, got {assignment!r}", where, key=assignment)
+        raise NetworkError(f"expected KEY=VALUE, got {shown(assignment)}", where, key=assignment)
     path, _, text = assignment.partition("=")
     path = path.strip()
     try:
@@ -185,7 +185,7 @@ def _check_names(names: dict, what: str) -> None:
 def _check_prefix(prefix, where: Loc) -> str:
     """An include's ``prefix``: a non-empty string without '.' (it becomes part of group names)."""
     if not isinstance(prefix, str) or not prefix or "." in prefix:
-        raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {prefix!r})",
+        raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {shown(prefix)})",
                            where, key="prefix")
     return prefix
 
@@ -247,14 +247,14 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
             raise NetworkError(f"{key} must be a string, got {kind_of(data[key])}", loc_of(data, key, top), key=key)
     if not name or "/" in name or "\\" in name or name.startswith("."):
         raise NetworkError(f"the network's name names its run directory (runs/<name>-<time>): it must be non-empty, "
-                           f"without '/' or '\\' and not start with '.' (got {name!r})", loc_of(data, "name", top),
+                           f"without '/' or '\\' and not start with '.' (got {shown(name)})", loc_of(data, "name", top),
                            key="name")
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
     if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
-        raise NetworkError(f"dt must be a positive number (got {dt!r})", loc_of(data, "dt", top), key="dt")
+        raise NetworkError(f"dt must be a positive number (got {shown(dt)})", loc_of(data, "dt", top), key="dt")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise NetworkError(f"seed must be a non-negative integer (got {seed!r})", loc_of(data, "seed", top), key="seed")
+        raise NetworkError(f"seed must be a non-negative integer (got {shown(seed)})", loc_of(data, "seed", top), key="seed")
 
     # devices ---------------------------------------------------------------------------------
     devices: dict[str, tuple[type, Any, Loc]] = {}
@@ -265,7 +265,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         d = require_mapping(d, f"device {dname!r}", dloc)
         dtype = d.get("type")
         if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:
-            raise NetworkError(f"unknown device type {dtype!r}{closest(dtype, registry.DEVICE_TYPES)}; "
+            raise NetworkError(f"unknown device type {shown(dtype)}{closest(dtype, registry.DEVICE_TYPES)}; "
                                f"known: {', '.join(sorted(registry.DEVICE_TYPES))}", loc_of(d, "type", dloc), key="type")
         cls = registry.DEVICE_TYPES[dtype]
         opts = LocDict({k: v for k, v in d.items() if k != "type"})
@@ -292,7 +292,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         if gtype is None:
             raise NetworkError(f"group {gname!r} has no 'type'", gloc, key=gname)
         if not isinstance(gtype, str) or gtype not in registry.GROUP_TYPES:
-            raise NetworkError(f"unknown group type {gtype!r}{closest(gtype, registry.GROUP_TYPES)} "
+            raise NetworkError(f"unknown group type {shown(gtype)}{closest(gtype, registry.GROUP_TYPES)} "
                                "(`neurosim groups` lists them)", loc_of(g, "type", gloc), key="type")
         cls = registry.GROUP_TYPES[gtype]
         opts = LocDict({k: v for k, v in g.items() if k != "type"})
@@ -313,7 +313,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         link = require_mapping(link, "a link", lloc)
         kind = link.get("kind", "one_to_one")
         if not isinstance(kind, str) or kind not in registry.LINK_KINDS:
-            raise NetworkError(f"unknown link kind {kind!r}{closest(kind, registry.LINK_KINDS)}; "
+            raise NetworkError(f"unknown link kind {shown(kind)}{closest(kind, registry.LINK_KINDS)}; "
                                f"known: {', '.join(sorted(registry.LINK_KINDS))}", loc_of(link, "kind", lloc), key="kind")
         cls = registry.LINK_KINDS[kind]
         for req in ("from", "to"):

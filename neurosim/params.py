@@ -15,7 +15,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field  # noqa: F401  (Field re-exported for declarations)
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.yamlio import LocDict, LocList, closest, loc_of
+from neurosim.yamlio import LocDict, LocList, closest, loc_of, shown
 
 
 class Params(BaseModel):
@@ -155,7 +155,7 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         path, expected = strict
         keys, loc, _ = _follow(data, path, base)
         got = _value_at(data, path)
-        raise NetworkError(f"{what}: input should be {expected} (got {got!r})", loc,
+        raise NetworkError(f"{what}: input should be {expected} (got {shown(got)})", loc,
                            key=".".join(str(p) for p in keys) or None)
     try:
         return model.model_validate(dict(data))
@@ -173,7 +173,7 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         keys, loc, err = best[0]
         expected = "; or ".join(dict.fromkeys(_describe_expected(e) for k, _, e in best if k == keys))
         got = err.get("input")
-        got_s = "" if isinstance(got, dict) else f" (got {got!r})"
+        got_s = "" if isinstance(got, dict) else f" (got {shown(got)})"
         if err.get("type") == "extra_forbidden" and keys:
             names = _field_names(model, keys[:-1])
             hint = closest(keys[-1], names) or (f"; keys: {', '.join(names)}" if names else "")

@@ -210,6 +210,12 @@ def plain(obj: Any) -> Any:
     return obj
 
 
+def shown(value: Any, limit: int = 100) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters (a 240-deep list is not echoed whole)."""
+    text = repr(plain(value))
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def kind_of(obj) -> str:
     """What a YAML value is, in the file's terms ('a list', 'a string' ...)."""
     if isinstance(obj, dict):

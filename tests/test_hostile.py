@@ -153,6 +153,10 @@ def test_the_memory_limit_can_be_raised_or_lowered(tmp_path, monkeypatch):
     status, _, err = run_cli("--max-memory", "lots", "check", net)
     assert status == 2 and "--max-memory: not a size: 'lots'" in err
     assert [limits.parse_size(s) for s in ("2G", "512M", "1000", "1.5K")] == [2 << 30, 512 << 20, 1000, 1536]
+    for bad in ("banana", "-5", "0"):                       # was ignored (the default 4 GB) without a word
+        monkeypatch.setenv(limits.ENV, bad)
+        status, _, err = run_cli("check", net)
+        assert status == 2 and err.startswith(f"{limits.ENV}: error: not a size: '{bad}'"), err
 
 
 def load_network_and_build(path):

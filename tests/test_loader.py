@@ -556,6 +556,11 @@ def test_group_names_that_meet_after_str_are_not_merged(error):
     assert e.key == "1" and e.loc.line == 2 and "read as a number" in e.message
 
 
+def test_a_long_bad_value_is_not_echoed_whole(error):
+    e = error("groups:\n  a: {type: neurons, size: " + "[" * 100 + "]" * 100 + "}\n")
+    assert e.key == "size" and "(got [[[[" in e.message and len(e.message) < 200 and e.message.endswith("...)")
+
+
 # -- --set --------------------------------------------------------------------------------------
 SET_NET = """
 name: setme

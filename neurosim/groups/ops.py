@@ -7,7 +7,7 @@ several links therefore needs one port per factor.
 """
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import model_validator
@@ -99,7 +99,8 @@ class Select(Group):
     """
 
     class Params(GroupParams):
-        index: int | list[int] | None = Field(None, description="one position (the axis is dropped) or a list")
+        index: int | Annotated[list[int], Field(min_length=1)] | None = Field(
+            None, description="one position (the axis is dropped) or a non-empty list")
         range: list[int] | None = Field(None, min_length=2, max_length=3,
                                         description="[start, stop] or [start, stop, step] (a slice)")
         axis: int = Field(0, ge=0, description="the axis to select along (0: rows)")

@@ -185,7 +185,7 @@ class Random(Link):
 
     class Params(LinkParams):
         p: float | None = Field(None, ge=0.0, le=1.0, description="probability of each connection")
-        n: int | None = Field(None, ge=0, description="number of sources per target neuron")
+        n: int | None = Field(None, ge=1, description="number of sources per target neuron")
 
         @model_validator(mode="after")
         def _p_or_n(self):

@@ -93,6 +93,7 @@ def test_select_one_neuron_of_a_vector_is_a_one_neuron_vector(params, expected):
     ({"index": [0, -4]}, "index -4 is outside"),
     ({"index": 0, "axis": 2}, "axis 2 of an input of shape"),
     ({"range": [3, 5]}, "selects nothing"),
+    ({"index": []}, "at least 1 item"),                     # was an empty (0, 4) output
 ])
 def test_select_bad_selection_names_the_group(params, message):
     with pytest.raises(NetworkError, match=message):

@@ -426,6 +426,8 @@ def test_random_errors():
     for opts in ({}, {"p": 0.5, "n": 2}):
         with pytest.raises(NetworkError, match="exactly one of 'p' and 'n'"):
             make("random", (3,), (2,), **opts)
+    with pytest.raises(NetworkError, match="greater than or equal to 1"):        # no source at all
+        make("random", (3,), (2,), n=0)
 
 
 # -- modulation -----------------------------------------------------------------------------------
