@@ -16,7 +16,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import networkx as nx
-import yaml
 
 from neurosim import registry
 from neurosim.errors import Loc, NetworkError
@@ -24,7 +23,7 @@ from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
 from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
-                             require_list, require_mapping, shown, unshared)
+                             require_list, require_mapping, shown, unshared, dump)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
             "include", "plugins", "run", "templates")
@@ -223,7 +222,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     registry.load_builtins()
     if isinstance(source, Mapping):
         path = Path(base_dir or ".") / MAPPING
-        data = load_text(yaml.safe_dump(plain(dict(source)), sort_keys=False), MAPPING)
+        data = load_text(dump(plain(dict(source)), sort_keys=False), MAPPING)
     else:
         path = Path(source)
         data = load_file(path)

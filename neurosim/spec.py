@@ -11,10 +11,9 @@ from pathlib import Path
 from typing import Any
 
 import networkx as nx
-import yaml
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.yamlio import closest
+from neurosim.yamlio import closest, dump
 from neurosim.runspec import RunParams
 
 
@@ -61,7 +60,7 @@ class NetworkSpec:
         return self.path.parent
 
     def resolved_yaml(self) -> str:
-        return yaml.safe_dump(self.data, sort_keys=False, default_flow_style=None)
+        return dump(self.data, sort_keys=False, default_flow_style=None)
 
     def digest(self) -> str:
         return hashlib.sha256(self.resolved_yaml().encode()).hexdigest()[:16]

@@ -6,6 +6,7 @@ file, line and column of each key, so that every error can point at the place to
 from __future__ import annotations
 
 import difflib
+import re
 from pathlib import Path
 from typing import Any
 
@@ -43,9 +44,39 @@ def _loc(file: str, node: yaml.Node) -> Loc:
 
 
 class _LocLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings become LocDict and sequences LocList."""
+    """SafeLoader whose mappings become LocDict and sequences LocList, and whose numbers are
+    YAML 1.2's (see :data:`_INT` and :data:`_FLOAT`)."""
 
     filename = "<string>"
+
+
+#: Integers are decimal: YAML 1.1's ``017`` (octal 15), ``0x10`` (16), ``1:30`` (sexagesimal 90)
+#: and ``0b11`` stay strings, so that they are refused where a number is declared.
+_INT = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
+#: Floats as YAML 1.2 writes them: ``1e300``, ``1e-3`` and ``1.0e6`` are numbers (YAML 1.1 needs a
+#: dot and a signed exponent, ``1.0e+6``, and read the others as strings); ``.inf``, ``.nan`` too.
+_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|(?:0|[1-9][0-9]*)(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
+_LocLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_LocLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+_LocLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper that also quotes the strings :class:`_LocLoader` reads as numbers (``'1e3'``), so
+    that its output reads the same with this loader and with any YAML 1.1 one."""
+
+
+_Dumper.yaml_implicit_resolvers = {
+    first: yaml.SafeDumper.yaml_implicit_resolvers.get(first, []) + _LocLoader.yaml_implicit_resolvers.get(first, [])
+    for first in {*yaml.SafeDumper.yaml_implicit_resolvers, *_LocLoader.yaml_implicit_resolvers}}
+
+
+def dump(data: Any, **kwargs) -> str:
+    """``yaml.safe_dump`` of plain data, read back the same by :func:`load_text`."""
+    return yaml.dump(data, Dumper=_Dumper, **kwargs)
 
 
 def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:

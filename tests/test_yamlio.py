@@ -102,3 +102,31 @@ def test_no_unsafe_loader_in_the_package():
                 for bad in ("yaml.unsafe_load", "yaml.full_load", "Loader=yaml.Loader", "Loader=yaml.FullLoader",
                             "Loader=yaml.UnsafeLoader", "allow_pickle=True"):
                     assert bad not in text, f"{f} uses {bad}"
+
+
+@pytest.mark.parametrize("text, value", [
+    ("1e300", 1e300), ("1e-3", 0.001), ("1.0e6", 1e6), ("-2E2", -200.0),   # YAML 1.1 read these as strings
+    ("1.0e+6", 1e6), (".5", 0.5), ("17", 17), ("-0", 0),
+    ("017", "017"), ("0x10", "0x10"), ("1:30", "1:30"), ("0b11", "0b11"),  # were 15, 16, 90, 3
+])
+def test_numbers_are_read_as_yaml_1_2_writes_them(text, value):
+    from neurosim.yamlio import load_text
+    got = load_text(f"x: {text}")["x"]
+    assert got == value and type(got) is type(value)
+
+
+def test_an_octal_or_sexagesimal_size_is_refused_not_converted(error):
+    for text in ("1:30", "017", "0x10"):
+        e = error(f"""
+        groups:
+          a: {{type: neurons, size: {text}}}
+        """)
+        assert e.key == "size" and f"valid integer (got '{text}')" in e.message
+
+
+def test_dumped_strings_that_look_like_numbers_are_quoted():
+    import yaml
+    from neurosim.yamlio import dump, load_text
+    data = {"a": "1e3", "b": "017", "c": "1:30", "d": 1e300, "e": 17, "f": "yes"}
+    text = dump(data)
+    assert load_text(text) == data and yaml.safe_load(text) == data
