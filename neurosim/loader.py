@@ -16,7 +16,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import networkx as nx
-import yaml
 
 from neurosim import registry
 from neurosim.errors import Loc, NetworkError
@@ -24,7 +23,7 @@ from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
 from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
-                             require_list, require_mapping, unshared)
+                             require_list, require_mapping, shown, unshared, dump)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
             "include", "plugins", "run", "templates")
@@ -49,7 +48,7 @@ def apply_override(data: dict, assignment: str) -> None:
     """Apply ``a.b.c=value`` (value parsed as YAML) to ``data`` in place."""
     where = Loc("--set")
     if "=" not in assignment:
-        raise NetworkError(f"expected KEY=VALUE, got {assignment!r}", where, key=assignment)
+        raise NetworkError(f"expected KEY=VALUE, got {shown(assignment)}", where, key=assignment)
     path, _, text = assignment.partition("=")
     path = path.strip()
     try:
@@ -68,11 +67,10 @@ def apply_override(data: dict, assignment: str) -> None:
     for i, part in enumerate(parts):
         last = i == len(parts) - 1
         if isinstance(node, list):
-            try:
-                idx = int(part)
-                node[idx]
-            except (ValueError, IndexError):
-                raise NetworkError(f"no item {part!r} in a list of {len(node)}", where, key=path) from None
+            idx = int(part) if part.isascii() and part.isdigit() else -1   # no negative index: items count from 0
+            if not 0 <= idx < len(node):
+                raise NetworkError(f"no item {part!r} in a list of {len(node)} (items count from 0)", where,
+                                   key=path)
             if last:
                 node[idx] = value
             node = node[idx]
@@ -140,8 +138,9 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
         frag = _without_templates(frag)
         _import_plugins(frag.get("plugins"), loc_of(frag, "plugins", frag.loc))
         _expand_includes(frag, target, (*stack, target))
-        prefix = str(item.get("prefix", target.stem))
+        prefix = _check_prefix(item.get("prefix", target.stem), loc_of(item, "prefix", iloc))
         fgroups = require_mapping(frag.get("groups"), "groups", loc_of(frag, "groups", frag.loc))
+        _check_names(fgroups, "group")
         local = set(fgroups)
         groups = data["groups"] = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", data.loc))
         for gname, g in fgroups.items():
@@ -169,6 +168,25 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
             rec.append(_prefixed(r, prefix, local) if isinstance(r, str) else r)
             if isinstance(rec, LocList):
                 rec.item_locs.append(frec.where(j) if isinstance(frec, LocList) else frag.loc)
+
+
+def _check_names(names: dict, what: str) -> None:
+    """The keys of ``groups:`` or ``devices:`` are strings: YAML reads ``5:`` as a number and ``yes:``
+    as a boolean, which would meet a ``"5"`` elsewhere only after a str()."""
+    for name in names:
+        if not isinstance(name, str):
+            hint = ("YAML reads yes, no, on, off as booleans: quote it" if isinstance(name, bool)
+                    else f"quote it: \"{name}\"")
+            raise NetworkError(f"{what} name {name!r} is read as {kind_of(name)}: a {what} name must be a "
+                               f"string ({hint})", loc_of(names, name), key=str(name))
+
+
+def _check_prefix(prefix, where: Loc) -> str:
+    """An include's ``prefix``: a non-empty string without '.' (it becomes part of group names)."""
+    if not isinstance(prefix, str) or not prefix or "." in prefix:
+        raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {shown(prefix)})",
+                           where, key="prefix")
+    return prefix
 
 
 def _check_periods(groups: dict[str, GroupSpec], raw_groups) -> None:
@@ -204,7 +222,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     registry.load_builtins()
     if isinstance(source, Mapping):
         path = Path(base_dir or ".") / MAPPING
-        data = load_text(yaml.safe_dump(plain(dict(source)), sort_keys=False), MAPPING)
+        data = load_text(dump(plain(dict(source)), sort_keys=False), MAPPING)
     else:
         path = Path(source)
         data = load_file(path)
@@ -226,22 +244,27 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
             raise NetworkError(f"{key} must be a string, got {kind_of(data[key])}", loc_of(data, key, top), key=key)
+    if not name or "/" in name or "\\" in name or name.startswith("."):
+        raise NetworkError(f"the network's name names its run directory (runs/<name>-<time>): it must be non-empty, "
+                           f"without '/' or '\\' and not start with '.' (got {shown(name)})", loc_of(data, "name", top),
+                           key="name")
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
     if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
-        raise NetworkError(f"dt must be a positive number (got {dt!r})", loc_of(data, "dt", top), key="dt")
+        raise NetworkError(f"dt must be a positive number (got {shown(dt)})", loc_of(data, "dt", top), key="dt")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise NetworkError(f"seed must be a non-negative integer (got {seed!r})", loc_of(data, "seed", top), key="seed")
+        raise NetworkError(f"seed must be a non-negative integer (got {shown(seed)})", loc_of(data, "seed", top), key="seed")
 
     # devices ---------------------------------------------------------------------------------
     devices: dict[str, tuple[type, Any, Loc]] = {}
     raw_devices = require_mapping(data.get("devices"), "devices", loc_of(data, "devices", top))
+    _check_names(raw_devices, "device")
     for dname, d in raw_devices.items():
         dloc = loc_of(raw_devices, dname, top)
         d = require_mapping(d, f"device {dname!r}", dloc)
         dtype = d.get("type")
         if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:
-            raise NetworkError(f"unknown device type {dtype!r}{closest(dtype, registry.DEVICE_TYPES)}; "
+            raise NetworkError(f"unknown device type {shown(dtype)}{closest(dtype, registry.DEVICE_TYPES)}; "
                                f"known: {', '.join(sorted(registry.DEVICE_TYPES))}", loc_of(d, "type", dloc), key="type")
         cls = registry.DEVICE_TYPES[dtype]
         opts = LocDict({k: v for k, v in d.items() if k != "type"})
@@ -257,6 +280,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     raw_groups = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", top))
     if not raw_groups:
         raise NetworkError("a network needs at least one group", loc_of(data, "groups", top), key="groups")
+    _check_names(raw_groups, "group")
     for gname, g in raw_groups.items():
         gloc = loc_of(raw_groups, gname, top)
         gname = str(gname)
@@ -267,7 +291,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         if gtype is None:
             raise NetworkError(f"group {gname!r} has no 'type'", gloc, key=gname)
         if not isinstance(gtype, str) or gtype not in registry.GROUP_TYPES:
-            raise NetworkError(f"unknown group type {gtype!r}{closest(gtype, registry.GROUP_TYPES)} "
+            raise NetworkError(f"unknown group type {shown(gtype)}{closest(gtype, registry.GROUP_TYPES)} "
                                "(`neurosim groups` lists them)", loc_of(g, "type", gloc), key="type")
         cls = registry.GROUP_TYPES[gtype]
         opts = LocDict({k: v for k, v in g.items() if k != "type"})
@@ -288,7 +312,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         link = require_mapping(link, "a link", lloc)
         kind = link.get("kind", "one_to_one")
         if not isinstance(kind, str) or kind not in registry.LINK_KINDS:
-            raise NetworkError(f"unknown link kind {kind!r}{closest(kind, registry.LINK_KINDS)}; "
+            raise NetworkError(f"unknown link kind {shown(kind)}{closest(kind, registry.LINK_KINDS)}; "
                                f"known: {', '.join(sorted(registry.LINK_KINDS))}", loc_of(link, "kind", lloc), key="kind")
         cls = registry.LINK_KINDS[kind]
         for req in ("from", "to"):

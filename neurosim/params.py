@@ -15,7 +15,7 @@ import pydantic
 from pydantic import BaseModel, ConfigDict, Field  # noqa: F401  (Field re-exported for declarations)
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.yamlio import LocDict, LocList, closest, loc_of
+from neurosim.yamlio import LocDict, LocList, closest, loc_of, shown
 
 
 class Params(BaseModel):
@@ -23,6 +23,14 @@ class Params(BaseModel):
     NaN and infinity are refused wherever a number is read (docs/reliability.md)."""
 
     model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False, allow_inf_nan=False)
+
+
+def check_rows(rows: list | None, what: str) -> None:
+    """A ValueError (for a pydantic validator) when ``rows``, a list of lists, has rows of unequal
+    length (``what`` names it); a flat list or None passes."""
+    if rows and isinstance(rows[0], list) and len({len(row) for row in rows}) > 1:
+        lengths = ", ".join(str(len(row)) for row in rows[:10]) + (" ..." if len(rows) > 10 else "")
+        raise ValueError(f"the rows of {what} must have the same length (got lengths {lengths})")
 
 
 def _scalar_mismatch(annotation, value) -> tuple[tuple, str] | None:
@@ -91,12 +99,14 @@ def _describe_expected(err: dict) -> str:
     return msg[0].lower() + msg[1:] if msg else msg
 
 
-def _follow(data: Any, path: tuple, base: Loc | None) -> tuple[list, Loc | None, int]:
+def _follow(data: Any, path: tuple, base: Loc | None, missing: bool = True) -> tuple[list, Loc | None, int]:
     """Follow a pydantic error path into the data read from YAML.
 
     Returns the keys of the file it names (without the names pydantic gives to the members of a
-    union, such as ``'float'`` or ``'InitSpec'``), the location of the deepest one, and how many
-    of them exist in the data.
+    union, such as ``'float'``, ``'InitSpec'`` or ``'function-after[_explicit(), InitSpec]'``), the
+    location of the deepest one, and how many of them exist in the data. A last name that is not
+    in the data is a required key that is missing when ``missing`` (the error says so), else such
+    a member's name.
     """
     node, loc, keys, depth = data, base, [], 0
     for i, part in enumerate(path):
@@ -104,7 +114,7 @@ def _follow(data: Any, path: tuple, base: Loc | None) -> tuple[list, Loc | None,
             loc = node.where(part) if isinstance(node, LocDict) else loc
         elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
             loc = node.where(part) if isinstance(node, LocList) else loc
-        elif isinstance(part, str) and (i < len(path) - 1 or not isinstance(node, dict)):
+        elif isinstance(part, str) and (i < len(path) - 1 or not isinstance(node, dict) or not missing):
             continue  # the name of a member of a union, not a key of the file
         else:
             keys.append(part)  # a required key that is missing
@@ -145,7 +155,7 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         path, expected = strict
         keys, loc, _ = _follow(data, path, base)
         got = _value_at(data, path)
-        raise NetworkError(f"{what}: input should be {expected} (got {got!r})", loc,
+        raise NetworkError(f"{what}: input should be {expected} (got {shown(got)})", loc,
                            key=".".join(str(p) for p in keys) or None)
     try:
         return model.model_validate(dict(data))
@@ -153,14 +163,17 @@ def validate(model: type[Params], data: Any, what: str, where: Loc | None = None
         # the errors about the first bad key; several when its type is a union (one per member):
         # report the one that got deepest into the value, or all of them when none did
         errors = [e for e in exc.errors() if e.get("loc", ())[:1] == exc.errors()[0].get("loc", ())[:1]]
-        followed = [(_follow(data, tuple(p for p in e.get("loc", ()) if p != "__root__"), base), e)
+        followed = [(_follow(data, tuple(p for p in e.get("loc", ()) if p != "__root__"), base,
+                             missing=e.get("type") == "missing"), e)
                     for e in errors]
         deepest = max(depth for (_, _, depth), _ in followed)
         best = [(keys, loc, e) for (keys, loc, depth), e in followed if depth == deepest]
+        # a member's own validator (a value error) took the value's type: its reason is the one to give
+        best = [b for b in best if b[2].get("type") == "value_error"] or best
         keys, loc, err = best[0]
         expected = "; or ".join(dict.fromkeys(_describe_expected(e) for k, _, e in best if k == keys))
         got = err.get("input")
-        got_s = "" if isinstance(got, dict) else f" (got {got!r})"
+        got_s = "" if isinstance(got, dict) else f" (got {shown(got)})"
         if err.get("type") == "extra_forbidden" and keys:
             names = _field_names(model, keys[:-1])
             hint = closest(keys[-1], names) or (f"; keys: {', '.join(names)}" if names else "")

@@ -6,12 +6,14 @@ file, line and column of each key, so that every error can point at the place to
 from __future__ import annotations
 
 import difflib
+import re
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import read_input
 
 #: Most nodes a file may expand to once its aliases are followed (a "billion laughs" file is refused).
 MAX_NODES = 1_000_000
@@ -42,9 +44,39 @@ def _loc(file: str, node: yaml.Node) -> Loc:
 
 
 class _LocLoader(yaml.SafeLoader):
-    """SafeLoader whose mappings become LocDict and sequences LocList."""
+    """SafeLoader whose mappings become LocDict and sequences LocList, and whose numbers are
+    YAML 1.2's (see :data:`_INT` and :data:`_FLOAT`)."""
 
     filename = "<string>"
+
+
+#: Integers are decimal: YAML 1.1's ``017`` (octal 15), ``0x10`` (16), ``1:30`` (sexagesimal 90)
+#: and ``0b11`` stay strings, so that they are refused where a number is declared.
+_INT = re.compile(r"^[-+]?(?:0|[1-9][0-9]*)$")
+#: Floats as YAML 1.2 writes them: ``1e300``, ``1e-3`` and ``1.0e6`` are numbers (YAML 1.1 needs a
+#: dot and a signed exponent, ``1.0e+6``, and read the others as strings); ``.inf``, ``.nan`` too.
+_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|(?:0|[1-9][0-9]*)(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
+_LocLoader.yaml_implicit_resolvers = {
+    first: [(tag, rx) for tag, rx in resolvers if tag not in ("tag:yaml.org,2002:int", "tag:yaml.org,2002:float")]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()}
+_LocLoader.add_implicit_resolver("tag:yaml.org,2002:int", _INT, list("-+0123456789"))
+_LocLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT, list("-+0123456789."))
+
+
+class _Dumper(yaml.SafeDumper):
+    """SafeDumper that also quotes the strings :class:`_LocLoader` reads as numbers (``'1e3'``), so
+    that its output reads the same with this loader and with any YAML 1.1 one."""
+
+
+_Dumper.yaml_implicit_resolvers = {
+    first: yaml.SafeDumper.yaml_implicit_resolvers.get(first, []) + _LocLoader.yaml_implicit_resolvers.get(first, [])
+    for first in {*yaml.SafeDumper.yaml_implicit_resolvers, *_LocLoader.yaml_implicit_resolvers}}
+
+
+def dump(data: Any, **kwargs) -> str:
+    """``yaml.safe_dump`` of plain data, read back the same by :func:`load_text`."""
+    return yaml.dump(data, Dumper=_Dumper, **kwargs)
 
 
 def _construct_mapping(loader: _LocLoader, node: yaml.MappingNode) -> LocDict:
@@ -148,10 +180,11 @@ def load_text(text: str, filename: str = "<string>") -> Any:
 
 
 def read_text_file(path: str | Path) -> str:
-    """The UTF-8 text of ``path``; a missing file or one that is not UTF-8 is a NetworkError with its place."""
+    """The UTF-8 text of ``path``; a missing file, one that is not a regular file, one over
+    :data:`~neurosim.fileio.MAX_TEXT` or not UTF-8 is a NetworkError with its place."""
     path = Path(path)
     try:
-        raw = path.read_bytes()
+        raw = read_input(path)
     except OSError as exc:
         raise NetworkError(f"cannot read file: {exc.strerror or exc}", Loc(str(path))) from None
     try:
@@ -206,6 +239,12 @@ def plain(obj: Any) -> Any:
     if isinstance(obj, list):
         return [plain(v) for v in obj]
     return obj
+
+
+def shown(value: Any, limit: int = 100) -> str:
+    """``repr(value)`` for a message, cut to about ``limit`` characters (a 240-deep list is not echoed whole)."""
+    text = repr(plain(value))
+    return text if len(text) <= limit else text[:limit - 3] + "..."
 
 
 def kind_of(obj) -> str:

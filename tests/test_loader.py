@@ -6,6 +6,7 @@ after the opening quotes); columns are 1-based and point at the key (or the item
 """
 from __future__ import annotations
 
+import re
 
 import pytest
 
@@ -494,6 +495,72 @@ def test_bad_value_set_by_a_phase(error):
     assert "phase 'test' sets group 'a'" in e.message and "valid number" in e.message
 
 
+RUN_NET = """
+groups:
+  a: {type: neurons, size: 2}
+run:
+  phases: PHASES
+  report: REPORT
+"""
+
+
+@pytest.mark.parametrize("phases, report, key, line, match", [
+    # quiet: with no max_steps never ended when the output stayed on (or quiet_ticks: 99999999999)
+    ("[{name: a, steps: 5, quiet: a, quiet_ticks: 3}]", "{}", "run.phases.0.quiet", 4, "no max_steps"),
+    ("[{name: a, steps: 5, max_steps: 9, quiet: a, quiet_ticks: 99999999999}]", "{}",
+     "run.phases.0.quiet_ticks", 4, r"quiet_ticks \(99999999999\) must be below max_steps \(9\)"),
+    ("[{name: a, steps: 5}, {name: a, steps: 2}]", "{}", "run.phases.1.name", 4, "two phases are named 'a'"),
+    ("[{name: a}]", "{}", "run.phases.0", 4, "neither steps nor laps"),                      # ran 0 ticks
+    ("[{name: a, steps: 5, laps: 2}]", "{}", "run.phases.0", 4, "both steps and laps"),
+    ("[{name: a, steps: 5}]", "{status: {output: a}}", "run.report.status", 5, "metrics.json has its own"),
+    ("[{name: a, steps: 5}]", "{ticks: {output: a}}", "run.report.ticks", 5, "metrics.json has its own"),
+    ("[{name: a, steps: 5}]", "{e_t: {output: a}}", "run.report.e_t", 5, "metrics.json has its own"),  # was dropped
+    ("[{name: a, steps: 5}]", "{x: {output: a, phases: [nothere]}}", "run.report.x.phases", 5,
+     "no phase named 'nothere'; phases: a"),
+    ("[]", "{x: {output: a, phases: [test]}}", "run.report.x.phases", 5, "phases: run"),       # the one default phase
+])
+def test_a_run_section_that_would_hang_or_lose_figures_is_refused(error, phases, report, key, line, match):
+    e = error(RUN_NET.replace("PHASES", phases).replace("REPORT", report))
+    assert e.key == key and e.loc.line == line and re.search(match, e.message), str(e)
+
+
+def test_a_run_section_with_good_phases_and_report_loads(load):
+    spec = load(RUN_NET.replace("PHASES", "[{name: a, steps: 5, max_steps: 9, quiet: a, quiet_ticks: 2}, "
+                                          "{name: b, max_steps: 3}, {name: c, laps: 1, max_steps: 5}]")
+                .replace("REPORT", "{x: {output: a, phases: [a, c]}}"))
+    assert [ph.name for ph in spec.run.phases] == ["a", "b", "c"] and spec.run.report["x"].phases == ["a", "c"]
+
+
+@pytest.mark.parametrize("key, line, words", [
+    ("5", 3, ["group name 5 is read as a number", 'quote it: "5"']),          # was a KeyError '5' (every:)
+    ("True", 4, ["group name True is read as a boolean", "yes, no, on, off"]),
+])
+def test_a_group_name_is_a_string(error, key, line, words):
+    e = error("""
+    groups:
+      a: {type: constant, value: 1.0}
+      5: {type: neurons, size: 1, every: a}
+      yes: {type: neurons, size: 1}
+    links:
+      - {from: a, to: "5"}
+    """.replace("  5:" if key == "True" else "  yes:", "  q:"))
+    assert e.key == key and e.loc.line == line and all(w in e.message for w in words), str(e)
+
+
+def test_group_names_that_meet_after_str_are_not_merged(error):
+    e = error("""
+    groups:
+      1: {type: constant, value: 1.0}
+      "1": {type: neurons, size: 1}
+    """)
+    assert e.key == "1" and e.loc.line == 2 and "read as a number" in e.message
+
+
+def test_a_long_bad_value_is_not_echoed_whole(error):
+    e = error("groups:\n  a: {type: neurons, size: " + "[" * 100 + "]" * 100 + "}\n")
+    assert e.key == "size" and "(got [[[[" in e.message and len(e.message) < 200 and e.message.endswith("...)")
+
+
 # -- --set --------------------------------------------------------------------------------------
 SET_NET = """
 name: setme
@@ -537,6 +604,9 @@ def test_set_a_whole_group(load):
     ("grups.b.size=3", "grups.b.size", ["no top-level key 'grups'", "did you mean 'groups'?"]),
     ("sed=3", "sed", ["no top-level key 'sed'", "did you mean 'seed'?"]),
     ("links.3.delay=1", "links.3.delay", ["no item '3' in a list of 1"]),
+    ("links.-1.delay=1", "links.-1.delay", ["no item '-1' in a list of 1 (items count from 0)"]),  # was the last
+    ("name=../../escaped", "name", ["names its run directory", "got '../../escaped'"]),   # runs/../../escaped-...
+    ("name=.hidden", "name", ["not start with '.'"]),
     ("groups.b.size", "groups.b.size", ["expected KEY=VALUE"]),
     ("groups.a.value=[1, 2", "groups.a.value", ["YAML syntax error"]),
     ("name.x=1", "name.x", ["name is not a mapping or list"]),

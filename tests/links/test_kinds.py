@@ -1,4 +1,5 @@
 """The built-in link kinds, checked against hand-computed values."""
+import re
 import textwrap
 
 import numpy as np
@@ -202,6 +203,43 @@ def test_init_file_errors_name_the_link_line(tmp_path, content, match):
     assert info.value.key == "init"
 
 
+@pytest.mark.parametrize("init, key, match", [
+    ("{matrix: [[1, 2], [3]]}", "init", "rows of an init matrix must have the same length"),   # was numpy's
+    ("{dist: uniform, low: 1, high: 0}", "init", r"low \(1\) must not be above high \(0\)"),  # "inhomogeneous"
+    ("{dist: normal, std: 1.0e+300}", "init.std", "less than or equal to 1000000"),
+    ("{dist: constant, value: -1.0e+300}", "init.value", "greater than or equal to -1000000"),
+    ("{matrix: [[1, 2], [3, 4]], file: w.npy}", "init", "a matrix or a file, not both"),     # not 'init.function-after[...]'
+])
+def test_init_that_cannot_give_weights_is_refused_at_its_key(error, init, key, match):
+    e = error(f"""
+    groups:
+      s: {{type: constant, value: [1.0, 2.0]}}
+      a: {{type: neurons, size: 2}}
+    links:
+      - {{from: s, to: a, kind: one_to_all, init: {init}}}
+    """)
+    assert e.key == key and e.loc.line == 5 and re.search(match, e.message), str(e)
+    assert "or input should be" not in e.message                 # not the reasons of the dist names too
+
+
+@pytest.mark.parametrize("content, match", [
+    (np.array([[1.0, np.nan], [0.0, 1.0], [1.0, 1.0]]), "holds NaN or infinite values"),   # as a matrix would
+    (np.array([[1 + 2j, 0], [0, 1], [1, 1]]), "holds complex128 values, not real numbers"),  # was dropped
+    (np.full((3, 2), 1e7), r"holds weights beyond ±1e\+06"),
+    ("a: 1\n", "not an NPY file: save the array with numpy.save"),                          # was "pickled"
+])
+def test_init_file_that_is_not_real_finite_weights_is_refused(tmp_path, content, match):
+    if isinstance(content, str):
+        (tmp_path / "b.npy").write_text(content)
+    else:
+        np.save(tmp_path / "b.npy", content)
+    path = tmp_path / "net.yaml"
+    path.write_text(textwrap.dedent(NPY_NET.format(file="b.npy")))
+    with pytest.raises(NetworkError, match=match) as info:
+        Engine(load_network(path))
+    assert info.value.key == "init" and info.value.loc.line == 6
+
+
 # -- one_to_neighborhood --------------------------------------------------------------------------
 def test_neighborhood_explicit_kernel_without_wrap():
     link = make("one_to_neighborhood", (5,), (5,), kernel=[1.0, 2.0, 3.0])
@@ -304,6 +342,33 @@ def test_neighborhood_errors(src, port, opts, msg):
         make("one_to_neighborhood", src, port, **opts)
 
 
+def test_neighborhood_kernel_reaches_at_most_the_whole_map():
+    """radius: 300000000 on 3 neurons passed `check` and took 14 GB; sigma: 1e300 overflowed np.arange."""
+    with pytest.raises(ShapeError, match=r"radius 300000000 is wider than the map \(3,\): a radius of 2"):
+        make("one_to_neighborhood", (3,), (3,), kernel="box", radius=300_000_000)
+    wide = make("one_to_neighborhood", (3,), (3,), sigma=1e300)          # default radius 3e300 -> 2
+    np.testing.assert_array_equal(wide.kernel, np.ones(5))               # flat: every neuron, once
+    np.testing.assert_allclose(wide.forward(np.array([[1.0, 10.0, 100.0]])), [[111.0] * 3])
+    # without wrap, taps beyond n - 1 see only the zero padding: the same numbers as before
+    x = np.array([[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]])
+    k = np.exp(-np.arange(-3, 4) ** 2 / 2.0)                            # sigma 1: radius 3
+    from scipy.ndimage import correlate
+    expected = correlate(x, np.outer(k, k)[None], mode="constant")
+    np.testing.assert_allclose(make("one_to_neighborhood", (2, 3), (2, 3)).forward(x), expected)
+    assert make("one_to_neighborhood", (2, 3), (2, 3)).kernel.shape == (3, 5)   # radii 1 and 2
+
+
+def test_neighborhood_ragged_kernel_is_refused_at_its_key(error):
+    e = error("""
+    groups:
+      s: {type: constant, value: [1.0, 2.0, 3.0]}
+      a: {type: neurons, size: 3}
+    links:
+      - {from: s, to: a, kind: one_to_neighborhood, kernel: [[1, 2, 3], [1]]}
+    """)
+    assert e.key == "kernel" and e.loc.line == 5 and "rows of a kernel must have the same length" in e.message
+
+
 # -- random ---------------------------------------------------------------------------------------
 def test_random_p_statistics():
     link = make("random", (300,), (200,), p=0.1)
@@ -361,6 +426,8 @@ def test_random_errors():
     for opts in ({}, {"p": 0.5, "n": 2}):
         with pytest.raises(NetworkError, match="exactly one of 'p' and 'n'"):
             make("random", (3,), (2,), **opts)
+    with pytest.raises(NetworkError, match="greater than or equal to 1"):        # no source at all
+        make("random", (3,), (2,), n=0)
 
 
 # -- modulation -----------------------------------------------------------------------------------
