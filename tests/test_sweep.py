@@ -244,3 +244,25 @@ def test_local_workers_keep_glibcs_own_memory_thresholds(monkeypatch):
         env = client.run(lambda: {k: os.environ.get(k) for k in ("MALLOC_TRIM_THRESHOLD_", "OMP_NUM_THREADS")})
     (worker_env,) = env.values()
     assert worker_env == {"MALLOC_TRIM_THRESHOLD_": None, "OMP_NUM_THREADS": "1"}
+
+
+def test_a_failed_task_is_replaced_but_files_that_are_not_a_runs_are_kept(tmp_path):
+    from neurosim.errors import NetworkError
+    from neurosim.sweep.rundir import commit, state
+    from neurosim.sweep.tasks import Task
+
+    task = Task(rel="run/seed_1", file=str(NET), sets=(), seed=1, laps=None, point=(), world=None,
+                digest="abc", basin=None)
+    folder = tmp_path / task.rel
+    folder.mkdir(parents=True)
+    (folder / "task.json").write_text(json.dumps({"digest": "abc", "ok": False}))
+    (folder / "metrics.json").write_text("{}")
+    assert state(tmp_path, task) == "failed"
+    assert commit(tmp_path, task, {"task.json": b'{"digest": "abc", "ok": true}'})
+    assert sorted(p.name for p in folder.iterdir()) == ["task.json"] and state(tmp_path, task) == "done"
+    # a failed run beside a file of the user's: refused before anything runs, the file kept
+    (folder / "task.json").write_text(json.dumps({"digest": "abc", "ok": False}))
+    (folder / "notes.txt").write_text("mine")
+    with pytest.raises(NetworkError, match="notes.txt"):
+        state(tmp_path, task)
+    assert (folder / "notes.txt").read_text() == "mine"

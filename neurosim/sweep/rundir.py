@@ -22,6 +22,7 @@ import traceback
 from pathlib import Path
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.rundir import run_entries
 from neurosim.sweep.tasks import Task
 
 #: metrics that say how fast a run went on its machine, not what it did (kept out of the comparisons)
@@ -96,7 +97,14 @@ def state(out: Path, task: Task) -> str:
     if rec.get("digest") != task.digest:
         raise NetworkError(f"{folder} holds a run of another network (hash {rec.get('digest')}, this sweep's "
                            f"is {task.digest}): remove it or choose another --out", Loc("--out"))
-    return "done" if rec.get("ok") else "failed"
+    if rec.get("ok"):
+        return "done"
+    _, others = run_entries(folder)
+    if others:
+        raise NetworkError(f"{folder} holds a failed run of this task and files that are not a run's "
+                           f"({', '.join(str(p.relative_to(folder)) for p in others[:4])}): move them so "
+                           "that the task can be run again, or choose another --out", Loc("--out"))
+    return "failed"
 
 
 def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:
@@ -105,7 +113,9 @@ def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:
     if final.exists():
         if state(out, task) == "done":
             return False
-        shutil.rmtree(final)                           # a failed run, being replaced by this one
+        for p in run_entries(final)[0]:                # a failed run, being replaced by this one: its
+            p.rmdir() if p.is_dir() else p.unlink()    # own files only (state() refused any other)
+        final.rmdir()
     staging = out / ".partial"
     staging.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix="task-", dir=staging))
