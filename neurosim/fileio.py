@@ -48,9 +48,8 @@ def read_input(path: str | Path, limit: int = MAX_TEXT, why: str = "for a YAML f
         With a ``strerror`` to show: a missing file, a FIFO, a device or a directory (which would
         block or never end), a file over ``limit``.
     """
-    info = os.stat(path)                    # a stat does not block on a FIFO, as an open would
-    if not stat.S_ISREG(info.st_mode):
-        raise OSError(errno.EINVAL, "not a regular file (a FIFO, a device or a directory)", str(path))
+    info = regular_file(path)
+
     def too_big(size: int) -> OSError:
         return OSError(errno.EFBIG, f"the file has {human(size)}, more than the {human(limit)} allowed {why}",
                        str(path))
@@ -64,6 +63,15 @@ def read_input(path: str | Path, limit: int = MAX_TEXT, why: str = "for a YAML f
             if size > limit:
                 raise too_big(size)
     return b"".join(chunks)
+
+
+def regular_file(path: str | Path) -> os.stat_result:
+    """The ``os.stat`` of ``path``; ``OSError`` if it is not a regular file (a FIFO, a device or a
+    directory, which an open or a read would block on or never end). A stat does not block."""
+    info = os.stat(path)
+    if not stat.S_ISREG(info.st_mode):
+        raise OSError(errno.EINVAL, "not a regular file (a FIFO, a device or a directory)", str(path))
+    return info
 
 
 def read_data(path: str | Path) -> bytes:

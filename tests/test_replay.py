@@ -3,6 +3,7 @@ arena (any device records; the bridge's recording is in tests/devices/test_ros2.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +44,13 @@ def test_replay_device_errors(tmp_path, capsys):
     assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "x"),
                  "--set", f"devices.world={dev}"]) == 2
     assert "no recording at" in capsys.readouterr().err
+    # a FIFO in place of sensors.npz is refused without being opened (np.load would wait for a writer)
+    (tmp_path / "fifo").mkdir()
+    os.mkfifo(tmp_path / "fifo" / "sensors.npz")
+    dev = json.dumps({"type": "replay", "run": str(tmp_path / "fifo")})
+    assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "y"),
+                 "--set", f"devices.world={dev}"]) == 2
+    assert "not a regular file" in capsys.readouterr().err
     # a recording shorter than the phases: the run stops at its end, saving what it has (status 3)
     run(tmp_path / "short", "--record-sensors", "--steps", "20")
     dev = json.dumps({"type": "replay", "run": str(tmp_path / "short")})

@@ -20,6 +20,7 @@ import numpy as np
 from neurosim.device import Device, Sensor
 from neurosim.devices.ros2.messages import to_float
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import regular_file
 from neurosim.params import Field, Params
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
@@ -46,6 +47,7 @@ class Replay(Device):
             raise NetworkError(f"no recording at {path} (record one with neurosim run --record-sensors)",
                                where, key="run")
         try:
+            regular_file(path)                 # a FIFO would block np.load
             with np.load(path, allow_pickle=False) as f:
                 data = {k: f[k] for k in f.files}
             meta = json.loads(str(data["meta"]))["devices"]
