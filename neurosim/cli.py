@@ -269,8 +269,10 @@ def shard_arg(text: str) -> tuple[int, int]:
 
 
 def cmd_sweep(args) -> int:
+    from neurosim.fileio import check_output
     from neurosim.sweep import sweep
 
+    check_output(args.out, "--out", directory=True)
     grid = [grid_arg(g) for g in args.grid]
     worlds = [w for w in (args.worlds or "").split(",") if w]
     try:
@@ -440,6 +442,17 @@ def _import_quietly(in_main: bool) -> None:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, sigs)
 
 
+def _drop_stdout() -> None:
+    """Send what is left for stdout to /dev/null when it cannot be written: Python's last flush must not fail."""
+    try:
+        sys.stdout.flush()
+    except OSError:
+        try:
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        except (OSError, ValueError):
+            pass
+
+
 def main(argv=None) -> int:
     """Run a command; SIGTERM is Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
     args = build_parser().parse_args(argv)
@@ -450,7 +463,9 @@ def main(argv=None) -> int:
     previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
     try:
         _import_quietly(in_main)
-        return args.func(args)
+        status = args.func(args)
+        sys.stdout.flush()             # a full output (> /dev/full) fails here, not in Python's last flush
+        return status
     except NetworkError as exc:
         print(str(exc), file=sys.stderr)
         return 2
@@ -458,11 +473,12 @@ def main(argv=None) -> int:
         print("\ninterrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
-        try:                           # nothing more can be written there, and Python's last flush must not fail
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        except (OSError, ValueError):
-            pass
+        _drop_stdout()
         return 141
+    except OSError as exc:             # a full disk, a file that cannot be written: what and where
+        print(f"neurosim: error: {exc}", file=sys.stderr)
+        _drop_stdout()
+        return 1
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

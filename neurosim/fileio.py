@@ -37,10 +37,20 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
         if parent.exists():
             if not parent.is_dir():
                 raise NetworkError(f"{action}: {parent} is a file, not a directory", Loc(key))
-            if not os.access(parent, os.W_OK | os.X_OK):
+            if not os.access(parent, os.W_OK | os.X_OK) or not _can_create(parent):
                 raise NetworkError(f"{action}: {parent} is not writable", Loc(key))
             break
     return path
+
+
+def _can_create(directory: Path) -> bool:
+    """Whether a file can be made in ``directory`` (root passes ``os.access`` even where no file can be
+    made: ``/proc``, a read-only file system), found by making a temporary one."""
+    try:
+        with tempfile.TemporaryFile(dir=directory):
+            return True
+    except OSError:
+        return False
 
 
 def _atomic(path: Path, write) -> Path:

@@ -234,6 +234,25 @@ def test_shape_error_from_the_console_script(sh, write):
                                  "(neurons) does not fit")
 
 
+# -- outputs that cannot be written -----------------------------------------------------------
+def test_unwritable_outputs_exit_2_and_a_full_stdout_exits_1(cli, sh, write, tmp_path):
+    net = write(NET)
+    (tmp_path / "file").write_text("x")
+    status, _, err = cli("sweep", net, "--grid", "seed=1", "--out", tmp_path / "file")
+    assert status == 2 and err.startswith(f"--out: error: cannot create the directory {tmp_path / 'file'}: it is a "
+                                          "file, not a directory")
+    if os.path.isdir("/proc"):           # root may write anywhere os.access can tell, but not in /proc
+        status, _, err = cli("graph", net, "-o", "/proc/net.dot")
+        assert status == 2 and err.startswith("-o: error: cannot write /proc/net.dot: /proc is not writable")
+        status, _, err = cli("schema", "-o", "/proc/x.json")
+        assert status == 2 and err.startswith("-o: error: cannot write /proc/x.json: /proc is not writable")
+    if os.path.exists("/dev/full"):
+        with open("/dev/full", "w") as full:
+            res = subprocess.run(command() + ["schema"], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
+        assert res.returncode == 1 and "Traceback" not in res.stderr and "Exception ignored" not in res.stderr
+        assert res.stderr == "neurosim: error: [Errno 28] No space left on device\n"
+
+
 # -- Ctrl-C -----------------------------------------------------------------------------------------
 def test_sigint_stops_cleanly_and_saves(write, tmp_path):
     net = write("""
