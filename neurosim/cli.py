@@ -22,54 +22,103 @@ from neurosim.errors import Loc, NetworkError
 CLI = Loc("command line")
 
 
-def _number(kind, low: float, what: str):
-    """An argparse type: a finite ``kind`` (int or float) >= ``low``, with a clear message otherwise."""
+def _number(kind, low: float, what: str, high: float = math.inf, above: bool = False):
+    """An argparse type: a finite ``kind`` (int or float) in [``low``, ``high``] (``above``: > ``low``).
+
+    Parameters
+    ----------
+    kind : type
+        ``int`` or ``float``.
+    low, high : float
+        The bounds (``high`` included; ``low`` included unless ``above``).
+    what : str
+        What is expected, for the message (``"an integer >= 0"``).
+    above : bool
+        Refuse ``low`` itself.
+    """
     def parse(text: str):
         try:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not math.isfinite(value) or value < low:
+        if not math.isfinite(value) or value < low or (above and value == low) or value > high:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return value
     parse.__name__ = what            # argparse names the type in some messages
     return parse
 
 
+#: The most ticks ``basin --steps`` and ``field --ticks`` run each start: beyond, a run would not end.
+MAX_TICKS = 10 ** 6
+#: The largest distance or offset, in world units: beyond, positions lose all precision (and go infinite).
+MAX_DISTANCE = 1e12
+#: The most --max-memory can be: the address-space cap set from it must fit the system's 63 bits.
+MAX_MEMORY = 2 ** 62
+
 COUNT = _number(int, 0, "an integer >= 0")
 POSITIVE = _number(int, 1, "an integer >= 1")
+TICKS = _number(int, 1, f"an integer in 1..{MAX_TICKS}", high=MAX_TICKS)
 LAPS = _number(float, 0, "a finite number >= 0")
-
-
-def DISTANCE(text: str) -> float:
-    """An argparse type: a finite number > 0."""
-    value = LAPS(text)
-    if value == 0:
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
-    return value
+DISTANCE = _number(float, 0, f"a number > 0 and <= {MAX_DISTANCE:g}", high=MAX_DISTANCE, above=True)
+PORT = _number(int, 0, "a port in 0..65535 (0: any free one)", high=65535)
+RATE = _number(float, 0, "a rate > 0 and <= 1000 per second", high=1000, above=True)
+SECONDS = _number(float, 0, "a number of seconds > 0 and <= 3600", high=3600, above=True)
 
 
 def DISTANCES(text: str) -> list[float]:
-    """An argparse type: comma-separated finite numbers > 0."""
+    """An argparse type: comma-separated numbers > 0 and <= :data:`MAX_DISTANCE`."""
     try:
         return [DISTANCE(part) for part in text.split(",")]
     except argparse.ArgumentTypeError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers > 0, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers > 0 and <= {MAX_DISTANCE:g}, "
+                                         f"got {text!r}") from None
+
+
+def SPEED(text: str) -> float | None:
+    """An argparse type: ``'max'`` (None: as fast as possible) or a real-time factor > 0."""
+    if text == "max":
+        return None
+    try:
+        return _REAL_TIME(text)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"expected 'max' or a real-time factor > 0, got {text!r}") from None
+
+
+_REAL_TIME = _number(float, 0, "a real-time factor > 0", above=True)
+
+
+def PATH(text: str) -> str:
+    """An argparse type: a file or directory name (an empty one would silently mean the default)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a path, got ''")
+    return text
+
+
+def HOST(text: str) -> str:
+    """An argparse type: a host name or address to listen on (an empty one would mean every interface)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a host name or address (0.0.0.0 for every interface), got ''")
+    return text.strip()
 
 
 def _size(text: str) -> int:
+    """An argparse type: a memory size (``8G``) up to :data:`MAX_MEMORY`."""
     from neurosim.limits import parse_size
     try:
-        return parse_size(text)
+        size = parse_size(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
+    if size > MAX_MEMORY:
+        raise argparse.ArgumentTypeError(f"{text!r} is more than this system can address (at most "
+                                         f"{MAX_MEMORY // 1024 ** 4}T)")
+    return size
 
 
 def _add_network_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", help="network file (YAML)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override a key of the file, value parsed as YAML (repeatable)")
-    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--world", type=PATH, help="replace the world file of the run's device")
     p.add_argument("--gui", action="store_true", help="open the simulator's window (pybullet)")
 
 
@@ -79,8 +128,8 @@ def _add_run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=COUNT, help="ticks to run (with phases: a cap on the total)")
     p.add_argument("--laps", type=LAPS, help="laps of the first (training) phase")
     p.add_argument("--seed", type=COUNT, help="override the network's seed")
-    p.add_argument("--out", help="run directory (default runs/<name>-<time>); one run per directory")
-    p.add_argument("--load", help="start from a weights.npz")
+    p.add_argument("--out", type=PATH, help="run directory (default runs/<name>-<time>); one run per directory")
+    p.add_argument("--load", type=PATH, help="start from a weights.npz")
 
 
 def load(args):
@@ -114,11 +163,9 @@ def cmd_run(args) -> int:
     try:
         if live or args.serve:
             from neurosim.live.main import serve
-            from neurosim.live.session import parse_speed
 
-            speed = parse_speed(args.speed) if live else None
-            serve(run, host=args.host, port=args.port, speed=speed, paused=live and args.paused, stay=live,
-                  load=args.load, laps=args.laps, steps=args.steps)
+            serve(run, host=args.host, port=args.port, speed=args.speed if live else None,
+                  paused=live and args.paused, stay=live, load=args.load, laps=args.laps, steps=args.steps)
             m = run.metrics_cache
         else:
             m = run.execute()
@@ -150,8 +197,9 @@ def cmd_replay(args) -> int:
 
 
 def _add_serve_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--port", type=int, default=8765, help="port of the live page (default 8765; 0: any free one)")
-    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1: this machine only)")
+    p.add_argument("--port", type=PORT, default=8765, help="port of the live page (default 8765; 0: any free one)")
+    p.add_argument("--host", type=HOST, default="127.0.0.1",
+                   help="address to listen on (default 127.0.0.1: this machine only)")
 
 
 def cmd_check(args) -> int:
@@ -214,15 +262,103 @@ def values_for(fn, args) -> dict:
 
 
 def cmd_basin(args) -> int:
-    from neurosim.analysis.basin import basin_command
+    from neurosim.analysis.basin import basin_command, learned_target
+    from neurosim.loader import load_network
 
-    return basin_command(**values_for(basin_command, args))
+    for key, given in (("--jobs", args.jobs), ("--scheduler", args.scheduler)):
+        if given and args.chunk is None:
+            raise NetworkError("needs --chunk (without it the starts run here, in one batch)", CLI, key=key)
+    net, weights, out, sets = learned_target(args.target, args.load, args.out, args.world, args.sets)
+    b = load_network(net, sets).run.basin.given(args.grid, args.headings, args.steps, args.extend)
+    _fits(basin_bytes(b.grid ** 2 * b.headings, b.steps // 2, args.chunk),
+          f"the basin's {b.grid}^2 x {b.headings} starts of {b.steps} ticks", "--grid")
+    return basin_command(target=net, load=weights, out=out, sets=sets, grid=b.grid, headings=b.headings,
+                         steps=b.steps, extend=b.extend, chunk=args.chunk, scheduler=args.scheduler, jobs=args.jobs,
+                         quiet=args.quiet)
+
+
+def basin_bytes(starts: int, window: int, chunk: int | None = None) -> float:
+    """What the client of ``neurosim basin`` holds (``neurosim.analysis.basin``), in bytes, at most.
+
+    Parameters
+    ----------
+    starts : int
+        Starts of the grid (before those inside objects are dropped).
+    window : int
+        Ticks of each start's window (half its steps).
+    chunk : int, optional
+        Starts per Dask task (None: all in one batch here).
+
+    Returns
+    -------
+    float
+        The grid's poses (with their intermediates, 8 numbers a start), the windows kept (every 5th
+        position of each start) and the positions of one batch over the window (2 numbers a tick).
+    """
+    batch = starts if chunk is None else min(chunk, starts)
+    return 8.0 * (starts * (8 + 2 * -(-window // 5)) + batch * 2 * window)
+
+
+def _fits(nbytes: float, what: str, key: str) -> None:
+    """A NetworkError at ``key`` when ``nbytes`` is more than the memory limit (``--max-memory``)."""
+    from neurosim.errors import ShapeError
+    from neurosim.limits import check_bytes
+
+    try:
+        check_bytes(nbytes, what)
+    except ShapeError as exc:
+        raise NetworkError(str(exc), CLI, key=key) from None
 
 
 def cmd_field(args) -> int:
+    from neurosim.analysis.basin import learned_target
     from neurosim.analysis.field import field_command
+    from neurosim.loader import load_network
 
-    return field_command(**values_for(field_command, args))
+    net, weights, out, sets = learned_target(args.target, args.load, args.out, args.world, args.sets)
+    if args.spacing or args.offsets:
+        _check_field_starts(load_network(net, sets), args.spacing, args.offsets)
+    return field_command(target=net, load=weights, out=out, sets=sets, spacing=args.spacing, offsets=args.offsets,
+                         ticks=args.ticks)
+
+
+def _check_field_starts(spec, spacing: float | None, offsets: list[float] | None) -> None:
+    """Refuse a ``--spacing`` whose starts would not fit in memory, before numpy lays them out, and an
+    offset farther than the arena's diagonal (every start there would be outside, and dropped).
+
+    Parameters
+    ----------
+    spec : NetworkSpec
+        The learned network (its run device's route and arena).
+    spacing, offsets
+        ``--spacing`` and ``--offsets`` (None: the defaults, fractions of the route's length).
+    """
+    import numpy as np
+
+    from neurosim.analysis.basin import bounds
+    from neurosim.analysis.field import OFFSETS
+
+    name = spec.run_device()
+    if name is None:
+        return                                    # field_command says what is missing
+    cls, params, _ = spec.devices[name]
+    dev = cls(name, params, str(spec.base_dir))
+    try:
+        route, summary = dev.route(), dev.summary()
+    finally:
+        dev.close()
+    if route is None:
+        return
+    if spacing:
+        starts = route.length / spacing * (1 + 2 * len(offsets or OFFSETS))
+        _fits(12 * 8 * starts, f"{starts:.3g} starts every {spacing:g} along the route of length "
+              f"{route.length:.4g}", "--spacing")
+    lo, hi = bounds(summary, route)
+    diagonal = float(np.hypot(*(hi - lo)))
+    for offset in offsets or ():
+        if offset > diagonal:
+            raise NetworkError(f"{offset:g} is more than the arena's diagonal ({diagonal:.4g}): every start that "
+                               "far from the route is outside", CLI, key="--offsets")
 
 
 def cmd_robot_sim(args) -> int:
@@ -307,7 +443,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("live", help="a live session in the browser: watch, pause, edit, teach (docs/live.md)")
     _add_run_args(p)
-    p.add_argument("--speed", default="10", help="real-time factor to start at: 'max', 1 = real time, "
+    p.add_argument("--speed", type=SPEED, default=10.0, help="real-time factor to start at: 'max', 1 = real time, "
                                                   "0.5 = slower (default 10)")
     p.add_argument("--paused", action="store_true", help="start paused")
     _add_serve_args(p)
@@ -315,17 +451,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("replay", help="rerun a live session from its run directory, with no page")
     p.add_argument("run_dir", help="the run directory of a live session")
-    p.add_argument("--out", help="where the replay goes (default RUN_DIR/replay)")
+    p.add_argument("--out", type=PATH, help="where the replay goes (default RUN_DIR/replay)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_replay)
 
     p = sub.add_parser("robot-sim", help="serve a simulated robot behind the rosbridge protocol (ROS 2)")
     p.add_argument("world", help="a pybullet (robots/worlds/room_*.yaml) or arena2d world file")
-    p.add_argument("--port", type=int, default=9090, help="websocket port (default 9090, rosbridge's)")
-    p.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
-    p.add_argument("--rate", type=float, default=20.0, help="simulation steps (odometry, imu) per second")
-    p.add_argument("--camera-rate", type=float, default=5.0, help="camera frames per second")
-    p.add_argument("--cmd-timeout", type=float, default=0.5, help="s without /cmd_vel before the robot stops")
+    p.add_argument("--port", type=PORT, default=9090, help="websocket port (default 9090, rosbridge's)")
+    p.add_argument("--host", type=HOST, default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
+    p.add_argument("--rate", type=RATE, default=20.0, help="simulation steps (odometry, imu) per second")
+    p.add_argument("--camera-rate", type=RATE, default=5.0, help="camera frames per second")
+    p.add_argument("--cmd-timeout", type=SECONDS, default=0.5, help="s without /cmd_vel before the robot stops")
     p.set_defaults(func=cmd_robot_sim)
 
     p = sub.add_parser("check", help="validate a network and print its groups, links and order")
@@ -334,7 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("graph", help="draw the network (svg, png or dot)")
     _add_network_args(p)
-    p.add_argument("-o", "--output", required=True, help="net.svg, net.png or net.dot")
+    p.add_argument("-o", "--output", type=PATH, required=True, help="net.svg, net.png or net.dot")
     p.set_defaults(func=cmd_graph)
 
     p = sub.add_parser("groups", help="list the registered group types with their parameters")
@@ -342,58 +478,58 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_groups)
 
     p = sub.add_parser("schema", help="print a JSON Schema of network files")
-    p.add_argument("-o", "--output", help="write to this file")
+    p.add_argument("-o", "--output", type=PATH, help="write to this file")
     p.set_defaults(func=cmd_schema)
 
     p = sub.add_parser("basin", help="attractors and basins of a learned network")
     p.add_argument("target", help="a run directory, or a network file with --load")
-    p.add_argument("--load", help="weights.npz (with a network file)")
+    p.add_argument("--load", type=PATH, help="weights.npz (with a network file)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--world", type=PATH, help="replace the world file of the run's device")
     p.add_argument("--gui", action="store_true", help=argparse.SUPPRESS)
     p.add_argument("--grid", type=POSITIVE, default=None, help="starts per side of the grid (default: run.basin)")
     p.add_argument("--headings", type=POSITIVE, default=None, help="headings per grid point (default: run.basin)")
-    p.add_argument("--steps", type=POSITIVE, default=None, help="ticks each start is run (default: run.basin)")
+    p.add_argument("--steps", type=TICKS, default=None, help="ticks each start is run (default: run.basin)")
     p.add_argument("--extend", type=COUNT, default=None, help="while a start is unsettled, run on by a window, at "
                    "most this many times (default: run.basin, 0)")
-    p.add_argument("--out", help="where basin.json/basin.png go (default: the run directory)")
-    p.add_argument("--chunk", type=int, help="evaluate the starts as Dask tasks of this many starts each")
+    p.add_argument("--out", type=PATH, help="where basin.json/basin.png go (default: the run directory)")
+    p.add_argument("--chunk", type=POSITIVE, help="evaluate the starts as Dask tasks of this many starts each")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "
                                                                   "(default: a local cluster)")
-    p.add_argument("--jobs", type=int, help="with --chunk: local worker processes (default: one per core)")
+    p.add_argument("--jobs", type=POSITIVE, help="with --chunk: local worker processes (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_basin)
 
     p = sub.add_parser("field", help="where a learned network steers a robot put beside its route")
     p.add_argument("target", help="a run directory, or a network file with --load")
-    p.add_argument("--load", help="weights.npz (with a network file)")
+    p.add_argument("--load", type=PATH, help="weights.npz (with a network file)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    p.add_argument("--world", help="replace the world file of the run's device")
+    p.add_argument("--world", type=PATH, help="replace the world file of the run's device")
     p.add_argument("--spacing", type=DISTANCE, help="arc length between starts along the route "
                    "(default: 1/40 of the route)")
     p.add_argument("--offsets", type=DISTANCES, metavar="D1,D2,...", help="distances from the route, each "
                    "side (default: 1/200, 1/100 and 1/50 of the route's length)")
-    p.add_argument("--ticks", type=POSITIVE, default=10, help="ticks run from each start (default: 10)")
-    p.add_argument("--out", help="where field.json/field.png go (default: the run directory)")
+    p.add_argument("--ticks", type=TICKS, default=10, help="ticks run from each start (default: 10)")
+    p.add_argument("--out", type=PATH, help="where field.json/field.png go (default: the run directory)")
     p.set_defaults(func=cmd_field)
 
     p = sub.add_parser("sweep", help="runs over a grid of values, seeds and worlds (on a Dask cluster)")
     p.add_argument("file", help="network file (YAML)")
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
                    help="a key --set accepts and its values, read as YAML (repeatable: the cartesian product)")
-    p.add_argument("--seeds", type=int, default=1, help="seeds per grid point: the file's seed and the next ones")
+    p.add_argument("--seeds", type=POSITIVE, default=1, help="seeds per grid point: the file's seed and the next ones")
     p.add_argument("--worlds", metavar="F1,F2,...", help="world files for the run's device (default: its own)")
-    p.add_argument("--laps", type=float, help="training laps (the first phase's)")
+    p.add_argument("--laps", type=LAPS, help="training laps (the first phase's)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override a key in every task (repeatable)")
     p.add_argument("--rank-by", help="metric that orders results.md and the figures (default: e_t)")
     p.add_argument("--descending", action="store_true", help="rank the largest first")
     p.add_argument("--shard", metavar="i/n", help="run only the i-th of n deterministic shares of the tasks")
     p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
-    p.add_argument("--workers", type=int, help="local worker processes (default: one per core)")
+    p.add_argument("--workers", type=POSITIVE, help="local worker processes (default: one per core)")
     p.add_argument("--shared", action="store_true",
                    help="workers write the run directories into --out themselves (a disk they all share)")
-    p.add_argument("--out", required=True, help="output directory (a rerun skips its complete tasks)")
+    p.add_argument("--out", type=PATH, required=True, help="output directory (a rerun skips its complete tasks)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_sweep)
 
@@ -401,18 +537,18 @@ def build_parser() -> argparse.ArgumentParser:
     esub = p.add_subparsers(dest="experiment", required=True, metavar="EXPERIMENT")
     e = esub.add_parser("teachers", help="train with each teaching strategy, test, and analyse basins")
     e.add_argument("file", help="network file")
-    e.add_argument("--world", help="replace the world file")
+    e.add_argument("--world", type=PATH, help="replace the world file")
     e.add_argument("--seeds", type=POSITIVE, default=10)
     e.add_argument("--laps", type=LAPS, default=None, help="training laps")
     e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
     e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     e.add_argument("--jobs", type=POSITIVE, default=None, help="local worker processes (default: one per core)")
     e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
-    e.add_argument("--out", required=True, help="output directory")
+    e.add_argument("--out", type=PATH, required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
     e.add_argument("--basin-grid", type=POSITIVE, help="basin starts per side (default: the file's run.basin)")
     e.add_argument("--basin-headings", type=POSITIVE, help="basin headings per start (default: run.basin)")
-    e.add_argument("--basin-steps", type=POSITIVE, help="basin ticks per start (default: run.basin)")
+    e.add_argument("--basin-steps", type=TICKS, help="basin ticks per start (default: run.basin)")
     e.add_argument("--basin-extend", type=COUNT, help="run unsettled starts on by a window, at most this many "
                    "times (default: run.basin)")
     e.set_defaults(func=cmd_experiment)

@@ -234,7 +234,95 @@ def test_shape_error_from_the_console_script(sh, write):
                                  "(neurons) does not fit")
 
 
-# -- outputs that cannot be written -----------------------------------------------------------
+# -- bad flags: argparse names the option, exit status 2, before anything runs ---------------------
+WORLDS = Path(__file__).resolve().parents[1] / "robots" / "worlds"
+LOOP = WORLDS / "arena_loop.yaml"
+
+
+@pytest.mark.parametrize("args, option", [
+    (["robot-sim", LOOP, "--port", "70000"], "--port"),
+    (["robot-sim", LOOP, "--port", "-1"], "--port"),
+    (["robot-sim", LOOP, "--host", ""], "--host"),
+    (["robot-sim", LOOP, "--rate", "nan"], "--rate"),
+    (["robot-sim", LOOP, "--rate", "0"], "--rate"),
+    (["robot-sim", LOOP, "--rate", "-5"], "--rate"),
+    (["robot-sim", LOOP, "--rate", "1e9"], "--rate"),
+    (["robot-sim", LOOP, "--camera-rate", "inf"], "--camera-rate"),
+    (["robot-sim", LOOP, "--cmd-timeout", "-1"], "--cmd-timeout"),
+    (["run", "n.yaml", "--serve", "--port", "-1"], "--port"),
+    (["run", "n.yaml", "--serve", "--port", "99999"], "--port"),
+    (["run", "n.yaml", "--serve", "--host", " "], "--host"),
+    (["run", "n.yaml", "--out", ""], "--out"),
+    (["live", "n.yaml", "--host", ""], "--host"),
+    (["live", "n.yaml", "--port", "65536"], "--port"),
+    (["live", "n.yaml", "--speed", "nan"], "--speed"),
+    (["live", "n.yaml", "--speed", "0"], "--speed"),
+    (["--max-memory", "99999999999999999999999999T", "check", "n.yaml"], "--max-memory"),
+    (["sweep", "n.yaml", "--workers", "-1", "--out", "x"], "--workers"),
+    (["sweep", "n.yaml", "--workers", "0", "--out", "x"], "--workers"),
+    (["sweep", "n.yaml", "--seeds", "0", "--out", "x"], "--seeds"),
+    (["sweep", "n.yaml", "--laps", "nan", "--out", "x"], "--laps"),
+    (["sweep", "n.yaml", "--laps", "-1", "--out", "x"], "--laps"),
+    (["basin", "r", "--chunk", "-5"], "--chunk"),
+    (["basin", "r", "--chunk", "0"], "--chunk"),
+    (["basin", "r", "--chunk", "2", "--jobs", "-1"], "--jobs"),
+    (["basin", "r", "--chunk", "2", "--jobs", "0"], "--jobs"),
+    (["basin", "r", "--steps", "99999999999999"], "--steps"),
+    (["field", "r", "--ticks", "99999999999"], "--ticks"),
+    (["field", "r", "--offsets", "1e308,1e308"], "--offsets"),
+    (["field", "r", "--spacing", "1e300"], "--spacing"),
+    (["experiment", "teachers", "n.yaml", "--basin-steps", "10000000", "--out", "x"], "--basin-steps"),
+    (["schema", "-o", ""], "-o/--output"),
+])
+def test_bad_flags_name_the_option(capsys, args, option):
+    with pytest.raises(SystemExit) as info:
+        main([str(a) for a in args])
+    err = capsys.readouterr().err
+    assert info.value.code == 2 and f"error: argument {option}: " in err, err
+    assert "Traceback" not in err
+
+
+@pytest.fixture(scope="module")
+def east_run(tmp_path_factory):
+    """A run directory of a vehicle that always heads east on arena_square.yaml (a 400 x 400 arena)."""
+    tmp = tmp_path_factory.mktemp("east")
+    net = tmp / "east.yaml"
+    net.write_text(f"""name: east
+devices:
+  world: {{type: arena2d, file: {WORLDS / "arena_square.yaml"}}}
+groups:
+  heading: {{type: constant, value: 0.0}}
+  wheels: {{type: heading_actuator, device: world}}
+links:
+  - {{from: heading, to: wheels}}
+run: {{device: world, steps: 1}}
+""")
+    assert main(["run", str(net), "--out", str(tmp / "run"), "--quiet"]) == 0
+    return tmp / "run"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--jobs", "2"], "'--jobs': needs --chunk"),
+    (["--scheduler", "tcp://127.0.0.1:1"], "'--scheduler': needs --chunk"),
+    (["--grid", "100000", "--headings", "1000"], "'--grid': the basin's 100000^2 x 1000 starts"),
+    (["--steps", "1000000", "--grid", "100"], "'--grid': the basin's 100^2 x 4 starts of 1000000 ticks would take"),
+])
+def test_basin_refuses_ignored_flags_and_grids_beyond_the_memory_limit(cli, east_run, args, message):
+    status, out, err = cli("basin", east_run, *args)
+    assert status == 2 and message in err and out == "", err
+    assert not (east_run / "basin.json").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--spacing", "1e-7"], "'--spacing': 5.6e+10 starts every 1e-07 along the route of length 800"),
+    (["--offsets", "10,1e6"], "'--offsets': 1e+06 is more than the arena's diagonal (565.7)"),
+])
+def test_field_refuses_starts_beyond_memory_or_outside_the_arena(cli, east_run, args, message):
+    status, out, err = cli("field", east_run, *args)
+    assert status == 2 and message in err and out == "", err
+    assert not (east_run / "field.json").exists()
+
+
 def test_unwritable_outputs_exit_2_and_a_full_stdout_exits_1(cli, sh, write, tmp_path):
     net = write(NET)
     (tmp_path / "file").write_text("x")

@@ -6,6 +6,7 @@ import socket
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from neurosim.cli import main
 
@@ -26,8 +27,11 @@ def test_run_serve_without_a_page_is_a_plain_run(tmp_path, capsys):
 
 
 def test_mistakes_exit_2_with_a_message(tmp_path, capsys):
-    assert main(["live", LIVE, "--speed", "fast", "--port", "0"]) == 2
-    assert "'speed': speed must be 'max' or a positive real-time factor (got 'fast')" in capsys.readouterr().err
+    for speed in ("fast", "nan", "0", "-1"):          # argparse names the option
+        with pytest.raises(SystemExit) as info:
+            main(["live", LIVE, "--speed", speed, "--port", "0"])
+        err = capsys.readouterr().err
+        assert info.value.code == 2 and f"argument --speed: expected 'max' or a real-time factor > 0, got '{speed}'" in err
     assert main(["live", LIVE, "--set", "groups.teacher.strategy=persn", "--port", "0"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("--set: error: 'strategy': group 'teacher' (teacher): input should be") and "'person'" in err
