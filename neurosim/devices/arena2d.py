@@ -9,30 +9,32 @@ Everything is numpy over the batch and the landmarks.
 from __future__ import annotations
 
 import zlib
-from typing import Annotated, Literal, Optional
+from typing import Literal, Optional
 
 import numpy as np
 
 from neurosim.device import Device, Sensor
+from neurosim.errors import NetworkError
 from neurosim.params import Field, Params
 from neurosim.params import Params as ParamsBase
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
-from neurosim.devices.worldfile import START, Pose, RouteSpec, load_world, resolve, route_and_start
+from neurosim.devices.worldfile import (LARGEST, START, Extent, Point, Pose, RouteSpec, check_inside, load_world,
+                                       resolve, route_and_start, route_places)
+from neurosim.yamlio import load_file, loc_of
 from neurosim.wrap import wrap180, wrap360
-
-Point = tuple[float, float]
-Positive = Annotated[float, Field(gt=0)]
 
 
 class RobotSpec(Params):
-    speed: float = Field(2.0, gt=0, description="forward speed, world units per tick")
+    speed: float = Field(2.0, gt=0, le=LARGEST, description="forward speed, world units per tick (less than the "
+                                                           "arena's smaller side)")
     max_turn: float = Field(15.0, gt=0, le=180, description="maximum turn, degrees per tick")
-    axle: float = Field(20.0, gt=0, description="distance between the wheels, world units (wheel commands)")
+    axle: float = Field(20.0, gt=0, le=LARGEST, description="distance between the wheels, world units (wheel "
+                                                           "commands)")
 
 
 class PerceptionSpec(Params):
-    azimuth_noise: float = Field(0.0, ge=0, description="standard deviation of the azimuth noise, degrees")
+    azimuth_noise: float = Field(0.0, ge=0, le=180, description="standard deviation of the azimuth noise, degrees")
     max_range: Optional[float] = Field(None, gt=0, description="landmarks farther than this are not visible "
                                                                "(null: unlimited)")
     fov: float = Field(360.0, gt=0, le=360, description="field of view centred on the heading, degrees")
@@ -42,8 +44,9 @@ class World(Params):
     """The schema of an ``arena2d`` world file."""
 
     type: Literal["arena2d"] = Field("arena2d", description="world type")
-    size: tuple[Positive, Positive] = Field(..., description="width, height of the arena (world units)")
-    landmarks: list[Point] = Field(..., min_length=1, description="point landmarks [x, y]; identity = index")
+    size: tuple[Extent, Extent] = Field(..., description="width, height of the arena (world units)")
+    landmarks: list[Point] = Field(..., min_length=1, description="point landmarks [x, y] (on the walls, inside or "
+                                                                  "beyond them); identity = index")
     route: RouteSpec = Field(..., description="the reference route")
     start: Pose = START
     robot: RobotSpec = Field(default_factory=RobotSpec, description="the robot's motion")
@@ -51,8 +54,15 @@ class World(Params):
 
 
 def read_world(path) -> World:
-    """Load and check an ``arena2d`` world file (errors name the file, line and key)."""
-    return load_world(path, World, "arena2d")
+    """Load and check an ``arena2d`` world file (errors name the file, line and key): the route and the
+    start inside the arena (landmarks may stand beyond it), the robot slower than a tick across it."""
+    world = load_world(path, World, "arena2d")
+    data = load_file(path)
+    check_inside(data, world.size, route_places(world), "arena")
+    if world.robot.speed >= min(world.size):
+        raise NetworkError(f"robot.speed {world.robot.speed:g} would cross the arena ({min(world.size):g} wide) in "
+                           "a tick", loc_of(data.get("robot"), "speed", data.where("robot")), key="robot.speed")
+    return world
 
 
 @device_type("arena2d")

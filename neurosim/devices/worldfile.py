@@ -1,13 +1,14 @@
 """Reading world files: YAML checked against a device's world schema, errors with file:line.
 
 Also the parts every device's world has, defined once: the reference route (:class:`RouteSpec`),
-the start pose (:data:`START`) and :func:`route_and_start`, which turns them into a
-:class:`~neurosim.route.Route` and a pose.
+the start pose (:data:`START`), :func:`route_and_start`, which turns them into a
+:class:`~neurosim.route.Route` and a pose, and :func:`check_inside`, which keeps the route, the
+start and what stands in the world inside its arena or room.
 """
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import Annotated, Optional
 
 import numpy as np
 
@@ -16,7 +17,12 @@ from neurosim.params import Field, Params, validate
 from neurosim.route import Route
 from neurosim.yamlio import load_file, loc_of
 
-Point = tuple[float, float]
+#: The largest coordinate or extent in a world file, in its units: beyond, a position has no
+#: precision left for a robot's step (and squared distances overflow to infinity).
+LARGEST = 1e6
+Coordinate = Annotated[float, Field(ge=-LARGEST, le=LARGEST)]
+Extent = Annotated[float, Field(gt=0, le=LARGEST)]
+Point = tuple[Coordinate, Coordinate]
 
 
 class RouteSpec(Params):
@@ -29,7 +35,7 @@ class RouteSpec(Params):
 
 
 #: The ``start:`` key of a world file: ``start: Optional[Pose] = START``.
-Pose = Optional[tuple[float, float, float]]
+Pose = Optional[tuple[Coordinate, Coordinate, float]]
 START = Field(None, description="x, y, heading (deg) of the robots at reset (default: the first route "
                                 "point, heading along the first segment)")
 
@@ -52,6 +58,39 @@ def route_and_start(world: Params, path: str | Path) -> tuple[Route, np.ndarray]
         return route, np.array(world.start, float)
     d = route.dir[0]
     return route, np.array([*route.points[0], np.degrees(np.arctan2(d[1], d[0]))])
+
+
+def check_inside(data, size, places, area: str = "room") -> None:
+    """Refuse the first of ``places`` outside ``[0, width] x [0, height]``, at its line in the file.
+
+    Parameters
+    ----------
+    data : LocDict
+        The world file as read (:func:`neurosim.yamlio.load_file`), for the lines.
+    size : (float, float)
+        The width and height of the arena or room.
+    places : iterable of (tuple, (float, float))
+        The key path of each point in ``data`` (``("route", "points", 1)``) and its x, y.
+    area : str
+        What the extent is called in the message (``"room"``, ``"arena"``).
+    """
+    sx, sy = size
+    for path, (x, y) in places:
+        if not (0 <= x <= sx and 0 <= y <= sy):
+            node = data
+            for k in path[:-1]:
+                node = node[k]
+            name = ".".join(str(k) for k in path)
+            raise NetworkError(f"{name} [{x:g}, {y:g}] is outside the {area} [0, {sx:g}] x [0, {sy:g}]",
+                               loc_of(node, path[-1], data.loc), key=name)
+
+
+def route_places(world: Params) -> list[tuple[tuple, Point]]:
+    """The route's points and the start, as :func:`check_inside` takes them."""
+    places = [(("route", "points", i), p) for i, p in enumerate(world.route.points)]
+    if world.start is not None:
+        places.append((("start",), world.start[:2]))
+    return places
 
 
 def resolve(base_dir: str | Path, file: str | Path) -> Path:

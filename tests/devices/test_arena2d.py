@@ -194,6 +194,18 @@ def test_loop_written_back_to_its_first_point(tmp_path):
     ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100]]", 6, "route.points", "at least 2"),
     ("  points: [[100, 100], [300, 100], [300, 300], [100, 300]]\n", "", 4, "route.points", "required"),
     ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100], [100, 100]]", 6, "route.points", "equal"),
+    # numbers a world cannot hold (NaN azimuths, laps of NaN, a robot across the arena in a tick)
+    ("speed: 2.0", "speed: 1.0e+300", 8, "robot.speed", "less than or equal to 1000000"),
+    ("speed: 2.0", "speed: 1.0e+6", 8, "robot.speed", "would cross the arena (400 wide) in a tick"),
+    ("size: [400, 400]", "size: [1.0e+308, 400]", 2, "size.0", "less than or equal to 1000000"),
+    ("[200, 100], [100, 200]", "[1.0e+308, 100], [100, 200]", 3, "landmarks.0.0", "less than or equal to 1000000"),
+    ("azimuth_noise: 0.0", "azimuth_noise: 1.0e+308", 9, "perception.azimuth_noise", "less than or equal to 180"),
+    ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[0, 0], [1.0e+308, 0], [-1.0e+308, 0]]", 6,
+     "route.points.1.0", "less than or equal to 1000000"),
+    # what pybullet worlds check against the room: the route and the start in the arena
+    ("[300, 300], [100, 300]]", "[3000, 300], [100, 300]]", 6, "route.points.2",
+     "route.points.2 [3000, 300] is outside the arena [0, 400] x [0, 400]"),
+    ("start: [100, 100, 30]", "start: [-1.0e+6, 1.0e+6, 30]", 7, "start", "start [-1e+06, 1e+06] is outside the arena"),
 ])
 def test_world_file_errors(tmp_path, old, new, line, key, words):
     with pytest.raises(NetworkError) as err:

@@ -296,6 +296,11 @@ camera:
     (("camera:", "objects:\n  - {shape: cylinder, position: [2, 2], size: [1, 2, 1]}\ncamera:"), 5, "objects.0",
      "is round"),
     (("room:", "objets: []\nroom:"), 2, "objets", "did you mean 'objects'"),
+    (("height: 48", "height: 48\n  near: 10.0\n  far: 0.01"), 4, "camera", "near (10) must be less than far (0.01)"),
+    (("height: 48", "height: 48\n  near: 40.0"), 1, None, "camera.near (40) must be less than camera.far (by default 30"),
+    (("camera:", "objects:\n  - {shape: box, position: [400.6, -3000.4], size: [1, 2, 1]}\ncamera:"), 5,
+     "objects.0.position", "objects.0.position [400.6, -3000.4] is outside the room [0, 10] x [0, 7]"),
+    (("room: {size: [10.0, 7.0]}", "room: {size: [1.0e+300, 7.0]}"), 2, "room.size.0", "less than or equal to 10000"),
 ])
 def test_bad_values_give_the_line(tmp_path, change, line, key, words):
     with pytest.raises(NetworkError) as e:
@@ -366,6 +371,12 @@ def test_missing_world_and_bad_robot_files(tmp_path):
     with pytest.raises(NetworkError) as e:
         PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
     assert e.value.loc.file.endswith("bot.yaml") and e.value.loc.line == 10 and "camera_height" in e.value.message
+    (tmp_path / "bot.yaml").write_text("type: differential_drive\nwidth: 1.0e+300\nlength: 0.3\nbody_height: 0.1\n"
+                                       "wheel_radius: 0.05\naxle_track: 0.25\ncaster_radius: 0.02\ncaster_x: -0.1\n"
+                                       "mass: 2.0\ncamera_height: 0.4\n")
+    with pytest.raises(NetworkError) as e:
+        PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
+    assert e.value.loc.line == 2 and e.value.key == "width" and "less than or equal to 10" in e.value.message
     (tmp_path / "worlds" / "w.yaml").write_text(BAD_BASE + "robot:\n  file: nobot.yaml\n")
     with pytest.raises(NetworkError) as e:
         PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))

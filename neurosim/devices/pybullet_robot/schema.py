@@ -10,13 +10,18 @@ from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
 from pydantic import field_validator, model_validator
 
-from neurosim.devices.worldfile import START, Pose, RouteSpec, load_world, resolve
+from neurosim.devices.worldfile import START, Point, Pose, RouteSpec, check_inside, load_world, resolve, route_places
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import closest, load_file, loc_of
 
-Point = tuple[float, float]
-Positive = Annotated[float, Field(gt=0)]
+#: The largest extent of a room or an object, m.
+ROOM = 10_000.0
+Positive = Annotated[float, Field(gt=0, le=ROOM)]
+#: The largest dimension of a robot, m (a robot file describes a mobile robot, not a building).
+ROBOT = 10.0
+Length = Annotated[float, Field(gt=0, le=ROBOT)]
+Offset = Annotated[float, Field(ge=-ROBOT, le=ROBOT)]
 ROBOTS_DIR = Path(__file__).resolve().parents[3] / "robots"
 
 
@@ -41,7 +46,8 @@ class ObjectSpec(Params):
     size: tuple[Positive, Positive, Positive] = Field(
         ..., description="bounding box, m: box [x, y, height]; cylinder [diameter, diameter, height]; tree "
                          "[crown diameter, crown diameter, total height] (the trunk is 0.15 crown diameters wide)")
-    yaw: float = Field(0.0, description="rotation about the vertical, degrees counter-clockwise (boxes)")
+    yaw: float = Field(0.0, ge=-360, le=360, description="rotation about the vertical, degrees counter-clockwise "
+                                                        "(boxes)")
     texture_seed: Optional[int] = Field(None, ge=0, description="seed of its texture (default: from the room's "
                                                                 "seed and the object's index)")
 
@@ -70,9 +76,16 @@ class CameraSpec(Params):
                                                    "faster than 4: less vertical stretch at the view edges)")
     margin: float = Field(4.0, ge=0, le=60, description="extra horizontal field of each view, degrees")
     every: int = Field(2, ge=1, description="perception period: render once every this many ticks")
-    near: float = Field(0.05, gt=0, description="near clipping distance, m")
-    far: Optional[float] = Field(None, gt=0, description="far clipping distance, m (default: 3 x the world's "
-                                                         "largest side)")
+    near: float = Field(0.05, gt=0, le=ROOM, description="near clipping distance, m (less than far)")
+    far: Optional[float] = Field(None, gt=0, le=10 * ROOM, description="far clipping distance, m (default: 3 x the "
+                                                                       "world's largest side)")
+
+
+    @model_validator(mode="after")
+    def _near_before_far(self):
+        if self.far is not None and not self.near < self.far:
+            raise ValueError(f"near ({self.near:g}) must be less than far ({self.far:g})")
+        return self
 
 
 class PhysicsSpec(Params):
@@ -104,6 +117,13 @@ class World(Params):
             raise ValueError("room.ceiling is for a room: an outdoor world has no walls to hold it")
         return self
 
+    @model_validator(mode="after")
+    def _near_before_default_far(self):
+        if self.camera.far is None and not self.camera.near < 3 * max(self.room.size):
+            raise ValueError(f"camera.near ({self.camera.near:g}) must be less than camera.far (by default "
+                             f"{3 * max(self.room.size):g}, 3 x the largest side of the room)")
+        return self
+
 
 class RobotFile(Params):
     """The schema of a robot description (``robots/koala.yaml``): a differential-drive robot whose
@@ -111,22 +131,22 @@ class RobotFile(Params):
 
     type: Literal["differential_drive"] = Field("differential_drive", description="robot type")
     name: str = Field("robot", description="its name")
-    width: float = Field(..., gt=0, description="overall width, wheels included, m")
-    length: float = Field(..., gt=0, description="chassis length, m")
-    body_height: float = Field(..., gt=0, description="chassis height, m")
-    clearance: float = Field(0.03, ge=0, description="chassis bottom above the ground, m")
-    body_x: float = Field(0.0, description="chassis centre ahead of the axle, m (negative: behind)")
-    wheel_radius: float = Field(..., gt=0, description="m")
-    wheel_width: float = Field(0.03, gt=0, description="m")
-    axle_track: float = Field(..., gt=0, description="distance between the wheel centres, m")
-    caster_radius: float = Field(..., gt=0, description="radius of the spherical caster, m")
-    caster_x: float = Field(..., description="caster centre ahead of the axle, m (negative: behind)")
-    mass: float = Field(..., gt=0, description="chassis mass, kg")
-    wheel_mass: float = Field(0.2, gt=0, description="kg, each")
-    wheel_torque: float = Field(5.0, gt=0, description="maximum torque of each wheel motor, N m")
-    wheel_friction: float = Field(1.0, gt=0, description="wheel-ground friction coefficient")
-    max_wheel_speed: float = Field(25.0, gt=0, description="wheel speed limit, rad/s")
-    camera_height: float = Field(..., gt=0, description="height of the panoramic camera above the ground, m")
+    width: Length = Field(..., description="overall width, wheels included, m")
+    length: Length = Field(..., description="chassis length, m")
+    body_height: Length = Field(..., description="chassis height, m")
+    clearance: float = Field(0.03, ge=0, le=ROBOT, description="chassis bottom above the ground, m")
+    body_x: Offset = Field(0.0, description="chassis centre ahead of the axle, m (negative: behind)")
+    wheel_radius: Length = Field(..., description="m")
+    wheel_width: Length = Field(0.03, description="m")
+    axle_track: Length = Field(..., description="distance between the wheel centres, m")
+    caster_radius: Length = Field(..., description="radius of the spherical caster, m")
+    caster_x: Offset = Field(..., description="caster centre ahead of the axle, m (negative: behind)")
+    mass: float = Field(..., gt=0, le=1e4, description="chassis mass, kg")
+    wheel_mass: float = Field(0.2, gt=0, le=1e3, description="kg, each")
+    wheel_torque: float = Field(5.0, gt=0, le=1e4, description="maximum torque of each wheel motor, N m")
+    wheel_friction: float = Field(1.0, gt=0, le=100, description="wheel-ground friction coefficient")
+    max_wheel_speed: float = Field(25.0, gt=0, le=1e4, description="wheel speed limit, rad/s")
+    camera_height: Length = Field(..., description="height of the panoramic camera above the ground, m")
     color: tuple[float, float, float, float] = Field((0.25, 0.25, 0.3, 1.0), description="RGBA of the chassis")
 
     @model_validator(mode="after")
@@ -180,16 +200,8 @@ def read_world(path) -> World:
     data = load_file(path)
     check_keys(World, data, "world file (pybullet)")
     world = load_world(path, World, "pybullet")
-    sx, sy = world.room.size
-    places = [("route", "points", i, p) for i, p in enumerate(world.route.points)]
-    if world.start is not None:
-        places.append((None, "start", None, world.start[:2]))
-    for section, key, i, (x, y) in places:
-        if not (0 <= x <= sx and 0 <= y <= sy):
-            node = data[section] if section else data
-            loc = node[key].where(i) if i is not None else node.where(key)
-            name = ".".join(str(k) for k in (section, key, i) if k is not None)
-            raise NetworkError(f"{name} [{x:g}, {y:g}] is outside the room [0, {sx:g}] x [0, {sy:g}]", loc, key=name)
+    objects = [] if world.outdoor else [(("objects", i, "position"), o.position) for i, o in enumerate(world.objects)]
+    check_inside(data, world.room.size, route_places(world) + objects, "room")
     return world
 
 
