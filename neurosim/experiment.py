@@ -126,9 +126,16 @@ def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
         raise NetworkError("the teachers experiment needs a group of type 'teacher'", Loc(file))
     b = probe.run.basin.given(basin_grid, basin_headings, basin_steps, basin_extend)
     # the experiment is a sweep over the teacher's strategy and the seeds, each run then analysed
-    tasks = expand(file, [(f"groups.{teacher}.strategy", strategies)], seeds,
-                   [world] if world else [], sets, laps, basin=(b.grid, b.headings, b.steps, b.extend),
-                   name=lambda point, world, seed: f"{point[0][1]}/seed_{seed - probe.seed}")
+    try:
+        tasks = expand(file, [(f"groups.{teacher}.strategy", strategies)], seeds,
+                       [world] if world else [], sets, laps, basin=(b.grid, b.headings, b.steps, b.extend),
+                       name=lambda point, world, seed: f"{point[0][1]}/seed_{seed - probe.seed}")
+    except NetworkError as exc:          # the sweep's options, named as this command's
+        option = {"--worlds": "--world"}.get(exc.loc.file, "--strategies" if exc.loc.file.startswith("--grid")
+                                             else None)
+        if option is None:
+            raise
+        raise NetworkError(exc.message, Loc(option), key=exc.key) from None
     report = run_tasks(tasks, out, scheduler=scheduler, workers=jobs, quiet=quiet, desc="teachers")
     results = []
     for t in tasks:

@@ -41,3 +41,11 @@ def test_teachers_experiment_basin_extend_flag(tmp_path, capsys):
                  "run.basin={grid: 1, headings: 1, steps: 40, extend: 3}", "--basin-extend", "0"]) == 0
     capsys.readouterr()
     assert json.loads((out / "none" / "seed_0" / "basin.json").read_text())["extend"] == 0
+
+
+def test_mistakes_name_the_experiments_own_options(tmp_path, capsys):
+    for args, start in ((["--strategies", "bogus"], "--strategies: error: 'strategy': group 'teacher'"),
+                        (["--strategies", "none,none"], "--strategies: error: two tasks would share the run directory"),
+                        (["--world", str(tmp_path / "nonexist.yaml")], "--world: error: ")):
+        assert main(["experiment", "teachers", str(NET), "--out", str(tmp_path / "exp"), *args]) == 2
+        assert capsys.readouterr().err.startswith(start)
