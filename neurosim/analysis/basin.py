@@ -125,7 +125,7 @@ def evaluation_settings(spec: NetworkSpec) -> dict:
 
 def _learned_engine(spec: NetworkSpec, weights, device: str | None = None, what: str = "basin"):
     """The learned network, learning off, with the evaluation phase's settings; and its device, whose
-    route (of finite length, in finite bounds) the ``what`` analysis measures against."""
+    route the ``what`` analysis measures against (its world file's schema keeps it finite)."""
     eng = Engine(spec, batch=1, learning=False)
     eng.load(weights)
     for gname, changes in evaluation_settings(spec).items():
@@ -135,15 +135,9 @@ def _learned_engine(spec: NetworkSpec, weights, device: str | None = None, what:
         eng.close()
         raise NetworkError(f"the {what} analysis needs a network with a device", Loc(str(spec.path)))
     dev = eng.devices[dev_name]
-    route = dev.route()
-    if route is None:
+    if dev.route() is None:
         eng.close()
         raise NetworkError(f"device {dev_name!r} has no route to measure against", Loc(str(spec.path)))
-    if not (np.isfinite(route.length) and route.length > 0 and np.isfinite(bounds(dev.summary(), route)).all()):
-        eng.close()
-        raise NetworkError(f"the {what} analysis needs a route of finite, non-zero length in a finite arena "
-                           f"(this one's length is {route.length:g})", Loc(str(dev.files().get("world", spec.path))),
-                           key="route")
     return eng, dev
 
 

@@ -85,11 +85,11 @@ def run_dir(tmp_path_factory):
     return out
 
 
-def big_route_world(tmp_path: Path) -> Path:
-    """arena_loop.yaml with a route whose length overflows to infinity."""
+def point_route_world(tmp_path: Path) -> Path:
+    """arena_loop.yaml with a route of length 0, its points all the same."""
     text = (ROOT / "robots" / "worlds" / "arena_loop.yaml").read_text()
-    path = tmp_path / "big.yaml"
-    path.write_text(re.sub(r"(?m)^  points: .*$", "  points: [[0, 0], [1.0e+308, 0], [-1.0e+308, 0]]", text))
+    path = tmp_path / "point.yaml"
+    path.write_text(re.sub(r"(?m)^  points: .*$", "  points: [[50, 50], [50, 50], [50, 50]]", text))
     return path
 
 
@@ -123,8 +123,8 @@ def test_a_target_that_does_not_exist(tmp_path, cli):
     assert status == 2 and f"error: no such run directory or network file: {tmp_path / 'nothere'}" in err, err
 
 
-def test_a_route_of_infinite_length_is_an_error_naming_the_world(run_dir, tmp_path, cli):
-    world = big_route_world(tmp_path)
+def test_a_route_of_no_length_is_refused_in_the_world_file(run_dir, tmp_path, cli):
+    world = point_route_world(tmp_path)
     status, _, err = cli("basin", run_dir, "--world", world, *BASIN)
-    assert status == 2 and f"{world}: error: 'route': the basin analysis needs a route of finite, non-zero " \
-                           "length in a finite arena (this one's length is inf)" in err, err
+    assert status == 2 and f"{world}:29:3: error: 'route.points': world file (arena2d): a route has two " \
+                           "equal consecutive points" in err, err

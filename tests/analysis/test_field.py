@@ -84,7 +84,7 @@ run: {{device: world, steps: 1}}
 def test_the_field_needs_a_device_and_a_finite_route(tmp_path, cli, write):
     from pathlib import Path
 
-    from tests.analysis.test_basin import big_route_world
+    from tests.analysis.test_basin import point_route_world
     from tests.conftest import NET
 
     run = tmp_path / "run"
@@ -93,6 +93,6 @@ def test_the_field_needs_a_device_and_a_finite_route(tmp_path, cli, write):
     assert status == 2 and "error: the field analysis needs a network with a device" in err, err
     net2d = Path(__file__).resolve().parents[2] / "scripts" / "perac_2d.yaml"
     assert cli("run", net2d, "--out", tmp_path / "run2d", "--steps", 3, "--quiet")[0] == 0
-    world = big_route_world(tmp_path)
+    world = point_route_world(tmp_path)
     status, _, err = cli("field", tmp_path / "run2d", "--world", world, "--ticks", 1)
-    assert status == 2 and f"{world}: error: 'route': the field analysis needs a route of finite" in err, err
+    assert status == 2 and f"{world}:29:3: error: 'route.points'" in err, err
