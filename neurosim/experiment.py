@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.fileio import check_output, save_figure, write_text
+from neurosim.fileio import check_output, json_text, save_figure, write_text
 
 PAPER = {"prescriptive": (45.0, 40.0), "proscriptive": (10.7, 12.4), "human_model": (6.5, 6.9)}
 KEYS = ("e_t", "e_p", "places", "n_attractors", "n_parasitic", "basin_fraction", "max_deviation",
@@ -147,7 +147,7 @@ def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
     data = {"file": tasks[0].file, "world": world, "seeds": seeds, "laps": laps,
             "wall_s": report["wall_s"], "where": report["where"], "ran": report["ran"],
             "strategies": summary, "runs": results}
-    write_text(out / "results.json", json.dumps(data, indent=2, default=float))
+    write_text(out / "results.json", json_text(data))
     md = markdown(summary, world, seeds, laps) + \
         f"\nWall time: {report['wall_s']:.1f} s for {len(report['ran'])} runs on {report['where'] or 'no worker'}.\n"
     write_text(out / "results.md", md)

@@ -14,6 +14,8 @@ from __future__ import annotations
 import errno
 import hashlib
 import io
+import json
+import math
 import os
 import stat
 import tempfile
@@ -94,6 +96,26 @@ def read_npy(path: str | Path) -> np.ndarray:
     if data.dtype.kind not in "biuf":
         raise ValueError(f"it holds {data.dtype} values, not real numbers")
     return np.asarray(data, dtype=float)
+
+
+def json_text(data, indent: int | None = 2) -> str:
+    """``data`` as strict JSON (RFC 8259, which any reader takes): NaN and the infinities, which it
+    has no words for, become ``null``, and numpy numbers and arrays plain ones."""
+    def plain(v):
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, np.ndarray):
+            return plain(v.tolist())
+        if isinstance(v, (list, tuple)):
+            return [plain(x) for x in v]
+        if isinstance(v, (bool, np.bool_)):
+            return bool(v)
+        if isinstance(v, (int, np.integer)):
+            return int(v)
+        if isinstance(v, (float, np.floating)):
+            return float(v) if math.isfinite(v) else None
+        return v
+    return json.dumps(plain(data), indent=indent, allow_nan=False)
 
 
 def check_output(path: str | Path, key: str, directory: bool = False, what: str = "directory") -> Path:

@@ -15,7 +15,6 @@ each file atomically and ``metrics.json`` last, with the signals deferred until 
 """
 from __future__ import annotations
 
-import json
 import signal
 import sys
 import threading
@@ -29,7 +28,7 @@ from tqdm.contrib import DummyTqdmFile
 
 from neurosim.engine import Engine
 from neurosim.errors import DeviceStopped
-from neurosim.fileio import save_figure, save_npz, write_text
+from neurosim.fileio import json_text, save_figure, save_npz, write_text
 from neurosim.rundir import HEADER, RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
@@ -87,6 +86,11 @@ class PhaseLog:
             return np.zeros((0, 3))
         return np.asarray(self.poses, dtype=float).reshape(len(self.poses), -1, 3)[:, 0]
 
+
+
+def _round_laps(laps: float) -> float:
+    """Laps to 3 decimals; a robot that backed a little over its start has done 0 laps, not -0."""
+    return round(laps, 3) + 0.0
 
 class Run:
     """One run of a network: the engine, the phases, and everything gathered on the way.
@@ -356,7 +360,7 @@ class Run:
              "seed": self.engine.seed, "ticks": ticks, "wall_s": round(self.wall, 3),
              "ticks_per_s": round(ticks / self.wall, 1) if self.wall > 0 else None,
              "realtime_factor": round(ticks * self.engine.dt / self.wall, 3) if self.wall > 0 else None,
-             "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": round(lg.laps, 3), "learning": lg.learning,
+             "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": _round_laps(lg.laps), "learning": lg.learning,
                          "evaluate": lg.evaluate} for lg in self.logs]}
         if self.stop_reason:
             m["stop_reason"] = self.stop_reason
@@ -371,8 +375,8 @@ class Run:
         if self.route is not None:
             from neurosim.analysis.metrics import trajectory_metrics
             if any(ls.params.learn for ls in self.spec.links):   # nothing learnable, nothing trained
-                m["laps_trained"] = round(sum(lg.laps for lg in self.logs if lg.learning), 3)
-            m["laps_tested"] = round(sum(lg.laps for lg in self.logs if lg.evaluate), 3)
+                m["laps_trained"] = _round_laps(sum(lg.laps for lg in self.logs if lg.learning))
+            m["laps_tested"] = _round_laps(sum(lg.laps for lg in self.logs if lg.evaluate))
             m.update(self.outside_metrics(m))
             # a NaN row between evaluation phases, so that no segment joins two of them
             pieces = [lg.track()[:, :2] for lg in self.logs if lg.evaluate and lg.poses]
@@ -470,5 +474,5 @@ class Run:
                 self.snapshot(self.out / "panorama.png")
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
                 print(f"warning: panorama.png not written: {exc}")
-        write_text(self.out / "metrics.json", json.dumps(metrics, indent=2))   # last: the run is complete
+        write_text(self.out / "metrics.json", json_text(metrics))   # last: the run is complete
         self.metrics_cache = metrics

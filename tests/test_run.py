@@ -239,3 +239,9 @@ def test_interrupt_between_two_recorded_outputs_keeps_the_record_consistent(load
     assert rec["b.out"].shape == rec["noise.out"].shape == (2, 1, 2)   # the two complete ticks
     assert rec["t"].tolist() == [0.5, 1.0]
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "interrupted"
+
+
+def test_laps_are_never_minus_zero():
+    from neurosim.run import _round_laps
+
+    assert str(_round_laps(-1e-9)) == "0.0" and _round_laps(2.0004) == 2.0 and _round_laps(-0.25) == -0.25

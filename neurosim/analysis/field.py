@@ -24,14 +24,13 @@ little approach along the sides.
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
 import numpy as np
 
 from neurosim.analysis.basin import _learned_engine, bounds, free_mask, learned_target
-from neurosim.fileio import save_figure, write_text
+from neurosim.fileio import json_text, save_figure, write_text
 from neurosim.loader import load_network
 from neurosim.spec import NetworkSpec
 from neurosim.wrap import wrap180
@@ -136,7 +135,7 @@ def field_command(*, target, load=None, out=None, world=None, sets=(), spacing=N
     spec = load_network(net, sets)
     result = field_analysis(spec, weights, spacing=spacing, offsets=offsets, ticks=ticks)
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    write_text(out / "field.json", json.dumps(data, indent=2))
+    write_text(out / "field.json", json_text(data))
     field_figure(result, *result["_world"], out / "field.png")
     rows = "; ".join(f"{r['offset']:+.3g}: {r['approach']:+.2f} ({r['back']} of {r['starts']} head back, "
                      f"{r['away']} away)"

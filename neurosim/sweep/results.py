@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from neurosim.fileio import json_text
 from neurosim.sweep.rundir import TIMING
 
 
@@ -114,7 +115,7 @@ def write(out: Path, data: dict, metric: str, descending: bool) -> list[Path]:
     """results.json, results.md and ``fig_<key>.png`` per swept key; the paths written."""
     names = list(dict.fromkeys(k for p in data["points"] for k in p["metrics"]))
     columns = [metric] + [k for k in ("e_t", "e_p", "places", "basin_fraction") if k in names and k != metric]
-    (out / "results.json").write_text(json.dumps(data, indent=2))
+    (out / "results.json").write_text(json_text(data))
     (out / "results.md").write_text(markdown(data, metric, descending, columns))
     written = [out / "results.json", out / "results.md"]
     if metric in names:

@@ -22,6 +22,7 @@ import traceback
 from pathlib import Path
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import json_text
 from neurosim.rundir import run_entries
 from neurosim.sweep.tasks import Task
 
@@ -61,7 +62,7 @@ def run_task(task: Task, shared_out: str | None = None) -> dict:
     try:
         result = execute(task, tmp)
         record = {**task.describe(), **result}
-        (tmp / "task.json").write_text(json.dumps(record, indent=2, default=float))   # last: says it is whole
+        (tmp / "task.json").write_text(json_text(record))   # last: says it is whole
         result["rel"] = task.rel
         if shared_out is not None:
             result["committed"] = commit(Path(shared_out), task, _pack(tmp))
