@@ -52,8 +52,6 @@ def _number(kind, low: float, what: str, high: float = math.inf, above: bool = F
 MAX_TICKS = 10 ** 6
 #: The largest distance or offset, in world units: beyond, positions lose all precision (and go infinite).
 MAX_DISTANCE = 1e12
-#: The most --max-memory can be: the address-space cap set from it must fit the system's 63 bits.
-MAX_MEMORY = 2 ** 62
 
 COUNT = _number(int, 0, "an integer >= 0")
 POSITIVE = _number(int, 1, "an integer >= 1")
@@ -102,16 +100,12 @@ def HOST(text: str) -> str:
 
 
 def _size(text: str) -> int:
-    """An argparse type: a memory size (``8G``) up to :data:`MAX_MEMORY`."""
+    """An argparse type: a memory size (``8G``), see :func:`neurosim.limits.parse_size`."""
     from neurosim.limits import parse_size
     try:
-        size = parse_size(text)
+        return parse_size(text)
     except ValueError as exc:
         raise argparse.ArgumentTypeError(str(exc)) from None
-    if size > MAX_MEMORY:
-        raise argparse.ArgumentTypeError(f"{text!r} is more than this system can address (at most "
-                                         f"{MAX_MEMORY // 1024 ** 4}T)")
-    return size
 
 
 def _add_network_args(p: argparse.ArgumentParser) -> None:

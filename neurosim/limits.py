@@ -21,16 +21,20 @@ from neurosim.errors import Loc, NetworkError, ShapeError
 ENV = "NEUROSIM_MAX_MEMORY"
 DEFAULT = 4 * 1024 ** 3
 _UNITS = {"": 1, "K": 1024, "M": 1024 ** 2, "G": 1024 ** 3, "T": 1024 ** 4}
+#: The largest size taken (2^62 bytes, 4194304T): the address-space cap set from it must fit the system's 63 bits
+MAX = 2 ** 62
 
 
 def parse_size(text: str) -> int:
-    """``'512M'`` -> 536870912; a ValueError for anything that is not a positive finite size."""
+    """``'512M'`` -> 536870912; a ValueError for anything that is not a positive size up to :data:`MAX`."""
     m = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([KMGT]?)B?\s*", str(text), flags=re.IGNORECASE)
     if not m:
         raise ValueError(f"not a size: {text!r} (e.g. 2G, 512M, 1000000)")
     value = float(m.group(1)) * _UNITS[m.group(2).upper()]
     if not math.isfinite(value) or value < 1:
         raise ValueError(f"not a size: {text!r}")
+    if value > MAX:
+        raise ValueError(f"{text!r} is more than this system can address (at most {MAX // _UNITS['T']}T)")
     return int(value)
 
 
@@ -135,7 +139,7 @@ def allocation_guard():
         if (soft != resource.RLIM_INFINITY and soft <= cap) or (hard != resource.RLIM_INFINITY and hard < cap):
             raise ValueError("already capped")
         resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
-    except (ImportError, OSError, ValueError):
+    except (ImportError, OSError, ValueError, OverflowError):
         yield
         return
     try:

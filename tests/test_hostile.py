@@ -157,6 +157,9 @@ def test_the_memory_limit_can_be_raised_or_lowered(tmp_path, monkeypatch):
         monkeypatch.setenv(limits.ENV, bad)
         status, _, err = run_cli("check", net)
         assert status == 2 and err.startswith(f"{limits.ENV}: error: not a size: '{bad}'"), err
+    monkeypatch.setenv(limits.ENV, "99999999999999999999999999T")   # setrlimit's OverflowError, before
+    status, _, err = run_cli("check", net)
+    assert status == 2 and "is more than this system can address (at most 4194304T)" in err, err
 
 
 def load_network_and_build(path):
