@@ -199,12 +199,13 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
 def cmd_check(args) -> int:
     from neurosim.docs import describe_network
     from neurosim.engine import Engine
-    from neurosim.run import check_phases
+    from neurosim.run import check_phases, check_snapshot
 
     spec = load(args)
     eng = Engine(spec)
     try:
         check_phases(eng, spec.run.phases)
+        check_snapshot(eng, spec)
         print(describe_network(spec, eng))
     finally:
         eng.close()

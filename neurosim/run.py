@@ -27,7 +27,7 @@ from tqdm import tqdm
 from tqdm.contrib import DummyTqdmFile
 
 from neurosim.engine import Engine
-from neurosim.errors import DeviceStopped
+from neurosim.errors import DeviceStopped, Loc, NetworkError
 from neurosim.fileio import json_text, save_figure, save_npz, write_text
 from neurosim.rundir import HEADER, RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
@@ -55,6 +55,21 @@ def check_phases(engine: Engine, phases) -> None:
     finally:
         for gname, values in saved.items():
             engine.set_params(gname, values)
+
+
+def check_snapshot(engine: Engine, spec: NetworkSpec) -> None:
+    """Refuse a ``run.snapshot`` whose ``image`` is not an image output, (H, W) or (H, W, 3), or whose
+    ``points`` are not (row, column) pairs: found before the first tick, not when the run saves."""
+    snap = spec.run.snapshot
+    if snap is None:
+        return
+    shape = engine.output(snap.image).shape[1:]
+    if not (len(shape) == 2 or (len(shape) == 3 and shape[2] in (3, 4))):
+        raise NetworkError(f"{snap.image} is not an image: its values are {shape}, not (H, W) or (H, W, 3)",
+                           Loc(str(spec.path)), key="run.snapshot.image")
+    if snap.points and engine.output(snap.points)[0].size % 2:
+        raise NetworkError(f"{snap.points} does not hold (row, column) pairs: it has an odd number of values",
+                           Loc(str(spec.path)), key="run.snapshot.points")
 
 
 def default_run_dir(spec: NetworkSpec) -> Path:
@@ -157,6 +172,7 @@ class Run:
             self.phases[0].steps = steps
         self.max_total = steps if (steps is not None and run.phases) else None
         check_phases(self.engine, self.phases)
+        check_snapshot(self.engine, self.spec)
         dev_name = spec.run_device()
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None

@@ -76,10 +76,11 @@ class BasinParams(Params):
     a PyBullet network sets a coarse grid here.
     """
 
-    grid: int = Field(10, ge=1, description="starts per side of the grid over the world")
-    headings: int = Field(4, ge=1, description="headings per grid point")
-    steps: int = Field(2000, ge=1, description="ticks each start is run")
-    extend: int = Field(0, ge=0, description="while a start is unsettled (its last window's halves differ), run "
+    # the bounds: the command line's (neurosim/cli.py: at most 10^6 ticks), a grid that fits memory
+    grid: int = Field(10, ge=1, le=1000, description="starts per side of the grid over the world")
+    headings: int = Field(4, ge=1, le=360, description="headings per grid point")
+    steps: int = Field(2000, ge=1, le=10 ** 6, description="ticks each start is run")
+    extend: int = Field(0, ge=0, le=100, description="while a start is unsettled (its last window's halves differ), run "
                                              "the starts on by a window, at most this many times (0: never)")
 
     def given(self, grid: int | None, headings: int | None, steps: int | None,

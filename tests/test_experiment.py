@@ -49,3 +49,9 @@ def test_mistakes_name_the_experiments_own_options(tmp_path, capsys):
                         (["--world", str(tmp_path / "nonexist.yaml")], "--world: error: ")):
         assert main(["experiment", "teachers", str(NET), "--out", str(tmp_path / "exp"), *args]) == 2
         assert capsys.readouterr().err.startswith(start)
+
+
+def test_a_basin_in_the_file_that_would_never_end_is_refused(capsys):
+    for value in ("{steps: 99999999999}", "{extend: 1000000}", "{grid: 100000}"):
+        assert main(["check", str(NET), "--set", f"run.basin={value}"]) == 2
+        assert "input should be less than or equal to" in capsys.readouterr().err

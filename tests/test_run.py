@@ -245,3 +245,20 @@ def test_laps_are_never_minus_zero():
     from neurosim.run import _round_laps
 
     assert str(_round_laps(-1e-9)) == "0.0" and _round_laps(2.0004) == 2.0 and _round_laps(-0.25) == -0.25
+
+
+
+@pytest.mark.parametrize("snapshot, key", [
+    ({"image": "places.count"}, "run.snapshot.image"),
+    ({"image": "percepts.where", "points": "vigilance"}, "run.snapshot.points"),
+])
+def test_a_snapshot_that_is_not_an_image_is_refused_before_the_first_tick(tmp_path, capsys, snapshot, key):
+    from pathlib import Path
+
+    from neurosim.cli import main
+
+    net = Path(__file__).resolve().parents[1] / "scripts" / "perac_2d.yaml"
+    for cmd in (["check", str(net)], ["run", str(net), "--steps", "3", "--out", str(tmp_path / "r"), "--quiet"]):
+        assert main([*cmd, "--set", f"run.snapshot={json.dumps(snapshot)}"]) == 2
+        assert f"error: '{key}'" in capsys.readouterr().err
+    assert not (tmp_path / "r" / "metrics.json").exists()

@@ -266,3 +266,21 @@ def test_a_failed_task_is_replaced_but_files_that_are_not_a_runs_are_kept(tmp_pa
     with pytest.raises(NetworkError, match="notes.txt"):
         state(tmp_path, task)
     assert (folder / "notes.txt").read_text() == "mine"
+
+
+def test_a_rank_by_no_task_can_report_is_refused_before_anything_runs(tmp_path, capsys):
+    out = tmp_path / "s"
+    assert main(["sweep", str(NET), "--seeds", "1", "--rank-by", "banana", "--out", str(out), "--quiet",
+                 "--set", SHORT[0]]) == 2
+    assert "--rank-by: error: 'banana': no task would report this metric; the network's reports: capacity_reached_tick, places, " \
+        "places_refused, teacher_active_fraction" in capsys.readouterr().err and not out.exists()
+
+
+def test_every_metric_a_run_writes_is_known_to_the_rank_by_check(tmp_path):
+    from neurosim.network import load_network
+    from neurosim.runspec import METRIC_KEYS
+
+    assert main(["run", str(NET), "--quiet", "--out", str(tmp_path / "r"), "--set", SHORT[0]]) == 0
+    written = set(json.loads((tmp_path / "r" / "metrics.json").read_text()))
+    reports = set(load_network(NET).run.report)
+    assert written - reports <= METRIC_KEYS, written - reports - METRIC_KEYS

@@ -17,7 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.sweep.rundir import commit, read_record, run_task, state
+from neurosim.sweep.rundir import BASIN_METRICS, commit, read_record, run_task, state
 from neurosim.sweep.tasks import Task, expand, shard
 
 __all__ = ["Task", "expand", "shard", "run_tasks", "sweep"]
@@ -78,6 +78,8 @@ def sweep(file, grid: list[tuple[str, list]], out, seeds: int = 1, worlds: list[
 
     out = Path(out)
     tasks = expand(file, grid, seeds, worlds, sets, laps)          # every mistake is raised here
+    if rank_by:
+        _check_metric(rank_by, tasks)
     mine = shard(tasks, *shard_of) if shard_of else tasks
     report = run_tasks(mine, out, scheduler, workers, shared, quiet)
     records = {t.rel: read_record(out / t.rel) for t in tasks if (out / t.rel).is_dir()}
@@ -101,6 +103,20 @@ def sweep(file, grid: list[tuple[str, list]], out, seeds: int = 1, worlds: list[
     if missing:
         print(f"{missing} of {len(tasks)} tasks are not done yet (other shards, or rerun the same command)")
     return status
+
+
+def _check_metric(name: str, tasks: list[Task]) -> None:
+    """Refuse, before anything runs, a ``--rank-by`` that no task can report: neither a metric every
+    run writes (:data:`neurosim.runspec.METRIC_KEYS`) nor one of the network's ``run.report``."""
+    from neurosim.loader import load_network
+    from neurosim.runspec import METRIC_KEYS
+
+    reports = {r for t in tasks[:1] for r in load_network(t.file, t.sets).run.report}
+    known = METRIC_KEYS | reports | (set(BASIN_METRICS) if any(t.basin for t in tasks) else set())
+    if name not in known:
+        raise NetworkError(f"no task would report this metric; the network's reports: "
+                           f"{', '.join(sorted(reports)) or 'none'} (and e_t, e_p, max_deviation, ... of "
+                           "every run with a route)", Loc("--rank-by"), key=name)
 
 
 def _default_metric(names: list[str]) -> str:

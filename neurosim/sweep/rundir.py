@@ -28,6 +28,8 @@ from neurosim.sweep.tasks import Task
 
 #: metrics that say how fast a run went on its machine, not what it did (kept out of the comparisons)
 TIMING = ("wall_s", "ticks_per_s", "realtime_factor", "perception_hz_wall", "overruns")
+#: what a task with a basin analysis adds to its run's metrics
+BASIN_METRICS = ("basin_fraction", "n_attractors", "n_parasitic", "unsettled")
 
 
 def execute(task: Task, out: Path) -> dict:
@@ -48,7 +50,7 @@ def execute(task: Task, out: Path) -> dict:
             basin = basin_analysis(spec, out / "weights.npz", grid=grid, headings=headings, steps=steps,
                                    extend=extend)
             write_basin(basin, out, *basin["_world"])
-            metrics.update({k: basin[k] for k in ("basin_fraction", "n_attractors", "n_parasitic", "unsettled")})
+            metrics.update({k: basin[k] for k in BASIN_METRICS})
             metrics["basin_counts"] = basin["counts"]
         return {"ok": True, "metrics": metrics, "error": None}
     except Exception as exc:  # noqa: BLE001 - a failing task is reported, the others are kept
