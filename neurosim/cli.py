@@ -426,7 +426,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("run", help="run a network into a run directory")
     _add_run_args(p)
-    p.add_argument("--force", action="store_true", help="clear --out first if it holds an earlier run")
+    p.add_argument("--force", action="store_true", help="clear --out first if it holds an earlier run "
+                   "(only that run's own files: a directory holding anything else is refused)")
     p.add_argument("--realtime", action=argparse.BooleanOptionalAction, default=None,
                    help="pace ticks to wall-clock dt and count late ticks (default: on with a ros2 device)")
     p.add_argument("--record-sensors", action="store_true",
