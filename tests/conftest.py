@@ -386,6 +386,24 @@ def load_npz(path):
         return {k: f[k] for k in f.files}
 
 
+def east_network(folder: Path) -> Path:
+    """A network commanding heading 0 whatever it sees, on arena_square.yaml (a 400 x 400 arena whose
+    route is a counter-clockwise square), written in ``folder``: the basin and field tests' vehicle."""
+    net = folder / "east.yaml"
+    net.write_text(f"""name: east
+dt: 1.0
+devices:
+  world: {{type: arena2d, file: {ROOT / "robots" / "worlds" / "arena_square.yaml"}}}
+groups:
+  heading: {{type: constant, value: 0.0}}
+  wheels: {{type: heading_actuator, device: world}}
+links:
+  - {{from: heading, to: wheels}}
+run: {{device: world, steps: 1}}
+""")
+    return net
+
+
 # -- a small PyBullet room for fast end-to-end runs --------------------------------------------------
 WIDTH = 240                                  # a small panorama: 240 x 40 (the world file's default is 720 x 96)
 

@@ -285,18 +285,10 @@ def test_bad_flags_name_the_option(capsys, args, option):
 @pytest.fixture(scope="module")
 def east_run(tmp_path_factory):
     """A run directory of a vehicle that always heads east on arena_square.yaml (a 400 x 400 arena)."""
+    from tests.conftest import east_network
+
     tmp = tmp_path_factory.mktemp("east")
-    net = tmp / "east.yaml"
-    net.write_text(f"""name: east
-devices:
-  world: {{type: arena2d, file: {WORLDS / "arena_square.yaml"}}}
-groups:
-  heading: {{type: constant, value: 0.0}}
-  wheels: {{type: heading_actuator, device: world}}
-links:
-  - {{from: heading, to: wheels}}
-run: {{device: world, steps: 1}}
-""")
+    net = east_network(tmp)
     assert main(["run", str(net), "--out", str(tmp / "run"), "--quiet"]) == 0
     return tmp / "run"
 

@@ -46,21 +46,10 @@ def test_the_field_of_a_vehicle_that_always_heads_east(tmp_path, cli):
     left of it (inside, west of it) heads back (approach +1), one right of it away (-1); on the
     west side the reverse; on the south side no turn, on the north side a half turn: approach 0."""
     import json
-    from pathlib import Path
 
-    world = Path(__file__).resolve().parents[2] / "robots" / "worlds" / "arena_square.yaml"
-    net = tmp_path / "east.yaml"
-    net.write_text(f"""name: east
-dt: 1.0
-devices:
-  world: {{type: arena2d, file: {world}}}
-groups:
-  heading: {{type: constant, value: 0.0}}
-  wheels: {{type: heading_actuator, device: world}}
-links:
-  - {{from: heading, to: wheels}}
-run: {{device: world, steps: 1}}
-""")
+    from tests.conftest import east_network
+
+    net = east_network(tmp_path)
     run = tmp_path / "run"
     assert cli("run", net, "--out", run, "--quiet")[0] == 0
     status, out, _ = cli("field", run, "--spacing", "100", "--offsets", "10", "--ticks", "15")
