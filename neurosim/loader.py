@@ -22,8 +22,8 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
-from neurosim.yamlio import (LocDict, LocList, closest, kind_of, load_file, load_text, loc_of, plain,
-                             dump, require_list, require_mapping, shown, unshared)
+from neurosim.yamlio import (LocDict, LocList, closest, dump, kind_of, load_file, load_text, loc_of, plain,
+                             require_list, require_mapping, shown, unshared)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
             "include", "plugins", "run", "templates")
