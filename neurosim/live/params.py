@@ -8,21 +8,21 @@ from __future__ import annotations
 
 from typing import Any
 
-import yaml
-
 from neurosim.errors import Loc, NetworkError
+from neurosim.yamlio import load_text, plain
 
 PAGE = Loc("page")
 
 
 def parse_value(text: Any) -> Any:
-    """A value typed on the page, read as YAML like ``--set`` (``2``, ``0.5``, ``none``, ``[1, 2]``)."""
+    """A value typed on the page, read as YAML exactly as ``--set`` reads one (``2``, ``0.5``, ``none``,
+    ``[1, 2]``; the same numbers, and the same guards against alias bombs and deep nesting)."""
     if not isinstance(text, str):
         return text
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise NetworkError(f"not a YAML value: {getattr(exc, 'problem', None) or exc}", PAGE) from None
+        return plain(load_text(text, "page"))
+    except NetworkError as exc:
+        raise NetworkError(f"not a YAML value: {exc.message}", PAGE) from None
 
 
 def set_param(engine, group: str, key: str, value: Any) -> tuple[Any, Any]:

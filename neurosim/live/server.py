@@ -218,13 +218,18 @@ class LiveServer:
             msg = json.loads(text)
         except ValueError:
             return "not JSON"
-        if not isinstance(msg, dict) or msg.get("type") not in MESSAGES:
+        except RecursionError:
+            return "JSON nested too deep"
+        if not isinstance(msg, dict) or not isinstance(msg.get("type"), str) or msg["type"] not in MESSAGES:
             return "expected {\"type\": ...} with a type among " + ", ".join(MESSAGES)
         missing = [k for k in MESSAGES[msg["type"]] if k not in msg]
         if missing:
             return f"message {msg['type']!r} needs " + ", ".join(missing)
         if msg["type"] == "subscribe" and not isinstance(msg["views"], list):
             return "'views' must be a list"
+        wrong = [k for k in ("group", "key") if k in msg and not isinstance(msg[k], str)]
+        if wrong:
+            return f"{wrong[0]!r} must be a string"
         return msg
 
     def _params(self, group: str) -> dict:

@@ -71,7 +71,9 @@ async def _talk(port, messages, expect, timeout=3.0):
 def test_garbage_and_oversized_messages_get_an_error_and_the_server_goes_on(served):
     server, session = served
     bad = ["garbage", "[1, 2]", json.dumps({"type": "explode"}), json.dumps({"type": "set", "group": "x"}),
-           json.dumps({"type": "drive", "active": True, "turn": 7}), "x" * 100_000, b"\x00\x01binary"]
+           json.dumps({"type": "drive", "active": True, "turn": 7}), "x" * 100_000, b"\x00\x01binary",
+           "[" * 2000 + "]" * 2000, json.dumps({"type": "set", "group": [], "key": "k", "value": 1}),
+           json.dumps({"type": "params", "group": {"a": 1}}), json.dumps({"type": ["set"]})]
     answers = asyncio.run(_talk(server.port, bad, expect=len(bad)))
     assert [a["type"] for a in answers] == ["error"] * len(bad)
     msgs = [a["message"] for a in answers]
@@ -80,6 +82,8 @@ def test_garbage_and_oversized_messages_get_an_error_and_the_server_goes_on(serv
     assert msgs[4] == "'turn' must be a number in [-1, 1]"
     assert msgs[5] == "message too long (100000 bytes; at most 4096)"
     assert msgs[6] == "binary messages are not understood"
+    assert msgs[7] == "JSON nested too deep" and msgs[8] == msgs[9] == "'group' must be a string"
+    assert msgs[10].startswith("expected {\"type\": ...}")
     assert session.drive[0] is False                            # the bad drive changed nothing
     # still serving: a status frame and a world frame arrive on a new connection
     frames = asyncio.run(_frames(server.port, ["status", "world"]))

@@ -58,6 +58,14 @@ def test_set_param_checks_like_a_file_and_changes_nothing_on_error():
             set_param(eng, "vigilence", "tEa_plus", 1)
         assert eng.groups["vigilance"].p.tEa_plus == 20.0 and eng.groups["pa"].p.size == 36
         assert parse_value("0.5") == 0.5 and parse_value("[1, 2]") == [1, 2] and parse_value("none") == "none"
+        # read as --set reads a value: an alias bomb, deep nesting and YAML 1.1's octal refused or kept a string
+        bomb = "a: &a [1,1,1,1,1,1,1,1,1,1]\n" + "".join(
+            f"{b}: &{b} [{', '.join(['*' + a] * 10)}]\n" for a, b in zip("abcdefgh", "bcdefghi"))
+        with pytest.raises(NetworkError, match="alias bomb"):
+            parse_value(bomb)
+        with pytest.raises(NetworkError, match="not a YAML value"):
+            parse_value("[" * 2000 + "]" * 2000)
+        assert parse_value("017") == "017" and parse_value("1e-3") == 0.001
     finally:
         eng.close()
 
