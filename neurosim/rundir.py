@@ -22,7 +22,7 @@ import sys
 from pathlib import Path, PurePosixPath
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.fileio import check_output, sha256, write_bytes, write_text
+from neurosim.fileio import check_output, read_input, sha256, write_bytes, write_text
 
 INPUTS = "inputs.json"
 WHERE = Loc("--out")
@@ -204,10 +204,12 @@ def read_metrics(run_dir: Path) -> dict | None:
 def _read_json(path: Path):
     """The JSON value in ``path``; a NetworkError naming it (with the line and column of a syntax error)."""
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        return json.loads(read_input(path).decode("utf-8"))
     except json.JSONDecodeError as exc:
         raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), exc.lineno, exc.colno)) from None
-    except (OSError, ValueError) as exc:       # a directory, unreadable, not UTF-8
+    except RecursionError:
+        raise NetworkError("not a run's JSON: nested too deep", Loc(str(path))) from None
+    except (OSError, ValueError) as exc:       # a FIFO, a device, a directory, too big, unreadable, not UTF-8
         raise NetworkError(f"cannot read it: {getattr(exc, 'strerror', None) or exc}", Loc(str(path))) from None
 
 

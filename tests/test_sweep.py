@@ -284,3 +284,20 @@ def test_every_metric_a_run_writes_is_known_to_the_rank_by_check(tmp_path):
     written = set(json.loads((tmp_path / "r" / "metrics.json").read_text()))
     reports = set(load_network(NET).run.report)
     assert written - reports <= METRIC_KEYS, written - reports - METRIC_KEYS
+
+
+@pytest.mark.parametrize("make", ["fifo", "list"])
+def test_a_task_json_that_is_not_a_record_is_refused_before_anything_runs(tmp_path, make):
+    from neurosim.errors import NetworkError
+    from neurosim.sweep.rundir import state
+    from neurosim.sweep.tasks import Task
+
+    task = Task(rel="run/seed_1", file=str(NET), sets=(), seed=1, laps=None, point=(), world=None, digest="abc")
+    folder = tmp_path / task.rel
+    folder.mkdir(parents=True)
+    if make == "fifo":
+        os.mkfifo(folder / "task.json")                     # reading it would wait for a writer
+    else:
+        (folder / "task.json").write_text("[]")
+    with pytest.raises(NetworkError, match="is not a task's run directory"):
+        state(tmp_path, task)

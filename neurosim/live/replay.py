@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
+from neurosim.fileio import read_data
 from neurosim.live.params import set_param
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import closest
@@ -81,6 +82,8 @@ def _json_line(text: str, path: Path, line: int):
         return json.loads(text, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
         raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), line, exc.colno)) from None
+    except RecursionError:
+        raise NetworkError("not an input of a live session: nested too deep", Loc(str(path), line, 1)) from None
     except ValueError as exc:
         raise NetworkError(str(exc), Loc(str(path), line, 1)) from None
 
@@ -94,8 +97,8 @@ def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
     if not path.exists():
         raise NetworkError(f"no {LOG}: not the run directory of a live session", Loc(str(run_dir)))
     try:
-        lines = path.read_bytes().split(b"\n")
-    except OSError as exc:                         # a directory, unreadable
+        lines = read_data(path).split(b"\n")
+    except OSError as exc:                         # a FIFO, a device, a directory, too big, unreadable
         raise NetworkError(f"cannot read it: {exc.strerror}", Loc(str(path))) from None
     if lines[-1] == b"":
         lines.pop()
@@ -124,7 +127,7 @@ def _entry(value, where: Loc) -> Entry:
     if "input" not in value:
         raise NetworkError(f"no 'input': what the line is, one of {', '.join(KINDS)}", where, key="input")
     kind = value["input"]
-    if kind not in KINDS:
+    if not isinstance(kind, str) or kind not in KINDS:
         hint = closest(kind, KINDS) if isinstance(kind, str) else ""
         raise NetworkError(f"expected one of {', '.join(KINDS)}, got {kind!r}{hint}", where, key="input")
     return validate(KINDS[kind], value, f"a {kind!r} input", where)

@@ -22,7 +22,7 @@ import traceback
 from pathlib import Path
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.fileio import json_text
+from neurosim.fileio import json_text, read_input
 from neurosim.rundir import run_entries
 from neurosim.sweep.tasks import Task
 
@@ -81,11 +81,13 @@ def _pack(folder: Path) -> dict[str, bytes]:
 
 
 def read_record(folder: Path) -> dict | None:
-    """The task.json of a run directory (None when there is none, or it cannot be read)."""
+    """The task.json of a run directory (None when there is none, or it cannot be read: not a regular
+    file, too big, not JSON, not an object)."""
     try:
-        return json.loads((folder / "task.json").read_text())
-    except (OSError, ValueError):
+        record = json.loads(read_input(folder / "task.json"))
+    except (OSError, ValueError, RecursionError):
         return None
+    return record if isinstance(record, dict) else None
 
 
 def state(out: Path, task: Task) -> str:

@@ -1,6 +1,7 @@
 """The basin analysis's settling check (``unsettled``) and the run-on of unsettled starts (``settle``),
 on hand-made windows and a scripted robot whose positions are known tick by tick; the run directory
 it is given (``learned_target``): its inputs.json, an incomplete run, a world it cannot measure."""
+import os
 import re
 import shutil
 from pathlib import Path
@@ -99,10 +100,16 @@ def point_route_world(tmp_path: Path) -> Path:
     ('{"world": [{"role": "world", "copy": "../../etc/passwd", "original": "/etc/passwd", "sha256": "0"}]}',
      "inputs.json: error: 'world': the copy '../../etc/passwd' is not under the run's inputs/"),
     ('{"world": ', "inputs.json:1:11: error: not JSON: Expecting value"),
-], ids=["a list", "a number of files", "a copy outside", "cut"])
+    ("[" * 5000 + "]" * 5000, "inputs.json: error: not a run's JSON: nested too deep"),
+    (None, "inputs.json: error: cannot read it: not a regular file"),
+], ids=["a list", "a number of files", "a copy outside", "cut", "nested too deep", "a FIFO"])
 def test_a_bad_inputs_json_is_an_error_naming_it(run_dir, tmp_path, cli, text, message):
     run = shutil.copytree(run_dir, tmp_path / "run")
-    (run / "inputs.json").write_text(text)
+    if text is None:
+        (run / "inputs.json").unlink()
+        os.mkfifo(run / "inputs.json")                       # reading it would wait for a writer
+    else:
+        (run / "inputs.json").write_text(text)
     status, _, err = cli("basin", run, *BASIN)
     assert status == 2 and message in err, err
 

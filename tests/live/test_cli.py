@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import socket
 from pathlib import Path
@@ -102,6 +103,20 @@ def _log_is_a_directory(d: Path):
     (d / "inputs.jsonl").mkdir()
 
 
+def _fifo(name: str):
+    def edit(d: Path):
+        (d / name).unlink()
+        os.mkfifo(d / name)                                   # reading it would wait for a writer
+    return edit
+
+
+def _zero(name: str):
+    def edit(d: Path):
+        (d / name).unlink()
+        (d / name).symlink_to("/dev/zero")                    # reading it would fill the memory
+    return edit
+
+
 def _non_utf8(d: Path):
     with open(d / "inputs.jsonl", "ab") as f:
         f.write(b'{"tick": 1, "input": "pause"}\xff\n{"tick": 2, "input": "resume"}\n')
@@ -125,7 +140,7 @@ TAMPERED = [
     (_insert('{"tick": 5, "input": "persn"}'), "'input': expected one of start, session, person, param, learning, "
                                                "pause, resume, step, speed, got 'persn'; did you mean 'person'?"),
     (_non_utf8, "inputs.jsonl:3:30: error: not UTF-8: byte 0xff"),
-    (_log_is_a_directory, "inputs.jsonl: error: cannot read it: Is a directory"),
+    (_log_is_a_directory, "inputs.jsonl: error: cannot read it: not a regular file"),
     (_start('"laps": null', '"laps": "x"'), "inputs.jsonl:1:1: error: 'laps': a 'start' input: input should be a "
                                             "valid number or null (got 'x')"),
     (_start('"steps": 30', '"steps": -5'), "inputs.jsonl:1:1: error: 'steps': a 'start' input: input should be "
@@ -138,12 +153,18 @@ TAMPERED = [
     (_metrics('{"ticks": -3}'), "metrics.json: error: 'ticks': expected the run's metrics"),
     (lambda d: (d / "record.npz").write_text("garbage"), "record.npz: error: cannot read the record (truncated or "
                                                           "corrupt?): This file contains pickled (object) data"),
+    (_fifo("inputs.jsonl"), "inputs.jsonl: error: cannot read it: not a regular file"),
+    (_zero("inputs.jsonl"), "inputs.jsonl: error: cannot read it: not a regular file"),
+    (_fifo("metrics.json"), "metrics.json: error: cannot read it: not a regular file"),
+    (_insert('{"tick": 5, "input": []}'), "inputs.jsonl:2:1: error: 'input': expected one of start, session,"),
+    (_insert("[" * 5000 + "]" * 5000), "inputs.jsonl:2:1: error: not an input of a live session: nested too deep"),
 ]
 
 
 IDS = ["no input", "a list", "unknown group", "tick abc", "on maybe", "turn NaN", "negative tick", "param value",
        "unknown kind", "not UTF-8", "log a directory", "laps x", "negative steps", "load outside", "metrics garbage",
-       "ticks many", "negative ticks", "record garbage"]
+       "ticks many", "negative ticks", "record garbage", "log a FIFO", "log /dev/zero", "metrics a FIFO",
+       "input a list", "nested too deep"]
 
 
 @pytest.mark.parametrize("edit, message", TAMPERED, ids=IDS)
