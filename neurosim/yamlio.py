@@ -113,6 +113,18 @@ _LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _cons
 _LocLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_SEQUENCE_TAG, _construct_sequence)
 
 
+def _construct_int(loader: _LocLoader, node: yaml.ScalarNode) -> int:
+    """An integer; one too long for Python to convert (over 4,300 digits) is an error at its place."""
+    try:
+        return yaml.SafeLoader.construct_yaml_int(loader, node)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(None, None, f"an integer of {len(node.value)} digits is too long",
+                                                node.start_mark) from None
+
+
+_LocLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
 def _line_col(text: str, index: int) -> tuple[int, int]:
     """1-based line and column of character ``index`` of ``text``."""
     line = text.count("\n", 0, index) + 1

@@ -130,3 +130,11 @@ def test_dumped_strings_that_look_like_numbers_are_quoted():
     data = {"a": "1e3", "b": "017", "c": "1:30", "d": 1e300, "e": 17, "f": "yes"}
     text = dump(data)
     assert load_text(text) == data and yaml.safe_load(text) == data
+
+
+def test_an_integer_too_long_to_convert_is_an_error_at_its_place():
+    from neurosim.errors import NetworkError
+    from neurosim.yamlio import load_text
+
+    with pytest.raises(NetworkError, match=r"f.yaml:2:7: error: YAML syntax error: an integer of 5000 digits is too long"):
+        load_text("a: 1\nsize: " + "9" * 5000 + "\n", "f.yaml")
