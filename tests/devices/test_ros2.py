@@ -310,3 +310,27 @@ def test_check_needs_no_robot(tmp_path):
     assert main(["check", str(ROOT / "scripts" / "perac_nav_ros.yaml"),
                  "--set", f"devices.robot.url=ws://127.0.0.1:{port}"]) == 0
     assert time.monotonic() - t0 < 5
+
+
+def test_robot_sim_keeps_only_its_own_topics_and_refuses_commands_it_cannot_follow():
+    import json
+
+    from neurosim.devices.ros2.sim import PUBLISHED, _Client
+
+    class WS:
+        sent: list = []
+
+        def send(self, text):
+            self.sent.append(json.loads(text))
+
+    arena = RobotSim(ROOT / "robots" / "worlds" / "arena_loop.yaml", port=0)    # not started: no socket
+    client = _Client(WS())
+    arena._on_message(client, json.dumps({"op": "subscribe", "topic": "/odom"}))
+    arena._on_message(client, json.dumps({"op": "subscribe", "topic": "x" * 100_000}))   # was kept, 100 kB a time
+    assert client.topics == {"/odom"} and "/odom" in PUBLISHED
+    assert client.ws.sent[-1]["level"] == "warning" and len(client.ws.sent[-1]["msg"]) < 200
+    for bad in ("NaN", "1e400"):
+        arena._on_message(client, '{"op": "publish", "topic": "/cmd_vel", "msg": {"linear": {"x": %s}, '
+                                  '"angular": {"z": 0}}}' % bad)
+        assert client.ws.sent[-1]["level"] == "error" and "/cmd_vel" in client.ws.sent[-1]["msg"]
+    assert arena.commands == []

@@ -53,12 +53,16 @@ def command_msg(kind: str, linear: float, angular_deg: float, t: float, frame: s
 
 
 def twist_from_msg(msg: dict) -> tuple[float, float]:
-    """(linear m/s, angular deg/s) of a ``Twist`` or ``TwistStamped``; ValueError if it is neither."""
+    """(linear m/s, angular deg/s) of a ``Twist`` or ``TwistStamped``; ValueError if it is neither, or
+    not finite."""
     tw = msg.get("twist", msg) if isinstance(msg, dict) else None
     try:
-        return float(tw["linear"]["x"]), math.degrees(float(tw["angular"]["z"]))
-    except (KeyError, TypeError, ValueError):
+        lin, ang = float(tw["linear"]["x"]), math.degrees(float(tw["angular"]["z"]))
+    except (KeyError, TypeError, ValueError, OverflowError):
         raise ValueError("not a Twist: needs linear.x and angular.z") from None
+    if not (math.isfinite(lin) and math.isfinite(ang)):
+        raise ValueError(f"not a Twist a robot can follow: linear.x {lin}, angular.z {ang} deg/s")
+    return lin, ang
 
 
 # -- orientation, heading, odometry ------------------------------------------------------------------

@@ -31,6 +31,8 @@ from neurosim.wrap import wrap360
 from neurosim.yamlio import load_file
 
 CAMERA, RAW, IMU_TOPIC, ODOM, CMD = "/camera/image_raw/compressed", "/camera/image_raw", "/imu", "/odom", "/cmd_vel"
+#: what a client can subscribe to
+PUBLISHED = (ODOM, IMU_TOPIC, CAMERA, RAW)
 
 
 class _Client:
@@ -142,8 +144,10 @@ class RobotSim:
             self._status(client, "error", f"not a rosbridge message: {str(text)[:80]!r}")
             return
         topic = msg.get("topic")
-        if op == "subscribe" and isinstance(topic, str):
+        if op == "subscribe" and topic in PUBLISHED:
             client.topics.add(topic)
+        elif op == "subscribe":                 # not kept: names of any size would fill the memory
+            self._status(client, "warning", f"robot-sim publishes {', '.join(PUBLISHED)}, not {str(topic)[:80]!r}")
         elif op == "unsubscribe" and isinstance(topic, str):
             client.topics.discard(topic)
         elif op in ("advertise", "unadvertise"):
