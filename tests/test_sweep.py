@@ -301,3 +301,20 @@ def test_a_task_json_that_is_not_a_record_is_refused_before_anything_runs(tmp_pa
         (folder / "task.json").write_text("[]")
     with pytest.raises(NetworkError, match="is not a task's run directory"):
         state(tmp_path, task)
+
+
+def test_a_task_whose_files_cannot_be_moved_into_place_is_an_error_not_a_silent_loss(tmp_path, monkeypatch):
+    import errno
+
+    from neurosim.errors import NetworkError
+    from neurosim.sweep import rundir
+    from neurosim.sweep.tasks import Task
+
+    def cross_device(src, dst):
+        raise OSError(errno.EXDEV, "Invalid cross-device link")
+
+    task = Task(rel="run/seed_1", file=str(NET), sets=(), seed=1, laps=None, point=(), world=None, digest="abc")
+    monkeypatch.setattr(rundir.os, "rename", cross_device)
+    with pytest.raises(NetworkError, match="cannot move the task's files .* Invalid cross-device link"):
+        rundir.commit(tmp_path, task, {"task.json": b"{}"})
+    assert not (tmp_path / task.rel).exists() and not any((tmp_path / ".partial").iterdir())

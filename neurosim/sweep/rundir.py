@@ -132,8 +132,11 @@ def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:
         final.parent.mkdir(parents=True, exist_ok=True)
         try:
             os.rename(stage, final)
-        except OSError:                                # another copy of the task got there first
-            return False
+        except OSError as exc:
+            if final.is_dir():                         # another copy of the task got there first
+                return False
+            raise NetworkError(f"cannot move the task's files from {stage} to {final}: {exc.strerror}",
+                               Loc("--out")) from None
         return True
     finally:
         shutil.rmtree(stage, ignore_errors=True)
