@@ -257,103 +257,18 @@ def values_for(fn, args) -> dict:
 
 
 def cmd_basin(args) -> int:
-    from neurosim.analysis.basin import basin_command, learned_target
-    from neurosim.loader import load_network
+    from neurosim.analysis.basin import basin_command
 
     for key, given in (("--jobs", args.jobs), ("--scheduler", args.scheduler)):
         if given and args.chunk is None:
             raise NetworkError("needs --chunk (without it the starts run here, in one batch)", CLI, key=key)
-    net, weights, out, sets = learned_target(args.target, args.load, args.out, args.world, args.sets)
-    b = load_network(net, sets).run.basin.given(args.grid, args.headings, args.steps, args.extend)
-    _fits(basin_bytes(b.grid ** 2 * b.headings, b.steps // 2, args.chunk),
-          f"the basin's {b.grid}^2 x {b.headings} starts of {b.steps} ticks", "--grid")
-    return basin_command(target=net, load=weights, out=out, sets=sets, grid=b.grid, headings=b.headings,
-                         steps=b.steps, extend=b.extend, chunk=args.chunk, scheduler=args.scheduler, jobs=args.jobs,
-                         quiet=args.quiet)
-
-
-def basin_bytes(starts: int, window: int, chunk: int | None = None) -> float:
-    """What the client of ``neurosim basin`` holds (``neurosim.analysis.basin``), in bytes, at most.
-
-    Parameters
-    ----------
-    starts : int
-        Starts of the grid (before those inside objects are dropped).
-    window : int
-        Ticks of each start's window (half its steps).
-    chunk : int, optional
-        Starts per Dask task (None: all in one batch here).
-
-    Returns
-    -------
-    float
-        The grid's poses (with their intermediates, 8 numbers a start), the windows kept (every 5th
-        position of each start) and the positions of one batch over the window (2 numbers a tick).
-    """
-    batch = starts if chunk is None else min(chunk, starts)
-    return 8.0 * (starts * (8 + 2 * -(-window // 5)) + batch * 2 * window)
-
-
-def _fits(nbytes: float, what: str, key: str) -> None:
-    """A NetworkError at ``key`` when ``nbytes`` is more than the memory limit (``--max-memory``)."""
-    from neurosim.errors import ShapeError
-    from neurosim.limits import check_bytes
-
-    try:
-        check_bytes(nbytes, what)
-    except ShapeError as exc:
-        raise NetworkError(str(exc), CLI, key=key) from None
+    return basin_command(**values_for(basin_command, args))
 
 
 def cmd_field(args) -> int:
-    from neurosim.analysis.basin import learned_target
     from neurosim.analysis.field import field_command
-    from neurosim.loader import load_network
 
-    net, weights, out, sets = learned_target(args.target, args.load, args.out, args.world, args.sets)
-    if args.spacing or args.offsets:
-        _check_field_starts(load_network(net, sets), args.spacing, args.offsets)
-    return field_command(target=net, load=weights, out=out, sets=sets, spacing=args.spacing, offsets=args.offsets,
-                         ticks=args.ticks)
-
-
-def _check_field_starts(spec, spacing: float | None, offsets: list[float] | None) -> None:
-    """Refuse a ``--spacing`` whose starts would not fit in memory, before numpy lays them out, and an
-    offset farther than the arena's diagonal (every start there would be outside, and dropped).
-
-    Parameters
-    ----------
-    spec : NetworkSpec
-        The learned network (its run device's route and arena).
-    spacing, offsets
-        ``--spacing`` and ``--offsets`` (None: the defaults, fractions of the route's length).
-    """
-    import numpy as np
-
-    from neurosim.analysis.basin import bounds
-    from neurosim.analysis.field import OFFSETS
-
-    name = spec.run_device()
-    if name is None:
-        return                                    # field_command says what is missing
-    cls, params, _ = spec.devices[name]
-    dev = cls(name, params, str(spec.base_dir))
-    try:
-        route, summary = dev.route(), dev.summary()
-    finally:
-        dev.close()
-    if route is None:
-        return
-    if spacing:
-        starts = route.length / spacing * (1 + 2 * len(offsets or OFFSETS))
-        _fits(12 * 8 * starts, f"{starts:.3g} starts every {spacing:g} along the route of length "
-              f"{route.length:.4g}", "--spacing")
-    lo, hi = bounds(summary, route)
-    diagonal = float(np.hypot(*(hi - lo)))
-    for offset in offsets or ():
-        if offset > diagonal:
-            raise NetworkError(f"{offset:g} is more than the arena's diagonal ({diagonal:.4g}): every start that "
-                               "far from the route is outside", CLI, key="--offsets")
+    return field_command(**values_for(field_command, args))
 
 
 def cmd_robot_sim(args) -> int:

@@ -32,8 +32,9 @@ from scipy.spatial.distance import cdist
 
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
-from neurosim.errors import Loc, NetworkError
+from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import check_output, json_text, save_figure, write_text
+from neurosim.limits import check_bytes
 from neurosim.loader import load_network
 from neurosim.rundir import input_overrides, read_metrics
 from neurosim.spec import NetworkSpec
@@ -343,12 +344,45 @@ def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Pa
     return net, weights, out, sets
 
 
+def basin_bytes(starts: int, window: int, chunk: int | None = None) -> float:
+    """What the client of ``neurosim basin`` holds, in bytes, at most.
+
+    Parameters
+    ----------
+    starts : int
+        Starts of the grid (before those inside objects are dropped).
+    window : int
+        Ticks of each start's window (half its steps).
+    chunk : int, optional
+        Starts per Dask task (None: all in one batch here).
+
+    Returns
+    -------
+    float
+        The grid's poses (with their intermediates, 8 numbers a start), the windows kept (every 5th
+        position of each start) and the positions of one batch over the window (2 numbers a tick).
+    """
+    batch = starts if chunk is None else min(chunk, starts)
+    return 8.0 * (starts * (8 + 2 * -(-window // 5)) + batch * 2 * window)
+
+
+def fits(nbytes: float, what: str, key: str) -> None:
+    """A NetworkError at the command-line option ``key`` when ``nbytes`` is more than the memory
+    limit (``--max-memory``): checked before the analysis allocates anything that size."""
+    try:
+        check_bytes(nbytes, what)
+    except ShapeError as exc:
+        raise NetworkError(str(exc), Loc("command line"), key=key) from None
+
+
 def basin_command(*, target, load=None, out=None, world=None, sets=(), grid=None, headings=None, steps=None,
                   extend=None, chunk=None, scheduler=None, jobs=None, quiet=False) -> int:
     """``neurosim basin``: the basin analysis of a run directory (or a network file with ``load``)."""
     net, weights, out, sets = learned_target(target, load, out, world, sets)
     spec = load_network(net, sets)
     b = spec.run.basin.given(grid, headings, steps, extend)
+    fits(basin_bytes(b.grid ** 2 * b.headings, b.steps // 2, chunk),
+         f"the basin's {b.grid}^2 x {b.headings} starts of {b.steps} ticks", "--grid")
     run_starts = None
     if chunk:
         from neurosim.sweep.chunks import chunked

@@ -29,7 +29,8 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim.analysis.basin import _learned_engine, bounds, free_mask, learned_target
+from neurosim.analysis.basin import _learned_engine, bounds, fits, free_mask, learned_target
+from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import json_text, save_figure, write_text
 from neurosim.loader import load_network
 from neurosim.spec import NetworkSpec
@@ -59,6 +60,19 @@ def approach(turn: np.ndarray, y: np.ndarray) -> np.ndarray:
     return np.round(-np.sign(y) * np.sin(np.radians(turn)), 12) + 0.0
 
 
+def _check_starts(route, spacing: float | None, offsets, diagonal: float) -> None:
+    """Refuse a ``--spacing`` whose starts would not fit in memory, before numpy lays them out, and an
+    offset farther than the arena's ``diagonal`` (every start there would be outside, and dropped)."""
+    if spacing:
+        starts = route.length / spacing * (1 + 2 * len(offsets if offsets is not None else OFFSETS))
+        fits(12 * 8 * starts, f"{starts:.3g} starts every {spacing:g} along the route of length "
+             f"{route.length:.4g}", "--spacing")
+    for offset in offsets if offsets is not None else ():
+        if offset > diagonal:
+            raise NetworkError(f"{offset:g} is more than the arena's diagonal ({diagonal:.4g}): every start that "
+                               "far from the route is outside", Loc("command line"), key="--offsets")
+
+
 def field_analysis(spec: NetworkSpec, weights, spacing: float | None = None, offsets=None, ticks: int = 10,
                    device: str | None = None) -> dict:
     """Run the learned network ``ticks`` ticks from the starts of :func:`field_starts`.
@@ -66,10 +80,15 @@ def field_analysis(spec: NetworkSpec, weights, spacing: float | None = None, off
     Returns a dict ready for ``field.json`` (plus arrays under ``"_arrays"`` for the figure)."""
     eng, dev = _learned_engine(spec, weights, device, what="field")
     route, summary = dev.route(), dev.summary()
+    lo, hi = bounds(summary, route)
+    try:
+        _check_starts(route, spacing, offsets, float(np.hypot(*(hi - lo))))
+    except NetworkError:
+        eng.close()
+        raise
     spacing = spacing or SPACING * route.length
     offsets = np.asarray(offsets if offsets is not None else [f * route.length for f in OFFSETS], float)
     poses, s, y = field_starts(route, spacing, offsets)
-    lo, hi = bounds(summary, route)
     keep = free_mask(poses, summary) & np.all((poses[:, :2] >= lo) & (poses[:, :2] <= hi), axis=1)
     poses, s, y = poses[keep], s[keep], y[keep]
     t0 = time.perf_counter()
