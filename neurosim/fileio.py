@@ -58,8 +58,18 @@ def read_input(path: str | Path, limit: int = MAX_TEXT, why: str = "for a YAML f
     if info.st_size > limit:
         raise too_big(info.st_size)
     chunks, size = [], 0
-    with open(path, "rb") as f:            # read on if it grows (a /proc file has size 0), up to the limit
-        while chunk := f.read(min(max(info.st_size, 1 << 16), limit + 1 - size)):
+    # read on if it grows (a /proc file has size 0), up to the limit; without blocking: a file
+    # that waits for data (/proc/kmsg) is refused instead of hanging the command
+    with open(os.open(path, os.O_RDONLY | os.O_NONBLOCK), "rb", buffering=0) as f:
+        while True:
+            try:
+                chunk = f.read(min(max(info.st_size, 1 << 16), limit + 1 - size))
+            except BlockingIOError:
+                chunk = None
+            if chunk is None:
+                raise OSError(errno.EAGAIN, "the file waits for data to read (a kernel or device file)", str(path))
+            if not chunk:
+                break
             chunks.append(chunk)
             size += len(chunk)
             if size > limit:

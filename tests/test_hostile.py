@@ -265,6 +265,18 @@ def test_a_device_a_fifo_or_a_huge_file_is_refused_before_it_is_read(tmp_path, t
                 assert status == 2 and "not a regular file" in err and "Traceback" not in err, err
 
 
+@pytest.mark.skipif(not os.access("/proc/kmsg", os.R_OK), reason="/proc/kmsg is not readable here")
+def test_a_regular_file_that_waits_for_data_is_refused(tmp_path):
+    """/proc/kmsg is a regular file of size 0 whose read waits for the next kernel message: `check`
+    hung on it, directly or as an include."""
+    with within(20):
+        status, _, err = run_cli("check", "/proc/kmsg")
+        assert status == 2 and err.startswith("/proc/kmsg: error: cannot read file: the file waits for data"), err
+        net = write(tmp_path, "include:\n  - {file: /proc/kmsg, prefix: k}\ngroups: {}\n")
+        status, _, err = run_cli("check", net)
+        assert status == 2 and "the file waits for data" in err and "Traceback" not in err, err
+
+
 # -- weights files ----------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory):
