@@ -233,6 +233,54 @@ def test_compass_noise_is_seeded(tmp_path):
         dev.close()
 
 
+def _noisy_robot(tmp_path, noise: float) -> PyBulletRobot:
+    """The MARKER world with robots/koala.yaml whose wheels slip by ``wheel_noise``."""
+    from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR
+    koala = (ROBOTS_DIR / "koala.yaml").read_text()
+    (tmp_path / "slippy.yaml").write_text(koala + f"wheel_noise: {noise}\n")
+    return make(tmp_path, (MARKER_WORLD % "") + "robot: {file: slippy.yaml}\n")
+
+
+def test_wheel_noise_scales_each_wheel_each_tick(tmp_path, monkeypatch):
+    import zlib
+    dev = _noisy_robot(tmp_path, 0.1)
+    try:
+        dev.reset(3, 2)
+        sent = []
+        real = dev.pb.setJointMotorControlArray
+        monkeypatch.setattr(dev.pb, "setJointMotorControlArray",
+                            lambda body, joints, mode, targetVelocities, **kw: (
+                                sent.append(targetVelocities), real(body, joints, mode, targetVelocities=targetVelocities, **kw)))
+        v = 0.4 / R
+        for _ in range(3):
+            dev.act({"wheels": [[v, v], [v, v]]})
+            dev.advance(0.1)
+        # per tick: act sends the last tick's factors, advance draws new ones (B, 2) and sends them;
+        # the factors are 1 + N(0, 0.1) from the device's generator, seeded by (seed, crc32(name))
+        rng = np.random.default_rng(np.random.SeedSequence([3, zlib.crc32(b"robot")]))
+        slips = [1.0 + rng.normal(0.0, 0.1, (2, 2)) for _ in range(3)]
+        got = np.array(sent).reshape(3, 2, 2, 2)[:, 1]          # tick, (act, advance), robot, wheel
+        np.testing.assert_allclose(got, [v * s for s in slips], rtol=1e-12)
+    finally:
+        dev.close()
+
+
+def test_wheel_noise_makes_a_straight_run_drift_and_is_seeded(tmp_path):
+    dev = _noisy_robot(tmp_path, 0.2)
+    try:
+        ends = []
+        for seed in (5, 5, 6):
+            dev.reset(seed, 1)
+            ends.append(run_ticks(dev, {"wheels": [[0.4 / R, 0.4 / R]]}, 30)[-1, 0])
+        assert np.array_equal(ends[0], ends[1]) and not np.array_equal(ends[0], ends[2])
+        # 20 % slip of each wheel, drawn every 0.1 s: a turn rate of 0.4 x 0.2 sqrt(2) / 0.26 =
+        # 0.44 rad/s (25 deg/s) rms each tick, about 25 x sqrt(30) x 0.1 = 14 deg of heading after 3 s
+        headings = [abs(wrap180(e[2])) for e in ends]
+        assert max(headings) > 1.0 and max(headings) < 60.0
+    finally:
+        dev.close()
+
+
 def test_render_every_and_heading(small_room):
     dev = small_room
     dev.world.camera.every = 3

@@ -107,6 +107,7 @@ class PyBulletRobot(Device):
             self.body.place(body, x, y, h)
         self._pose = self.body.read_pose(self.robots)
         self._command = ("heading", np.full(batch, np.nan), np.full(batch, self.world.robot.speed))
+        self._slip = np.ones((batch, 2))                 # this tick's wheel slip factors (wheel_noise)
         self._apply_command()
         self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
         self._laps = LapCounter(self._route, self._pose[:, :2])
@@ -147,11 +148,14 @@ class PyBulletRobot(Device):
             wheels = self.body.twist_to_wheels(linear, angular)
         self._wheels = np.clip(wheels, -self.spec.max_wheel_speed, self.spec.max_wheel_speed)
         pb, cid = self.pb, self.cid
-        for body, (wl, wr) in zip(self.robots, self._wheels):
+        for body, (wl, wr) in zip(self.robots, self._wheels * self._slip):
             pb.setJointMotorControlArray(body, [0, 1], pb.VELOCITY_CONTROL, targetVelocities=[float(wl), float(wr)],
                                          forces=[self.spec.wheel_torque] * 2, physicsClientId=cid)
 
     def advance(self, dt: float) -> None:
+        if self.spec.wheel_noise > 0:                    # the wheels slip, differently each tick
+            self._slip = 1.0 + self.rng.normal(0.0, self.spec.wheel_noise, self._slip.shape)
+            self._apply_command()
         n = max(1, int(round(dt / self.world.physics.time_step)))
         for _ in range(n):
             self.pb.stepSimulation(physicsClientId=self.cid)

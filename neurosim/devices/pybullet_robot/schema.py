@@ -145,6 +145,8 @@ class RobotFile(Params):
     wheel_mass: float = Field(0.2, gt=0, le=1e3, description="kg, each")
     wheel_torque: float = Field(5.0, gt=0, le=1e4, description="maximum torque of each wheel motor, N m")
     wheel_friction: float = Field(1.0, gt=0, le=100, description="wheel-ground friction coefficient")
+    wheel_noise: float = Field(0.0, ge=0, le=1, description="slip: each wheel turns at its commanded speed "
+                                                            "times 1 + N(0, wheel_noise), drawn each tick")
     max_wheel_speed: float = Field(25.0, gt=0, le=1e4, description="wheel speed limit, rad/s")
     camera_height: Length = Field(..., description="height of the panoramic camera above the ground, m")
     color: tuple[float, float, float, float] = Field((0.25, 0.25, 0.3, 1.0), description="RGBA of the chassis")
