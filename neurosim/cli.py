@@ -326,10 +326,10 @@ def cmd_sweep(args) -> int:
                      rank_by=args.rank_by, descending=args.descending,
                      shard_of=shard_arg(args.shard) if args.shard else None, scheduler=args.scheduler,
                      workers=args.workers, shared=args.shared, quiet=args.quiet)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print(f"\ninterrupted: the finished tasks are in {args.out}; the same command runs the others",
               file=sys.stderr)
-        return 130
+        return interrupted_status(exc)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -466,8 +466,17 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C raises ``KeyboardInterrupt`` (every handler of one stops on both)."""
+
+
 def _on_sigterm(signum, frame):
-    raise KeyboardInterrupt
+    raise Terminated
+
+
+def interrupted_status(exc: KeyboardInterrupt) -> int:
+    """128 + the signal: 143 for SIGTERM, 130 for Ctrl-C."""
+    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
 
 
 def _import_quietly(in_main: bool) -> None:
@@ -516,9 +525,9 @@ def main(argv=None) -> int:
     except NetworkError as exc:
         print(str(exc), file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
         print("\ninterrupted", file=sys.stderr)
-        return 130
+        return interrupted_status(exc)
     except BrokenPipeError:
         _drop_stdout()
         return 141

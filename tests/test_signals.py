@@ -131,6 +131,27 @@ def test_sigterm_is_handled_as_ctrl_c(tmp_path):
     assert assert_complete_or_absent(out) == "interrupted"
 
 
+def test_sigterm_ends_the_other_commands_with_143(tmp_path):
+    """Commands other than `run` (here `basin`) stop on SIGTERM as on Ctrl-C, with 128 + SIGTERM."""
+    Run(load_network(NET), out=tmp_path / "run", steps=5, quiet=True).execute()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "basin", str(tmp_path / "run"), "--steps",
+                                 "1000000", "--out", str(tmp_path / "basin"), "--quiet"],
+                                cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                preexec_fn=_default_signals)
+        try:
+            time.sleep(3.0)                      # into the ticks (a signal during the imports waits for them)
+            proc.send_signal(sig)
+            _, err = proc.communicate(timeout=60)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        assert proc.returncode == 128 + sig, err
+        assert "interrupted" in err and "Traceback" not in err
+        assert not (tmp_path / "basin" / "basin.json").exists()
+
+
 def test_two_runs_into_one_directory_one_is_refused(tmp_path):
     out = tmp_path / "run"
     first = _start(out, steps=100000)
