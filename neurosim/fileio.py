@@ -172,6 +172,10 @@ def _atomic(path: Path, write) -> Path:
         write(tmp)
         os.chmod(tmp, MODE)
         os.replace(tmp, path)
+    except OSError as exc:              # a full disk names no file (numpy's, zipfile's writes): name it
+        if exc.filename in (None, tmp):
+            raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
+        raise
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)

@@ -1,9 +1,12 @@
-"""neurosim.fileio's strict JSON: what metrics.json, basin.json, field.json and a sweep's files are written with."""
+"""neurosim.fileio: strict JSON (what metrics.json, basin.json, field.json and a sweep's files are
+written with) and atomic writes."""
+import errno
 import json
 
 import numpy as np
+import pytest
 
-from neurosim.fileio import json_text
+from neurosim.fileio import json_text, save_npz, write_text
 
 
 def test_json_text_writes_what_any_json_reader_takes():
@@ -18,3 +21,22 @@ def test_json_text_writes_what_any_json_reader_takes():
     finite = {"e_t": 0.1064, "places": 38, "phases": [{"name": "train", "laps": 3.004}]}
     assert json_text(finite) == json.dumps(finite, indent=2)
 
+
+
+def test_a_failed_write_names_the_file_and_leaves_the_old_one(tmp_path, monkeypatch):
+    """A full disk raises OSError(ENOSPC) without a file name (numpy's and zipfile's writes): the
+    message names the file being written; the old file stays, no temporary file is left."""
+    path = write_text(tmp_path / "metrics.json", "old")
+
+    def full(*args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+    monkeypatch.setattr(np, "savez", full)
+    with pytest.raises(OSError) as e:
+        save_npz(tmp_path / "weights.npz", {"w": np.zeros(3)})
+    assert e.value.errno == errno.ENOSPC and e.value.filename == str(tmp_path / "weights.npz")
+    assert str(e.value) == f"[Errno 28] No space left on device: '{tmp_path / 'weights.npz'}'"
+    monkeypatch.setattr("pathlib.Path.write_bytes", full)
+    with pytest.raises(OSError) as e:
+        write_text(path, "new")
+    assert e.value.filename == str(path) and path.read_bytes() == b"old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
