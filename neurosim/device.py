@@ -32,6 +32,7 @@ device on the wall clock: ``neurosim run`` paces ticks to ``dt`` with it).
 """
 from __future__ import annotations
 
+import zlib
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -136,3 +137,19 @@ class Device:
     def summary(self) -> dict:
         """Facts for metrics and plots (world size, landmarks ...)."""
         return {}
+
+
+def generators(seed: int, name: str, poses: np.ndarray | None = None):
+    """A device's random generators after a reset.
+
+    Returns the device's generator, keyed by ``seed`` and its ``name``, and, when starts are given
+    (``poses``, (B, 3): the basin grid), one generator per start keyed also by the start itself
+    (else None): a start's noise then does not depend on which other starts share its batch, so
+    a grid split into chunks gives the same trajectories as the whole grid at once.
+    """
+    key = [int(seed), zlib.crc32(name.encode())]
+    rng = np.random.default_rng(np.random.SeedSequence(key))
+    if poses is None:
+        return rng, None
+    return rng, [np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(np.ascontiguousarray(p).tobytes())]))
+                 for p in np.asarray(poses, float)]

@@ -8,12 +8,11 @@ Everything is numpy over the batch and the landmarks.
 """
 from __future__ import annotations
 
-import zlib
 from typing import Literal, Optional
 
 import numpy as np
 
-from neurosim.device import Device, Sensor
+from neurosim.device import Device, Sensor, generators
 from neurosim.errors import NetworkError
 from neurosim.params import Field, Params
 from neurosim.params import Params as ParamsBase
@@ -94,13 +93,8 @@ class Arena2D(Device):
         self._pose = np.array(np.broadcast_to(poses, (batch, 3)), float)
         self._pose[:, 2] = wrap360(self._pose[:, 2])
         self._command = ("heading", np.full(batch, np.nan))
-        key = [int(seed), zlib.crc32(self.name.encode())]
-        self.rng = np.random.default_rng(np.random.SeedSequence(key))
-        # Given starts (the basin grid) have a noise stream each, keyed by the start itself: a start's
-        # trajectory does not depend on which other starts share the batch, so a grid split into
-        # chunks gives the same trajectories as the whole grid at once.
-        self._start_rngs = None if not given else [
-            np.random.default_rng(np.random.SeedSequence([*key, zlib.crc32(p.tobytes())])) for p in self._pose]
+        # given starts (the basin grid) have a noise stream each, keyed by the start itself
+        self.rng, self._start_rngs = generators(seed, self.name, self._pose if given else None)
         self._noise, self._noise_next = None, 0      # the starts' noise, drawn a block of ticks at a time
         self._laps = LapCounter(self._route, self._pose[:, :2])
 

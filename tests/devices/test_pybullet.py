@@ -281,6 +281,25 @@ def test_wheel_noise_makes_a_straight_run_drift_and_is_seeded(tmp_path):
         dev.close()
 
 
+def test_given_starts_draw_their_noise_whatever_the_batch(tmp_path):
+    """The basin's starts (given poses) slip and misread the compass each from a generator of its
+    own: start b draws the same alone as beside start a (chunks of a grid give the grid's noise)."""
+    dev = _noisy_robot(tmp_path, 0.1)
+    dev.world.robot.compass_noise = 2.0
+    a, b = [12.0, 8.0, 90.0], [8.0, 12.0, 0.0]
+    try:
+        draws = []
+        for poses in ([a, b], [b]):
+            dev.reset(4, len(poses), poses=np.array(poses))
+            dev.act({"wheels": np.full((len(poses), 2), 0.4 / R)})
+            dev.advance(0.1)
+            draws.append((dev._slip[-1].copy(), dev.sense()["heading"][-1] - dev.pose()[-1, 2]))
+        assert np.array_equal(draws[0][0], draws[1][0]) and draws[0][1] == draws[1][1]
+        assert not np.array_equal(draws[0][0], [1.0, 1.0]) and draws[0][1] != 0.0
+    finally:
+        dev.close()
+
+
 def test_render_every_and_heading(small_room):
     dev = small_room
     dev.world.camera.every = 3

@@ -5,11 +5,10 @@ See the package's docstring for the world, the robot and the camera.
 from __future__ import annotations
 
 import math
-import zlib
 
 import numpy as np
 
-from neurosim.device import Device, Sensor
+from neurosim.device import Device, Sensor, generators
 from neurosim.devices.pybullet_robot.body import RobotBody
 from neurosim.devices.pybullet_robot.panorama import Panorama
 from neurosim.devices.pybullet_robot.render_pool import RenderPool, render_views
@@ -101,6 +100,7 @@ class PyBulletRobot(Device):
             self.robots.append(self.body.build())
         while len(self.robots) > batch:                 # a smaller batch: drop the extra robots
             self.pb.removeBody(self.robots.pop(), physicsClientId=self.cid)
+        given = poses
         poses = self.start[None] if poses is None else np.asarray(poses, float).reshape(-1, 3)
         poses = np.broadcast_to(poses, (batch, 3))
         for body, (x, y, h) in zip(self.robots, poses):
@@ -109,7 +109,8 @@ class PyBulletRobot(Device):
         self._command = ("heading", np.full(batch, np.nan), np.full(batch, self.world.robot.speed))
         self._slip = np.ones((batch, 2))                 # this tick's wheel slip factors (wheel_noise)
         self._apply_command()
-        self.rng = np.random.default_rng(np.random.SeedSequence([int(seed), zlib.crc32(self.name.encode())]))
+        # given starts (the basin grid) draw their noise each from a generator of its own
+        self.rng, self._start_rngs = generators(seed, self.name, None if given is None else poses)
         self._laps = LapCounter(self._route, self._pose[:, :2])
         self._tick = 0
         self._pano: np.ndarray | None = None
@@ -154,7 +155,7 @@ class PyBulletRobot(Device):
 
     def advance(self, dt: float) -> None:
         if self.spec.wheel_noise > 0:                    # the wheels slip, differently each tick
-            self._slip = 1.0 + self.rng.normal(0.0, self.spec.wheel_noise, self._slip.shape)
+            self._slip = 1.0 + self._normal(self.spec.wheel_noise, (2,))
             self._apply_command()
         n = max(1, int(round(dt / self.world.physics.time_step)))
         for _ in range(n):
@@ -164,6 +165,12 @@ class PyBulletRobot(Device):
         if self._command[0] == "heading":               # the heading controller sees the new heading
             self._apply_command()
         self._laps.update(self._pose[:, :2])
+
+    def _normal(self, sd: float, shape: tuple) -> np.ndarray:
+        """(B, *shape) normal noise of standard deviation ``sd``: each given start's from its own generator."""
+        if self._start_rngs is None:
+            return self.rng.normal(0.0, sd, (self.batch, *shape))
+        return np.stack([r.normal(0.0, sd, shape) for r in self._start_rngs])
 
     def sensors(self) -> dict[str, Sensor]:
         cam = self.world.camera
@@ -177,7 +184,7 @@ class PyBulletRobot(Device):
         h = self._pose[:, 2].copy()
         noise = self.world.robot.compass_noise
         if noise > 0:
-            h = wrap360(h + self.rng.normal(0.0, noise, h.shape))
+            h = wrap360(h + self._normal(noise, ()))
         return {"panorama": self._pano.copy(), "heading": h, "azimuth_ego": self.object_azimuths()}
 
     def object_azimuths(self) -> np.ndarray:
