@@ -186,7 +186,7 @@ def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
     try:
         for _ in range(8):
             tick(dev)
-        assert any(a != 0 for _, _, a in sim.commands[-5:])  # acting on fresh perception
+        assert any(a != 0 for _, _, a in list(sim.commands)[-5:])  # acting on fresh perception
         assert sim.last_command["header"]["frame_id"] == "base_link" and "twist" in sim.last_command
         sim.muted.add(CAMERA)
         muted = time.monotonic()
@@ -198,7 +198,7 @@ def test_stale_camera_gives_zero_commands_within_the_timeout(sim, world):
         sim.muted.clear()                                     # fresh images: it acts again
         for _ in range(6):
             tick(dev)
-        assert any(a != 0 for _, _, a in sim.commands[-3:])
+        assert any(a != 0 for _, _, a in list(sim.commands)[-3:])
     finally:
         dev.close()
     # close() sends a zero command; the server thread records it a moment after close() returns
@@ -333,4 +333,10 @@ def test_robot_sim_keeps_only_its_own_topics_and_refuses_commands_it_cannot_foll
         arena._on_message(client, '{"op": "publish", "topic": "/cmd_vel", "msg": {"linear": {"x": %s}, '
                                   '"angular": {"z": 0}}}' % bad)
         assert client.ws.sent[-1]["level"] == "error" and "/cmd_vel" in client.ws.sent[-1]["msg"]
-    assert arena.commands == []
+    assert not arena.commands
+    # a server left running keeps its last KEPT_COMMANDS commands, not every one since it started
+    for k in range(arena.KEPT_COMMANDS + 50):
+        arena._on_message(client, '{"op": "publish", "topic": "/cmd_vel", "msg": {"linear": {"x": 0.1}, '
+                                  '"angular": {"z": %d}}}' % (k % 7))
+    assert len(arena.commands) == arena.KEPT_COMMANDS
+    assert [a for _, _, a in list(arena.commands)[-2:]] == pytest.approx(np.degrees([(k - 1) % 7, k % 7]))

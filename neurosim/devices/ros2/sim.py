@@ -22,6 +22,7 @@ import math
 import sys
 import threading
 import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -64,6 +65,9 @@ class RobotSim:
         s without a command after which the robot stops.
     """
 
+    #: How many of the last commands :attr:`commands` keeps.
+    KEPT_COMMANDS = 6000
+
     def __init__(self, world, host: str = "127.0.0.1", port: int = 9090, rate: float = 20.0,
                  camera_rate: float = 5.0, cmd_timeout: float = 0.5, seed: int = 0):
         from neurosim.devices.arena2d import Arena2D
@@ -78,7 +82,9 @@ class RobotSim:
         self.host, self._port, self.rate, self.camera_rate, self.cmd_timeout = host, port, rate, camera_rate, cmd_timeout
         self.clients: set[_Client] = set()
         self.muted: set[str] = set()                 # topics not published (tests: a camera that stops)
-        self.commands: list[tuple[float, float, float]] = []   # (time, linear, angular deg/s) received
+        # (time, linear, angular deg/s) of the last commands received (a minute at 100 a second): a
+        # server left running for days keeps a bounded memory
+        self.commands: deque[tuple[float, float, float]] = deque(maxlen=self.KEPT_COMMANDS)
         self._cmd = (0.0, 0.0, -math.inf)
         self.last_command: dict | None = None        # the last /cmd_vel message, as received
         self._lock = threading.Lock()
