@@ -133,7 +133,11 @@ CASES = {
     "lms_vigilance": dict(params={"size": 3},
                           inputs={"input": onehot(4), "desired": seq(3, seed=1), "vigilance": const(1, 1),
                                   "epsilon": const(1, 1)},
-                          links={"input": {"kind": "one_to_all", "learn": True}}, change={"rate": 0.5}),
+                          links={"input": {"kind": "one_to_all", "learn": True}}, change={
+                              "rate": 0.5,
+                              # visits of 2 ticks (eps every other tick, V = 0): min_visit 3 stops their delayed term
+                              "min_visit": case(3, inputs={"input": np.eye(2)[np.arange(T) // 2 % 2], "desired": seq(3, seed=1),
+                                                           "vigilance": const(0, 1), "epsilon": (np.arange(T)[:, None] % 2 == 0) * 1.0})}),
     "sensorimotor_error": dict(inputs={"input": seq(36), "desired": seq(36, seed=1)}, change={}),
     # V = H0((tP+ - P_M) ([E_a - tEa+]^+ + [tP- - P_M]^+)): P_M = 0.9, E_a = 40 gives 0.05 * 10 > 0
     "vigilance": dict(inputs={"PM": const(0.9, 1), "Ea": np.tile([[40.0], [20.0]], (T // 2, 1))},  # V = 1, 0, 1 ...

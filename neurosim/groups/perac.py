@@ -270,11 +270,18 @@ class LMSVigilance(Group):
     ``G^i_ik = (S^d_k - s_k) P_i V``, Eq. 4 ``G^d_ik = (S^d_k - s_k) P_i (1 - H0(eps))``, Eq. 5
     ``dw_ik = rate (G^i_ik(t) + G^d_ik(t - dt)) eps(t)``; G^d(t - dt) is kept from the previous
     learning step. ``rate`` = 1 is Eq. 5 as printed (one-shot: w_i becomes S^d exactly).
+
+    ``min_visit`` (not in the paper; 0: Eq. 5 as printed) leaves out the delayed term of a visit
+    shorter than ``min_visit`` ticks (counted from one eps spike to the next): a place that wins
+    for a tick at the border of its field, on a later lap, does not replace the movement of its
+    field by the movement of that border.
     """
 
     class Params(GroupParams):
         size: int = Field(36, ge=1, description="N_Ac: number of action neurons")
         rate: float = Field(1.0, ge=0, description="learning rate of Eq. 5 (1 = as printed)")
+        min_visit: int = Field(0, ge=0, description="ticks a visit must last for its delayed adaptation "
+                                                    "(Eq. 4-5) to count (0: every visit, as printed)")
 
     ports = {"input": Port("input", doc="P through a learnable one_to_all link: gives s (Eq. 1)"),
              "desired": Port("desired", doc="S^d: the movement to learn (mean_movement)"),
@@ -293,6 +300,7 @@ class LMSVigilance(Group):
     def reset(self, batch):
         super().reset(batch)
         self._gd = None  # G^d(t - dt) = b P^T, kept as its factors (b, P): (B, N_Ac), (B, N_P)
+        self._visit = np.zeros(batch)    # ticks since the last eps spike: the length of the visit under way
         for link in self.links["input"]:
             if link.learnable and not link.matrix:
                 raise ShapeError(f"lms_vigilance learns w_ik of a matrix link (one_to_all), not the "
@@ -318,9 +326,12 @@ class LMSVigilance(Group):
             gi = np.einsum("bk,bi->bki", a, take_columns(p, cols))
             if self._gd is not None:
                 b0, p0 = self._gd
+                if self.p.min_visit > 0:                                   # a visit too short: no G^d
+                    b0 = b0 * (self._visit >= self.p.min_visit)[:, None]
                 gi += np.einsum("bk,bi->bki", b0, take_columns(p0, cols))
             link.apply_delta(self.p.rate * (gi * eps).sum(axis=0), cols)  # Eq. 5
             self._gd = b, p
+        self._visit = np.where(eps[:, 0, 0] > 0, 1.0, self._visit + 1.0)
 
     def _columns(self, a, p):
         """The places Eq. 5 can change this step (the winner's and the previous step's, see

@@ -202,7 +202,7 @@ def test_mean_movement_resets_on_epsilon():
 
 # -- lms_vigilance -------------------------------------------------------------------------------
 
-def lms_run(rate):
+def lms_run(rate, min_visit=0):
     # N_Ac = 3 actions, N_P = 2 places. S^d per tick: a at t1 (one-shot), then b, c while in
     # place 0, then d when a new place 1 is recruited at t4, then back to place 0 at t5.
     a, b, c, d = [.5, 1, 0], [.1, .8, .6], [.3, .9, .3], [0, 1, 1]
@@ -210,7 +210,7 @@ def lms_run(rate):
     Sd = np.array([a, a, b, c, d, c], float)
     V, eps = col(0, 1, 0, 0, 1, 0), col(0, 1, 0, 0, 1, 1)
     eng = []
-    drive("lms_vigilance", {"size": 3, "rate": rate}, steps=1, engine_out=eng,
+    drive("lms_vigilance", {"size": 3, "rate": rate, "min_visit": min_visit}, steps=1, engine_out=eng,
           inputs={"input": P, "desired": Sd, "vigilance": V, "epsilon": eps},
           links={"input": {"kind": "one_to_all", "learn": True, "init": "zeros"}})
     e = eng[0]
@@ -252,6 +252,19 @@ def test_lms_vigilance_rate():
     np.testing.assert_allclose(W[1][:, 0], [.25, .5, 0])
     # t4: w_0 = 0.5 a + 0.5 (c - 0.5 a) = (.275, .7, .15); w_1 = 0.5 d
     np.testing.assert_allclose(W[4][:, 0], [.275, .7, .15]); np.testing.assert_allclose(W[4][:, 1], [0, .5, .5])
+
+
+def test_lms_vigilance_min_visit_leaves_out_the_delayed_term_of_short_visits():
+    # place 0 is visited from t1 (its eps spike) to t3: 3 ticks. min_visit 3: as printed (w_0 = c
+    # at t4); min_visit 4: the visit is too short, w_0 keeps its one-shot a; the one-shot w_1 = d
+    # (Eq. 3, the instantaneous term) is learned either way
+    for min_visit, w0 in ((3, [.3, .9, .3]), (4, [.5, 1, 0])):
+        rows, (a, b, c, d) = lms_run(1.0, min_visit)
+        W = [r[2] for r in rows]
+        np.testing.assert_allclose(W[4][:, 0], w0); np.testing.assert_allclose(W[4][:, 1], d)
+        np.testing.assert_allclose(W[5], W[4])
+    rows0, _ = lms_run(1.0, 0)
+    assert all(np.array_equal(r[2], q[2]) for r, q in zip(rows0, lms_run(1.0, 3)[0]))
 
 
 @pytest.mark.parametrize("sparse_size", [0, 4096])
