@@ -53,7 +53,14 @@ groups:
   places:   {type: place_cells, capacity: 120}
   eps:      {type: transition}
   mean_mvt: {type: mean_movement}
-  pa:       {type: lms_vigilance, size: 36, rate: 1.0}
+  # min_visit 3 (not in the paper): a visit shorter than 3 ticks, i.e. a single camera frame (every
+  # 2 ticks), does not adapt its place (Eq. 4-5's delayed term). A place that wins for one frame at
+  # the border of its field on a later lap no longer replaces its movement by that border's
+  # (room_9x9_hex, docs/results.md: a corner place took the side's heading from a 2-tick win 1 m
+  # early, and the robot drove into the wall). 3 was the one value tried (one frame plus a tick);
+  # over 5 rooms x 5 seeds and 5 held-out rooms x 5 seeds, 3 runs of 50 beyond the goal instead of
+  # 10, the default room within 1.5 widths on seeds 1-15. Outdoors it was not better (not set there).
+  pa:       {type: lms_vigilance, size: 36, rate: 1.0, min_visit: 3}
   teacher:
     type: teacher
     device: robot
