@@ -50,7 +50,7 @@ def markdown(summary: dict, world: str, seeds: int, laps) -> str:
         return "–" if v["mean"] is None else f"{v['mean']:{fmt}} ± {v['std']:{fmt}}"
 
     lines = ["# Teachers experiment (paper Fig. 4)", "",
-             f"World: `{world}`; {seeds} seeds; training laps: {laps if laps is not None else 'as in the network file'}.",
+             f"World: `{world}`; {seeds} seed{'s' if seeds != 1 else ''}; training laps: {laps if laps is not None else 'as in the network file'}.",
              "Means ± standard deviations over the seeds; e_t and e_p in world units (the paper's pixels), "
              "measured on the autonomous laps.", "",
              "| strategy | e_t | e_p | paper e_t / e_p | places | attractors | parasitic | basin fraction | left | failed |",
