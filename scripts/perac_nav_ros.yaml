@@ -72,6 +72,7 @@ groups:
     release: 0.1             # m
     bend_threshold: 0.15     # m
     bend_window: 0.6         # m
+    bend_anticipation: 20    # near bends, where the robot will be 2 s on (scripts/perac_nav.yaml says why)
     # he first shows the whole route once (one lap of demonstration), then alternates observing-
     # correcting and demonstrating. Without the first lap the robot's first, uninformed laps are
     # only corrected, and it learned the trainer's late corrections (the staircase on the diagonal

@@ -340,3 +340,16 @@ def test_robot_sim_keeps_only_its_own_topics_and_refuses_commands_it_cannot_foll
                                   '"angular": {"z": %d}}}' % (k % 7))
     assert len(arena.commands) == arena.KEPT_COMMANDS
     assert [a for _, _, a in list(arena.commands)[-2:]] == pytest.approx(np.degrees([(k - 1) % 7, k % 7]))
+
+
+def test_the_ros_network_is_the_main_jobs_network_with_another_device():
+    """perac_nav_ros.yaml says it has the main job's groups, links and thresholds: every group's type
+    and parameters, every link and the record are the same; only the device and the run differ."""
+    from neurosim.loader import load_network
+
+    main_job, ros = load_network(str(ROOT / "scripts" / "perac_nav.yaml"), []), load_network(str(NET), [])
+    assert list(ros.groups) == list(main_job.groups)
+    for name, g in main_job.groups.items():
+        assert (ros.groups[name].cls, ros.groups[name].params) == (g.cls, g.params), name
+    assert [(l.cls, l.params) for l in ros.links] == [(l.cls, l.params) for l in main_job.links]
+    assert [r[:2] for r in ros.record] == [r[:2] for r in main_job.record]
