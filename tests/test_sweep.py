@@ -212,9 +212,12 @@ def test_a_killed_worker_task_is_run_elsewhere_once(cluster, tmp_path):
 
 
 def test_an_interrupted_sweep_resumes_with_the_missing_tasks(cluster, tmp_path):
-    out, sets = tmp_path / "resume", [phases(1000, 200)]
+    # 10 tasks of ~1 s on 2 workers: after the first finishes, ~4 s of work are left for the
+    # interrupt to land in, even when the suite's other processes slow this one down (with 6
+    # tasks a loaded machine once finished them all before the SIGINT was handled)
+    out, sets, seeds = tmp_path / "resume", [phases(1000, 200)], 5
     args = [sys.executable, "-m", "neurosim.cli", "sweep", str(NET), "--grid", "groups.vigilance.tP_plus=0.9,0.95",
-            "--seeds", "3", "--set", sets[0], "--scheduler", cluster.address, "--quiet", "--out", str(out)]
+            "--seeds", str(seeds), "--set", sets[0], "--scheduler", cluster.address, "--quiet", "--out", str(out)]
     proc = subprocess.Popen(args, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         wait_for(lambda: list(out.glob("*/seed_*/task.json")), 60, "a first finished task")
@@ -224,8 +227,8 @@ def test_an_interrupted_sweep_resumes_with_the_missing_tasks(cluster, tmp_path):
         proc.kill()
     assert proc.returncode == 130 and "the same command runs the others" in err
     first = {str(p.parent.relative_to(out)): p.stat().st_mtime_ns for p in out.glob("*/seed_*/task.json")}
-    assert 1 <= len(first) < 6
-    assert sweep(NET, GRID, out, seeds=3, sets=sets, scheduler=cluster.address, quiet=True) == 0
+    assert 1 <= len(first) < 2 * seeds
+    assert sweep(NET, GRID, out, seeds=seeds, sets=sets, scheduler=cluster.address, quiet=True) == 0
     data = json.loads((out / "results.json").read_text())
     assert sorted(data["timing"]["ran"]) == sorted(set(t["rel"] for t in data["tasks"]) - set(first))
     assert data["timing"]["skipped"] == len(first)

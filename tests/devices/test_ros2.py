@@ -270,10 +270,10 @@ def test_robot_sim_command_serves_until_ctrl_c(world):
         got = []
         client.subscribe(CAMERA, m.COMPRESSED, lambda msg: got.append(m.decode_image(msg, m.COMPRESSED)))
         client.start()
-        assert wait_for(lambda: got, 10) and got[0].shape == (40, WIDTH)
+        assert wait_for(lambda: got, 30) and got[0].shape == (40, WIDTH)
         client.close()
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(10) == 0
+        assert proc.wait(30) == 0        # ~1 s idle; a bound for a loaded machine (it once took over 10 s)
     finally:
         if proc.poll() is None:
             proc.kill()
