@@ -273,7 +273,7 @@ def test_robot_sim_command_serves_until_ctrl_c(world):
         assert wait_for(lambda: got, 30) and got[0].shape == (40, WIDTH)
         client.close()
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(30) == 0        # ~1 s idle; a bound for a loaded machine (it once took over 10 s)
+        assert proc.wait(30) == 0        # it stops at once when idle; 30 s for a loaded machine (once over 10 s)
     finally:
         if proc.poll() is None:
             proc.kill()
