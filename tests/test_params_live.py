@@ -186,6 +186,8 @@ CASES = {
                       change={"vigilance": 0.99, "winner_only": False}),
     "azimuth_code": dict(params={"width": 720}, inputs={"columns": seq(3, hi=700), "heading": seq(1, hi=360, seed=1)},
                          change={"sigma": 40.0, "width": 360}),
+    "elevation_code": dict(params={"width": 720, "height": 96}, inputs={"rows": seq(3, hi=95)},
+                           change={"sigma": 10.0, "low": -5.0, "high": 5.0, "width": 360, "height": 48}),
 }
 
 

@@ -2,12 +2,16 @@
 
 Each local view (``log_polar_views``) is recognised as a landmark, recruited one shot under a
 vigilance (``landmarks``: the *what*); its azimuth in the compass-referenced panorama is coded
-on a population of neurons (``azimuth_code``: the *where*). The panorama convention is the one of
-:mod:`neurosim.groups.vision`.
+on a population of neurons (``azimuth_code``: the *where*), and its elevation too
+(``elevation_code``: the paper's constellation is of "triplets landmark-azimuth-elevation"). The
+panorama convention is the one of :mod:`neurosim.groups.vision`.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from pydantic import model_validator
 
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
@@ -160,3 +164,85 @@ class AzimuthCode(Group):
         phi = wrap360(x["heading"][:, :1] + (c + 0.5) * (360.0 / (self.p.width or self._width)) - 180.0)
         self.out["where"] = encode(phi, self.p.size, self.p.sigma) * ok[..., None]
         self.out["azimuth"] = np.where(ok, phi, -1.0)
+
+
+@group_type("elevation_code")
+class ElevationCode(Group):
+    """The elevation of each point of interest: the third term of the paper's "triplets
+    landmark-azimuth-elevation" (Sec. II).
+
+    Elevation of a point in row r of a panorama H rows high and W columns wide (``height`` and
+    ``width``, by default the size of the ``panorama`` sensor of the group's ``device``):
+    ``el = atan((H / 2 - r - 0.5) 2 pi / W)`` degrees (the cylinder of
+    :mod:`neurosim.groups.vision`, square pixels at the horizon), coded on ``size`` = E neurons
+    by a Gaussian: neuron e prefers ``low + e (high - low) / (E - 1)`` and fires
+    ``exp(-(el - pref_e)^2 / (2 sigma^2))`` (no wrap: elevations are not circular). ``low`` and
+    ``high`` default to the elevations of the panorama's bottom and top rows. Beside a point
+    abreast of the robot, whose azimuth does not change when the robot moves sideways, the
+    elevation does: the point gets nearer or farther. ``concat`` with ``axis: 1`` joins this code
+    to ``azimuth_code.where`` point by point, for ``merge``.
+
+    Outputs ``where`` ``(N, E)`` (zero rows for missing points: negative row or ``valid`` <= 0.5)
+    and ``elevation`` ``(N,)`` in degrees (-90 for missing points).
+    """
+
+    class Params(GroupParams):
+        size: int = Field(9, ge=1, description="E: number of elevation neurons, evenly spaced from low to high")
+        sigma: float = Field(3.0, gt=0, description="width of the Gaussian (degrees)")
+        low: float | None = Field(None, ge=-90, le=90, description="preferred elevation of neuron 0 "
+                                  "(degrees; default: the bottom row's)")
+        high: float | None = Field(None, ge=-90, le=90, description="preferred elevation of neuron E - 1 "
+                                   "(degrees; default: the top row's)")
+        width: int | None = Field(None, ge=1, description="W: width of the panorama (pixels; default: the device's)")
+        height: int | None = Field(None, ge=1, description="H: height of the panorama (pixels; default: the device's)")
+
+        @model_validator(mode="after")
+        def _range(self):
+            if self.low is not None and self.high is not None and self.high <= self.low:
+                raise ValueError(f"high ({self.high}) must be above low ({self.low})")
+            return self
+
+    ports = {"rows": Port("input", doc="(N,) panorama row of each point, -1 when missing"),
+             "valid": Port("input", required=False, doc="(N,) 1 for real points")}
+    outputs = ("where", "elevation")
+    shape_params = ("size",)
+
+    def output_shapes(self, inputs):
+        rows, valid = port_shape_of(inputs, "rows", ndim=1), port_shape_of(inputs, "valid")
+        if rows is None:
+            return None
+        if valid and valid != rows:
+            raise ShapeError(f"valid must be {rows} like the rows, got {valid}")
+        self._size = self._panorama_size()
+        return {"where": (rows[0], self.p.size), "elevation": rows}
+
+    def _panorama_size(self) -> tuple[int | None, int | None]:
+        if self.p.width is not None and self.p.height is not None:
+            return self.p.height, self.p.width
+        sensor = self.device.sensors().get("panorama") if self.device is not None else None
+        if sensor is None:
+            raise ShapeError("elevation_code needs the panorama's size: give it `device: <name>` (the "
+                             "device with the panorama sensor) or `width` and `height`")
+        return int(sensor.shape[0]), int(sensor.shape[1])
+
+    def elevation(self, rows) -> np.ndarray:
+        """Elevation (degrees) of panorama rows."""
+        h, w = self.p.height or self._size[0], self.p.width or self._size[1]
+        return np.degrees(np.arctan((h / 2.0 - np.asarray(rows, float) - 0.5) * (2 * math.pi / w)))
+
+    def preferred(self) -> np.ndarray:
+        """Preferred elevation (degrees) of each neuron."""
+        h = self.p.height or self._size[0]
+        low = self.elevation(h - 1) if self.p.low is None else self.p.low
+        high = self.elevation(0) if self.p.high is None else self.p.high
+        return np.linspace(low, high, self.p.size) if self.p.size > 1 else np.array([(low + high) / 2.0])
+
+    def update(self, x):
+        r = x["rows"]
+        ok = r >= 0
+        if "valid" in x:
+            ok &= x["valid"] > 0.5
+        el = self.elevation(r)
+        d = (el[..., None] - self.preferred()) * (1.0 / self.p.sigma)
+        self.out["where"] = np.exp(-0.5 * d * d) * ok[..., None]
+        self.out["elevation"] = np.where(ok, el, -90.0)

@@ -69,21 +69,41 @@ class Concat(Group):
     Ports ``a`` (required) and ``b`` .. ``h`` (optional), one link each; the order is the
     alphabetical order of the ports, not the order of the links in the file. Each operand is
     flattened (C order: row by row), so ``a`` (2, 3) and ``b`` (4,) give ``out`` (10,) with
-    ``out[0:6] = a.ravel()`` and ``out[6:10] = b``.
+    ``out[0:6] = a.ravel()`` and ``out[6:10] = b``. With ``axis: k`` the operands are not
+    flattened but joined along their axis k, their other axes equal: ``a`` (5, 36) and ``b``
+    (5, 9) with ``axis: 1`` give (5, 45), row i of ``out`` row i of ``a`` then row i of ``b``
+    (each point's azimuth code then its elevation code).
     """
+
+    class Params(GroupParams):
+        axis: int | None = Field(None, ge=0, description="join along this axis of the per-sample operands "
+                                                         "(default: flatten them)")
 
     ports = _operand_ports(1, "concatenation")
     outputs = ("out",)
+    shape_params = ("axis",)             # the shape of the output
 
     def output_shapes(self, inputs):
         shapes = _connected(inputs)
         if any(s is None for _, s in shapes):
             return None
-        return {"out": (sum(int(np.prod(s)) for _, s in shapes),)}
+        k = self.p.axis
+        if k is None:
+            return {"out": (sum(int(np.prod(s)) for _, s in shapes),)}
+        rest = {(len(s), s[:k] + s[k + 1:]) for _, s in shapes}
+        if any(len(s) <= k for _, s in shapes) or len(rest) > 1:
+            listed = ", ".join(f"{n} {s}" for n, s in shapes)
+            raise ShapeError(f"concat along axis {k} needs operands of the same rank, equal but on axis {k}; "
+                             f"got {listed}")
+        first = shapes[0][1]
+        return {"out": (*first[:k], sum(s[k] for _, s in shapes), *first[k + 1:])}
 
     def update(self, x):
-        b = self.batch
-        self.out["out"] = np.concatenate([x[n].reshape(b, -1) for n in _NAMES if n in x], axis=1)
+        b, k = self.batch, self.p.axis
+        if k is None:
+            self.out["out"] = np.concatenate([x[n].reshape(b, -1) for n in _NAMES if n in x], axis=1)
+        else:
+            self.out["out"] = np.concatenate([x[n] for n in _NAMES if n in x], axis=k + 1)
 
 
 @group_type("select")

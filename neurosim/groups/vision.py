@@ -4,13 +4,13 @@
 coordinates (called local views)"; each local view is recognised as a landmark (the *what*) and
 its azimuth, taken from a compass-referenced panorama, is coded on a population of neurons (the
 *where*). This module has the camera, the points of interest and the local views;
-:mod:`neurosim.groups.landmarks` the landmarks and the azimuth code. The ``merge`` group then combines ``landmarks.activity`` (K, M) and
+:mod:`neurosim.groups.landmarks` the landmarks and the azimuth and elevation codes. The ``merge`` group then combines ``landmarks.activity`` (K, M) and
 ``azimuth_code.where`` (K, A) into the constellation a place cell learns.
 
 Panorama convention (docs/CONTRIBUTING-internal.md): a panorama is ``(H, W)`` grey levels in
 [0, 1]; column c looks at the relative azimuth ``(c + 0.5) * 360 / W - 180`` degrees
-(counter-clockwise from the heading), and the panorama is a cylinder: column W - 1 touches
-column 0. Every group pads horizontally with wrap-around so that nothing depends on where the
+(counter-clockwise from the heading), row r at the elevation ``atan((H / 2 - r - 0.5) 2 pi / W)``
+(square pixels at the horizon), and the panorama is a cylinder: column W - 1 touches column 0. Every group pads horizontally with wrap-around so that nothing depends on where the
 cut is.
 """
 from __future__ import annotations
@@ -119,7 +119,8 @@ class PointsOfInterest(Group):
 
     Outputs (per sample, strongest first): ``points`` ``(n, 2)`` row and column (-1 where fewer
     points were found), ``strength`` ``(n,)`` R at the point (0 when missing), ``valid`` ``(n,)``
-    1/0, ``columns`` ``(n,)`` the column alone (-1 when missing), for ``azimuth_code``.
+    1/0, ``columns`` ``(n,)`` the column alone (-1 when missing), for ``azimuth_code``, and
+    ``rows`` ``(n,)`` the row alone (-1 when missing), for ``elevation_code``.
     """
 
     class Params(GroupParams):
@@ -138,7 +139,7 @@ class PointsOfInterest(Group):
             return self
 
     ports = {"image": Port("input", doc="grey panorama (H, W)")}
-    outputs = ("points", "strength", "valid", "columns")
+    outputs = ("points", "strength", "valid", "columns", "rows")
     shape_params = ("n",)
 
     def output_shapes(self, inputs):
@@ -150,7 +151,7 @@ class PointsOfInterest(Group):
             raise ShapeError(f"image height {img[0]} leaves no rows inside the margins {top} (top) and "
                              f"{self.p.margin} (bottom)")
         n = self.p.n
-        return {"points": (n, 2), "strength": (n,), "valid": (n,), "columns": (n,)}
+        return {"points": (n, 2), "strength": (n,), "valid": (n,), "columns": (n,), "rows": (n,)}
 
     def reset(self, batch):
         super().reset(batch)
@@ -210,7 +211,8 @@ class PointsOfInterest(Group):
             r, c, v = self.select(self.response(img[b]), W)
             k = len(v)
             pts[b, :k, 0], pts[b, :k, 1], strength[b, :k], valid[b, :k] = r, c, v, 1.0
-        self.out.update(points=pts, strength=strength, valid=valid, columns=pts[:, :, 1].copy())
+        self.out.update(points=pts, strength=strength, valid=valid, columns=pts[:, :, 1].copy(),
+                        rows=pts[:, :, 0].copy())
 
 
 @group_type("log_polar_views")

@@ -59,6 +59,27 @@ def test_concat_skips_unconnected_ports_and_batches():
     np.testing.assert_array_equal(out[0], [[1, 10, 20], [2, 30, 40]])
 
 
+def test_concat_along_an_axis_keeps_the_rows():
+    # axis 1: a (2, 3) and b (2, 1) point by point, [[1, 2, 3, 7], [4, 5, 6, 8]]; axis 0: rows
+    # of a then rows of c (1, 3)
+    a, b, c = [[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]], [[[7.0], [8.0]]], [[[9.0, 9.5, 10.0]]]
+    out = drive("concat", {"axis": 1}, inputs={"a": a, "b": b})["out"]
+    np.testing.assert_array_equal(out[0, 0], [[1, 2, 3, 7], [4, 5, 6, 8]])
+    out = drive("concat", {"axis": 0}, inputs={"a": a, "c": c})["out"]
+    np.testing.assert_array_equal(out[0, 0], [[1, 2, 3], [4, 5, 6], [9, 9.5, 10]])
+    a2 = [[[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]], [[2.0, 4.0, 6.0], [8.0, 10.0, 12.0]]]]   # (T=1, B=2, 2, 3)
+    two = drive("concat", {"axis": 1}, inputs={"a": a2, "b": [[[[7.0], [8.0]], [[70.0], [80.0]]]]}, batch=2)["out"]
+    np.testing.assert_array_equal(two[0, 0], [[1, 2, 3, 7], [4, 5, 6, 8]])
+    np.testing.assert_array_equal(two[0, 1], [[2, 4, 6, 70], [8, 10, 12, 80]])
+
+
+def test_concat_along_an_axis_refuses_operands_that_do_not_fit():
+    with pytest.raises(NetworkError, match=r"axis 1.*a \(2, 3\), b \(3, 1\)"):
+        drive("concat", {"axis": 1}, inputs={"a": [[[1.0] * 3] * 2], "b": [[[1.0]] * 3]})
+    with pytest.raises(NetworkError, match=r"axis 1.*same rank"):
+        drive("concat", {"axis": 1}, inputs={"a": [[[1.0] * 3] * 2], "b": [[1.0, 2.0]]})
+
+
 # -- select ---------------------------------------------------------------------------------------
 MAP = np.arange(12.0).reshape(3, 4)                 # row l = [4l, 4l+1, 4l+2, 4l+3]
 

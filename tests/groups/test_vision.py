@@ -112,6 +112,7 @@ def test_points_fall_on_the_corners_of_rectangles():
     for corner in corners(RECTS):
         assert min(cyl_dist(corner, p) for p in pts) <= 2.0, corner
     np.testing.assert_array_equal(out["columns"][0, 0], pts[:, 1])
+    np.testing.assert_array_equal(out["rows"][0, 0], pts[:, 0])
     s = out["strength"][0, 0]
     assert np.all(np.diff(s) <= 0) and s[-1] > 0            # strongest first
 
@@ -129,7 +130,7 @@ def test_points_compete_with_an_exclusion_radius_round_the_cylinder():
 def test_missing_points_are_marked():
     # a flat image has no gradient: nothing passes threshold 0
     out = drive("points_of_interest", {"n": 5}, inputs={"image": np.full((1, 40, 60), 0.5)})
-    assert np.all(out["points"] == -1) and np.all(out["columns"] == -1)
+    assert np.all(out["points"] == -1) and np.all(out["columns"] == -1) and np.all(out["rows"] == -1)
     assert np.all(out["valid"] == 0) and np.all(out["strength"] == 0)
     # one rectangle: 4 corners, then straight-edge maxima; a threshold between the two keeps 4
     img = rectangles([(10, 10, 30, 40)], h=40, w=60)
@@ -218,6 +219,59 @@ def test_azimuth_code_against_hand_values():
     assert two["where"][0, 0, 0, 0] < 1e-60
     assert two["where"][0, 1, 1, 17] == pytest.approx(0.99968755, abs=1e-8)
     assert two["where"][0, 1, 1, 16] == pytest.approx(0.621691, abs=1e-6)
+
+
+# -- elevation_code -----------------------------------------------------------------------------
+def test_elevation_code_against_hand_values():
+    # H = 96, W = 720: f = 720 / (2 pi) = 114.5916 pixels a radian; row r looks at
+    # atan((48 - r - 0.5) / f):
+    #   row 47 -> atan(0.5 / 114.5916)  = atan(0.0043633) = 0.250000 deg
+    #   row 0  -> atan(47.5 / 114.5916) = atan(0.4145157) = 22.5148 deg (tan 22.5 deg = 0.4142136)
+    #   row 95 -> -22.5148 deg
+    # 5 neurons from -20 to 20 (10 apart), sigma 5: row 47 gives neuron 2 (0 deg) d = 0.25
+    # -> exp(-0.5 * 0.05^2) = exp(-0.00125) and neuron 3 (10 deg) d = 9.75 -> exp(-0.5 * 1.95^2)
+    # = exp(-1.90125); row 0 gives neuron 4 (20 deg) d = 2.5148 -> exp(-0.5 * 0.50295^2)
+    out = drive("elevation_code", {"size": 5, "sigma": 5.0, "low": -20.0, "high": 20.0, "width": 720, "height": 96},
+                inputs={"rows": [[47.0, 0.0, 95.0, -1.0, 10.0]], "valid": [[1, 1, 1, 1, 0]]})
+    el, where = out["elevation"][0, 0], out["where"][0, 0]
+    top = math.degrees(math.atan(47.5 * 2 * math.pi / 720))
+    assert top == pytest.approx(22.5148, abs=1e-4)
+    np.testing.assert_allclose(el, [0.25, top, -top, -90.0, -90.0], atol=1e-5)
+    assert where[0, 2] == pytest.approx(math.exp(-0.00125), rel=1e-6)
+    assert where[0, 3] == pytest.approx(math.exp(-1.90125), rel=1e-5)
+    assert where[1, 4] == pytest.approx(math.exp(-0.5 * ((top - 20.0) / 5.0) ** 2))
+    assert where[2, 0] == pytest.approx(where[1, 4]) and where[2, 4] == pytest.approx(math.exp(-0.5 * ((top + 20.0) / 5.0) ** 2))
+    assert np.all(where[3] == 0) and np.all(where[4] == 0)              # row -1; valid 0
+
+
+def test_elevation_code_spans_the_panorama_by_default_and_reads_the_device():
+    # no low/high: neuron 0 prefers the bottom row's elevation, neuron E - 1 the top row's; the
+    # size comes from the device's panorama sensor (96 x 720)
+    top = math.degrees(math.atan(47.5 * 2 * math.pi / 720))
+    cam = StubCamera(None, 0.0, size=(H, W))
+    g = make("elevation_code", {"rows": (3,)}, device=cam, size=3, sigma=2.0)
+    np.testing.assert_allclose(g.preferred(), [-top, 0.0, top], atol=1e-12)
+    g.update({"rows": np.array([[0.0, 47.0, 95.0]])})
+    where = g.out["where"][0]
+    assert where[0, 2] == pytest.approx(1.0) and where[2, 0] == pytest.approx(1.0)   # top row: neuron 2
+    assert where[1, 1] == pytest.approx(math.exp(-0.5 * (0.25 / 2.0) ** 2))
+    with pytest.raises(ShapeError, match="panorama's size"):
+        make("elevation_code", {"rows": (3,)})
+    with pytest.raises(ValueError, match="high"):
+        GROUP_TYPES["elevation_code"].Params(low=10.0, high=5.0)
+
+
+def test_a_point_nearer_the_top_has_a_higher_elevation():
+    # points_of_interest then elevation_code: the corners of a rectangle at rows 20 and 49 of a
+    # 96-row panorama, above and below the horizon (row 47.5)
+    img = rectangles([(20, 100, 50, 160)])
+    poi = drive("points_of_interest", {"n": 4}, inputs={"image": img[None]})
+    el = drive("elevation_code", {"width": W, "height": H},
+               inputs={"rows": poi["rows"][:, 0], "valid": poi["valid"][:, 0]})["elevation"][0, 0]
+    rows = poi["rows"][0, 0]
+    assert set(np.round(rows).astype(int)) <= set(range(18, 23)) | set(range(47, 52))
+    np.testing.assert_allclose(el, np.degrees(np.arctan((47.5 - rows) * 2 * np.pi / W)))
+    assert np.all(el[rows < 30] > 10) and np.all(el[rows > 40] < 0)
 
 
 # -- log_polar_views ----------------------------------------------------------------------------
