@@ -109,18 +109,39 @@ class LapCounter:
 
     On a closed route a step across the closing point counts as the short way round, so a robot
     driving the loop gains one lap per circuit (and loses one driving it backwards).
+
+    The positions given to :meth:`update` are projected when the laps are asked for, or every
+    ``PENDING`` updates, all at once (a basin never asks: its runs stop after a number of ticks):
+    the same projections and the same sums as one tick at a time.
     """
+
+    PENDING = 256
 
     def __init__(self, route: Route, xy=None, s=None):
         self.route = route
         self._s = route.project(np.asarray(xy, dtype=float))[1] if s is None else np.asarray(s, dtype=float)
         self.progress = np.zeros(len(self._s))
+        self._pending: list[np.ndarray] = []       # positions (B, 2) not projected yet
 
     def update(self, xy) -> None:
-        self.advance(self.route.project(np.asarray(xy, dtype=float))[1])
+        """Move on to positions ``xy`` (B, 2)."""
+        self._pending.append(np.array(xy, dtype=float))
+        if len(self._pending) >= self.PENDING:
+            self._project_pending()
+
+    def _project_pending(self) -> None:
+        if not self._pending:
+            return
+        xy, self._pending = self._pending, []
+        if len(xy) == 1:             # as (B, 2): a teacher projecting the same poses next finds them
+            self.advance(self.route.project(xy[0])[1])
+        else:
+            for s in self.route.project(np.stack(xy))[1]:
+                self.advance(s)
 
     def advance(self, s) -> None:
         """Move on to arc lengths ``s`` (B,), already projected."""
+        self._project_pending()
         ds = s - self._s
         if self.route.closed:
             half = self.route.length / 2
@@ -130,4 +151,5 @@ class LapCounter:
 
     def laps(self) -> np.ndarray:
         """(B,) laps completed since the counter was made (progress / length)."""
+        self._project_pending()
         return self.progress / self.route.length

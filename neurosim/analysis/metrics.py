@@ -14,22 +14,34 @@ import numpy as np
 
 from neurosim.route import Route
 
-CHUNK = 1 << 21          # points x segments handled at once (about 50 MB of float64 temporaries)
+CHUNK = 1 << 16          # points x segments handled at once (temporaries of 0.5 MB, that stay in cache)
 
 
 def point_segment_distance(p, a, b) -> np.ndarray:
-    """Distance from each point ``p`` (N, 2) to the nearest of the segments ``a[i] -> b[i]`` (S, 2)."""
+    """Distance from each point ``p`` (N, 2) to the nearest of the segments ``a[i] -> b[i]`` (S, 2).
+
+    For each pair, ``t = clip(((p - a) . (b - a)) / |b - a|^2, 0, 1)`` and the distance is
+    ``|p - a - t (b - a)|``, computed coordinate by coordinate on (n, S) arrays."""
     p, a, b = (np.asarray(v, float).reshape(-1, 2) for v in (p, a, b))
     ab = b - a
     len2 = np.einsum("sk,sk->s", ab, ab)
     inv = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0)    # a point-segment: t = 0
+    ax, ay, bx, by = a[:, 0], a[:, 1], ab[:, 0], ab[:, 1]
     out = np.empty(len(p))
     n = max(CHUNK // max(len(a), 1), 1)
     for i in range(0, len(p), n):
-        q = p[i:i + n, None, :] - a[None]                                    # (n, S, 2)
-        t = np.clip(np.einsum("nsk,sk->ns", q, ab) * inv, 0.0, 1.0)
-        r = q - t[..., None] * ab
-        out[i:i + n] = np.sqrt(np.min(np.einsum("nsk,nsk->ns", r, r), axis=1))
+        qx = p[i:i + n, 0, None] - ax                                        # (n, S)
+        qy = p[i:i + n, 1, None] - ay
+        t = qx * bx
+        t += qy * by
+        t *= inv
+        np.clip(t, 0.0, 1.0, out=t)
+        qx -= t * bx                                                         # p - a - t (b - a)
+        qy -= t * by
+        qx *= qx
+        qy *= qy
+        qx += qy
+        out[i:i + n] = np.sqrt(qx.min(axis=1))
     return out
 
 

@@ -65,7 +65,9 @@ class Teacher(Group):
       drives; he steers by ``turn`` in [-1, 1] (left positive), the commanded heading being the
       robot's heading + ``turn`` x ``person_turn``. His commands reach this group only through
       :meth:`command`, applied at a tick boundary and logged with its tick, so a replay repeats them.
-    * ``none`` - never active.
+    * ``none`` - no trainer: never active, and nothing is steered (``action`` and ``heading`` are
+      0; the route is not even projected, so a test phase or a basin does not pay for a pursuit
+      nobody follows).
 
     The outputs depend only on the device's ground truth (``pose()``, ``route()``) and this
     group's own state.
@@ -211,16 +213,17 @@ class Teacher(Group):
         return demo | (self._mode != OBSERVE)
 
     def update(self, x):
+        if self.p.strategy != self._strategy:
+            self._restart(self.p.strategy)
+        if self._strategy == "none":
+            self.out.update(action=self.zeros((self.p.size,)), active=self.zeros((1,)), heading=self.zeros((1,)))
+            return
         pose = np.asarray(self.device.pose(), dtype=float)
         xy = pose[:, :2]
         dist, s = self._route.project(xy)
-        if self.p.strategy != self._strategy:
-            self._restart(self.p.strategy)
         correcting = None
         if self._strategy == "prescriptive":
             active = np.ones(self.batch, dtype=bool)
-        elif self._strategy == "none":
-            active = np.zeros(self.batch, dtype=bool)
         elif self._strategy == "person":
             active, turn = self._person
             heading = wrap360(pose[:, 2] + turn * self.p.person_turn)

@@ -1,3 +1,5 @@
+import math
+
 import numpy as np
 import pytest
 
@@ -99,6 +101,27 @@ def test_chunking_gives_the_same(monkeypatch):
     full = e_p(traj, route), *e_t(traj, route)
     monkeypatch.setattr(metrics, "CHUNK", 100)
     assert (e_p(traj, route), *e_t(traj, route)) == pytest.approx(full)
+
+
+def test_point_segment_distance_against_the_formula_pair_by_pair():
+    # each pair by the docstring's formula in plain Python floats, the min over the segments; a
+    # zero-length segment is a point (t = 0). The vectorised chunks must give the same bits.
+    rng = np.random.default_rng(5)
+    p, a = rng.uniform(-50, 50, (40, 2)), rng.uniform(-50, 50, (30, 2))
+    b = a + rng.normal(0, 10, (30, 2))
+    b[3] = a[3]
+    want = []
+    for px, py in p.tolist():
+        best = math.inf
+        for (ax, ay), (bx, by) in zip(a.tolist(), b.tolist()):
+            ux, uy = bx - ax, by - ay
+            len2 = ux * ux + uy * uy
+            t = ((px - ax) * ux + (py - ay) * uy) * (1.0 / len2) if len2 > 0 else 0.0
+            t = min(max(t, 0.0), 1.0)
+            rx, ry = (px - ax) - t * ux, (py - ay) - t * uy
+            best = min(best, rx * rx + ry * ry)
+        want.append(math.sqrt(best))
+    np.testing.assert_array_equal(point_segment_distance(p, a, b), want)
 
 
 def test_outside_by_hand():

@@ -62,6 +62,7 @@ def test_proscriptive_hysteresis_and_strategies():
     np.testing.assert_array_equal(active[:, 0], [1, 1, 0, 0, 1])
     g.p = g.p.model_copy(update={"strategy": "none"})                  # a run phase changes it
     assert run(g, world, [[100.0, 30.0]])[0, 0] == 0
+    assert not g.out["action"].any() and g.out["heading"][0, 0] == 0.0   # no trainer: nothing steered
     g.p = g.p.model_copy(update={"strategy": "prescriptive"})
     assert run(g, world, [[100.0, 0.0]])[0, 0] == 1
 
