@@ -170,6 +170,17 @@ def _go_on(eng: Engine, dev, window: int) -> np.ndarray:
     return keep.transpose(1, 0, 2)[:, ::5].copy()
 
 
+#: A tick's fixed cost, in starts: stepping k starts costs about ``k + TICK_OVERHEAD`` times
+#: stepping one start's share (December 24, the 2-D network: 0.125 ms a tick for 1 start, 1.55 ms
+#: for 400, i.e. 0.12 ms of Python and 3.6 us a start). Only :func:`settle`'s choice of path uses
+#: it; both paths give the same windows.
+TICK_OVERHEAD = 32
+
+
+def _cost(starts: int, ticks: int) -> int:
+    return ticks * (starts + TICK_OVERHEAD)
+
+
 def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int, extend: int = 0,
            tol: float = np.inf) -> np.ndarray:
     """Run the starts ``poses`` for ``steps`` ticks; their last ``window`` positions, every 5th: (B, W/5, 2).
@@ -178,20 +189,21 @@ def settle(eng: Engine, dev, poses: np.ndarray, steps: int, window: int, extend:
     the unsettled starts are run ``window`` ticks more, at most ``extend`` times, and their windows
     are replaced by the new ones. A start's trajectory does not depend on the other starts of the
     batch, so a grid can be run in chunks (see :func:`chunk_windows`), and a run-on is either the
-    whole batch going on or the unsettled starts alone run again from their starts, whichever
-    costs fewer robot-ticks: the same windows."""
+    starts the engine holds going on (all of them, or those of the last rerun) or the unsettled
+    starts alone run again from their starts, whichever costs less (:data:`TICK_OVERHEAD`): the
+    same windows."""
     windows = _window(eng, dev, poses, steps, window)
-    ticks, whole = steps, True          # the engine holds every start, at tick `ticks`
+    ticks, held = steps, np.arange(len(poses))      # the engine holds the starts `held`, at tick `ticks`
     for _ in range(extend):
-        todo = unsettled(windows, tol)
-        if not todo.any():
+        todo = np.flatnonzero(unsettled(windows, tol))    # within `held`: the others were settled before
+        if not len(todo):
             break
         ticks += window
-        if whole and todo.sum() * ticks > len(poses) * window:
-            windows[todo] = _go_on(eng, dev, window)[todo]
+        if _cost(len(held), window) <= _cost(len(todo), ticks):
+            windows[todo] = _go_on(eng, dev, window)[np.searchsorted(held, todo)]
         else:
             windows[todo] = _window(eng, dev, poses[todo], ticks, window)
-            whole = False
+            held = todo
     return windows
 
 

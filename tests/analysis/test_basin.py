@@ -61,15 +61,21 @@ def test_settle_runs_unsettled_starts_on_until_they_settle():
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16], [21, 25]])) and eng.n == 30
 
 
-def test_a_run_on_of_few_starts_runs_them_alone_again_with_the_same_windows():
-    # 9 settled starts and 1 unsettled: going on with all 10 costs 10 x 10 robot-ticks a window,
-    # running start 9 alone again for 30 then 40 ticks: 20 x 10 + 30 + 40 = 270 robot-ticks instead of
-    # 400, and the windows of the all-going-on run above (start 9: ticks 31 and 36, 25 | 25)
+@pytest.mark.parametrize("overhead, robot_ticks", [(0, 240), (32, 400)])
+def test_a_run_on_takes_the_cheaper_path_with_the_same_windows(monkeypatch, overhead, robot_ticks):
+    # 9 settled starts and 1 unsettled, which settles after two run-ons. Counting robot-ticks alone
+    # (TICK_OVERHEAD 0): going on with all 10 costs 10 x 10 a window, running start 9 alone again
+    # 30: alone; it is then the one start the engine holds, and going on with it costs 10 against 40
+    # to run it again from its start: it goes on. 20 x 10 + 30 + 10 = 240 robot-ticks instead of
+    # 400. With a tick's fixed cost of 32 starts, 10 x (10 + 32) < 30 x (1 + 32): all go on, twice
+    # (400). Either way start 9 ends with the window of ticks 31 and 36 (25 | 25).
+    import neurosim.analysis.basin as basin
+    monkeypatch.setattr(basin, "TICK_OVERHEAD", overhead)
     poses = np.array([[0.0, 0, 0]] * 9 + [[1.0, 0, 0]])
     eng = Scripted()
     w = settle(eng, eng, poses, steps=20, window=10, extend=5, tol=1.0)
     assert w[:, :, 0] == pytest.approx(np.array([[0.11, 0.16]] * 9 + [[25, 25]]))
-    assert eng.robot_ticks == 270
+    assert eng.robot_ticks == robot_ticks
 
 
 # -- the run directory it is given ------------------------------------------------------------------
