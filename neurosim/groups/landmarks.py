@@ -214,6 +214,10 @@ class ElevationCode(Group):
         if valid and valid != rows:
             raise ShapeError(f"valid must be {rows} like the rows, got {valid}")
         self._size = self._panorama_size()
+        low, high = self.preferred()[[0, -1]]
+        if self.p.size > 1 and not low < high:
+            raise ShapeError(f"elevation_code: low ({low:g} degrees) must be below high ({high:g}); "
+                             "an unset one is the bottom or top row's elevation")
         return {"where": (rows[0], self.p.size), "elevation": rows}
 
     def _panorama_size(self) -> tuple[int | None, int | None]:

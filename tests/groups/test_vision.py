@@ -259,6 +259,8 @@ def test_elevation_code_spans_the_panorama_by_default_and_reads_the_device():
         make("elevation_code", {"rows": (3,)})
     with pytest.raises(ValueError, match="high"):
         GROUP_TYPES["elevation_code"].Params(low=10.0, high=5.0)
+    with pytest.raises(ShapeError, match=r"low \(30 degrees\) must be below high \(22.5148"):
+        make("elevation_code", {"rows": (3,)}, device=cam, low=30.0)     # above the top row's 22.5
 
 
 def test_a_point_nearer_the_top_has_a_higher_elevation():
