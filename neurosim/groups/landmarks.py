@@ -22,6 +22,22 @@ from neurosim.registry import group_type
 from neurosim.wrap import wrap360
 
 
+def per_point_shape(inputs: dict, port: str) -> tuple | None:
+    """The (N,) shape delivered to ``port`` (one value a point of interest), ``valid`` checked against it."""
+    shape, valid = port_shape_of(inputs, port, ndim=1), port_shape_of(inputs, "valid")
+    if shape is not None and valid and valid != shape:
+        raise ShapeError(f"valid must be {shape} like the {port}, got {valid}")
+    return shape
+
+
+def panorama_shape(group: Group, needs: str, params: str) -> tuple[int, int]:
+    """(H, W) of the ``panorama`` sensor of ``group``'s device; ``needs`` and ``params`` word the error."""
+    sensor = group.device.sensors().get("panorama") if group.device is not None else None
+    if sensor is None:
+        raise ShapeError(f"{needs}: give it `device: <name>` (the device with the panorama sensor) or {params}")
+    return int(sensor.shape[0]), int(sensor.shape[1])
+
+
 @group_type("landmarks")
 class Landmarks(Group):
     """Landmark recognition, the *what* of the visual system (paper Sec. II, Fig. 1 and 2).
@@ -139,22 +155,11 @@ class AzimuthCode(Group):
         return (1,) if port == "heading" else None
 
     def output_shapes(self, inputs):
-        cols, valid = port_shape_of(inputs, "columns", ndim=1), port_shape_of(inputs, "valid")
+        cols = per_point_shape(inputs, "columns")
         if cols is None:
             return None
-        if valid and valid != cols:
-            raise ShapeError(f"valid must be {cols} like the columns, got {valid}")
-        self._width = self._panorama_width()
+        self._width = self.p.width or panorama_shape(self, "azimuth_code needs the panorama's width", "`width`")[1]
         return {"where": (cols[0], self.p.size), "azimuth": cols}
-
-    def _panorama_width(self) -> int:
-        if self.p.width is not None:
-            return self.p.width
-        sensor = self.device.sensors().get("panorama") if self.device is not None else None
-        if sensor is None:
-            raise ShapeError("azimuth_code needs the panorama's width: give it `device: <name>` (the "
-                             "device with the panorama sensor) or `width`")
-        return int(sensor.shape[1])
 
     def update(self, x):
         c = x["columns"]
@@ -208,26 +213,16 @@ class ElevationCode(Group):
     shape_params = ("size",)
 
     def output_shapes(self, inputs):
-        rows, valid = port_shape_of(inputs, "rows", ndim=1), port_shape_of(inputs, "valid")
+        rows = per_point_shape(inputs, "rows")
         if rows is None:
             return None
-        if valid and valid != rows:
-            raise ShapeError(f"valid must be {rows} like the rows, got {valid}")
-        self._size = self._panorama_size()
+        self._size = (self.p.height, self.p.width) if self.p.width and self.p.height else \
+            panorama_shape(self, "elevation_code needs the panorama's size", "`width` and `height`")
         low, high = self.preferred()[[0, -1]]
         if self.p.size > 1 and not low < high:
             raise ShapeError(f"elevation_code: low ({low:g} degrees) must be below high ({high:g}); "
                              "an unset one is the bottom or top row's elevation")
         return {"where": (rows[0], self.p.size), "elevation": rows}
-
-    def _panorama_size(self) -> tuple[int | None, int | None]:
-        if self.p.width is not None and self.p.height is not None:
-            return self.p.height, self.p.width
-        sensor = self.device.sensors().get("panorama") if self.device is not None else None
-        if sensor is None:
-            raise ShapeError("elevation_code needs the panorama's size: give it `device: <name>` (the "
-                             "device with the panorama sensor) or `width` and `height`")
-        return int(sensor.shape[0]), int(sensor.shape[1])
 
     def elevation(self, rows) -> np.ndarray:
         """Elevation (degrees) of panorama rows."""
