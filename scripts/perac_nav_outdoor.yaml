@@ -31,7 +31,13 @@ groups:
   places:   {type: place_cells, capacity: 200}
   eps:      {type: transition}
   mean_mvt: {type: mean_movement}
-  pa:       {type: lms_vigilance, size: 36, rate: 1.0}
+  # rate 0.5 (Eq. 5's learning rate; 1 is the equation as printed): at each transition a place's
+  # action moves half-way to the mean movement of the visit, so one uncorrected visit (the robot's
+  # own drift on the observed stretches) no longer replaces what a correction taught it. Chosen on
+  # seeds 1-5 (max deviation 4.22 / 2.41 / 1.32 / 1.43 / 1.67 m against 1.63 / 3.98 / 2.28 / 2.33 /
+  # 5.26 at rate 1), then checked on seeds 6-15: 3 of 10 under 2 m against none, mean 2.81 m
+  # against 3.73 (docs/results.md). Neither meets the goal of every seed under 2 m.
+  pa:       {type: lms_vigilance, size: 36, rate: 0.5}
   teacher:
     type: teacher
     device: robot
