@@ -18,3 +18,24 @@ def test_project_by_hand_and_the_remembered_projection():
     xy[0, 0] = 20.0                                        # other points (in the same array): computed
     np.testing.assert_allclose(route.project(xy)[1], [20.0, 130.0])
     np.testing.assert_allclose(route.project(xy[:1])[1], [20.0])          # another shape
+
+
+def test_lap_counter_by_hand_and_in_blocks():
+    # a 400-long square loop; robot 0 drives it forwards in steps of 7 (the closing point crossed the
+    # short way round), robot 1 backwards in steps of 3. After 600 updates: 600 x 7 / 400 = 10.5
+    # laps and -600 x 3 / 400 = -4.5. The positions are projected in blocks of PENDING (256) or when
+    # the laps are asked for: the same sums as one tick at a time (PENDING = 1), bit for bit.
+    from neurosim.route import LapCounter
+
+    route = Route([[0, 0], [100, 0], [100, 100], [0, 100]], closed=True)
+    s = np.stack([np.arange(1, 601) * 7.0, -np.arange(1, 601) * 3.0], axis=1)     # (600, 2) arc lengths
+    xy = route.point_at(s)
+    blocks, ticks = LapCounter(route, route.point_at(np.zeros(2))), LapCounter(route, route.point_at(np.zeros(2)))
+    ticks.PENDING = 1
+    for t in range(600):
+        blocks.update(xy[t])
+        ticks.update(xy[t])
+        if t == 99:
+            assert np.array_equal(blocks.laps(), ticks.laps())          # asked mid-block
+    np.testing.assert_allclose(blocks.laps(), [10.5, -4.5])
+    assert np.array_equal(blocks.laps(), ticks.laps())

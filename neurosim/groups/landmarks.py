@@ -182,9 +182,9 @@ class ElevationCode(Group):
     :mod:`neurosim.groups.vision`, square pixels at the horizon), coded on ``size`` = E neurons
     by a Gaussian: neuron e prefers ``low + e (high - low) / (E - 1)`` and fires
     ``exp(-(el - pref_e)^2 / (2 sigma^2))`` (no wrap: elevations are not circular). ``low`` and
-    ``high`` default to the elevations of the panorama's bottom and top rows. Beside a point
-    abreast of the robot, whose azimuth does not change when the robot moves sideways, the
-    elevation does: the point gets nearer or farther. ``concat`` with ``axis: 1`` joins this code
+    ``high`` default to the elevations of the panorama's bottom and top rows. When the robot
+    moves sideways, a point abreast of it keeps its azimuth but not its elevation: it gets nearer
+    or farther. ``concat`` with ``axis: 1`` joins this code
     to ``azimuth_code.where`` point by point, for ``merge``.
 
     Outputs ``where`` ``(N, E)`` (zero rows for missing points: negative row or ``valid`` <= 0.5)
