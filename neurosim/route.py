@@ -134,14 +134,17 @@ class LapCounter:
             return
         xy, self._pending = self._pending, []
         if len(xy) == 1:             # as (B, 2): a teacher projecting the same poses next finds them
-            self.advance(self.route.project(xy[0])[1])
+            self._step(self.route.project(xy[0])[1])
         else:
             for s in self.route.project(np.stack(xy))[1]:
-                self.advance(s)
+                self._step(s)
 
     def advance(self, s) -> None:
         """Move on to arc lengths ``s`` (B,), already projected."""
         self._project_pending()
+        self._step(s)
+
+    def _step(self, s) -> None:
         ds = s - self._s
         if self.route.closed:
             half = self.route.length / 2

@@ -224,14 +224,18 @@ class ElevationCode(Group):
                              "an unset one is the bottom or top row's elevation")
         return {"where": (rows[0], self.p.size), "elevation": rows}
 
+    def _hw(self) -> tuple[int, int]:
+        """(H, W): the parameters when given (they may change between ticks), else the device's."""
+        return self.p.height or self._size[0], self.p.width or self._size[1]
+
     def elevation(self, rows) -> np.ndarray:
         """Elevation (degrees) of panorama rows."""
-        h, w = self.p.height or self._size[0], self.p.width or self._size[1]
+        h, w = self._hw()
         return np.degrees(np.arctan((h / 2.0 - np.asarray(rows, float) - 0.5) * (2 * math.pi / w)))
 
     def preferred(self) -> np.ndarray:
         """Preferred elevation (degrees) of each neuron."""
-        h = self.p.height or self._size[0]
+        h = self._hw()[0]
         low = self.elevation(h - 1) if self.p.low is None else self.p.low
         high = self.elevation(0) if self.p.high is None else self.p.high
         return np.linspace(low, high, self.p.size) if self.p.size > 1 else np.array([(low + high) / 2.0])
