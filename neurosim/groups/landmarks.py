@@ -184,8 +184,8 @@ class ElevationCode(Group):
     ``exp(-(el - pref_e)^2 / (2 sigma^2))`` (no wrap: elevations are not circular). ``low`` and
     ``high`` default to the elevations of the panorama's bottom and top rows. When the robot
     moves sideways, a point abreast of it keeps its azimuth but not its elevation: it gets nearer
-    or farther. ``concat`` with ``axis: 1`` joins this code
-    to ``azimuth_code.where`` point by point, for ``merge``.
+    or farther. ``concat`` with ``axis: 1`` joins this code to ``azimuth_code.where`` point by
+    point, for ``merge``.
 
     Outputs ``where`` ``(N, E)`` (zero rows for missing points: negative row or ``valid`` <= 0.5)
     and ``elevation`` ``(N,)`` in degrees (-90 for missing points).
