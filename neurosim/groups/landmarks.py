@@ -220,7 +220,7 @@ class ElevationCode(Group):
             panorama_shape(self, "elevation_code needs the panorama's size", "`width` and `height`")
         low, high = self.preferred()[[0, -1]]
         if self.p.size > 1 and not low < high:
-            raise ShapeError(f"elevation_code: low ({low:g} degrees) must be below high ({high:g}); "
+            raise ShapeError(f"low ({low:g} degrees) must be below high ({high:g}); "
                              "an unset one is the bottom or top row's elevation")
         return {"where": (rows[0], self.p.size), "elevation": rows}
 
