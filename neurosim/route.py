@@ -110,12 +110,13 @@ class LapCounter:
     On a closed route a step across the closing point counts as the short way round, so a robot
     driving the loop gains one lap per circuit (and loses one driving it backwards).
 
-    The positions given to :meth:`update` are projected when the laps are asked for, or every
-    ``PENDING`` updates, all at once (a basin never asks: its runs stop after a number of ticks):
-    the same projections and the same sums as one tick at a time.
+    The positions given to :meth:`update` are projected when the laps are asked for, or once
+    ``PENDING`` positions (robots x updates) wait, all at once: the same projections and the same
+    sums as one tick at a time. A basin never asks (its runs stop after a number of ticks), so its
+    400 starts x 2,000 ticks are held (13 MB) and never projected.
     """
 
-    PENDING = 256
+    PENDING = 1 << 21                               # positions held at most: 32 MB
 
     def __init__(self, route: Route, xy=None, s=None):
         self.route = route
@@ -126,7 +127,7 @@ class LapCounter:
     def update(self, xy) -> None:
         """Move on to positions ``xy`` (B, 2)."""
         self._pending.append(np.array(xy, dtype=float))
-        if len(self._pending) >= self.PENDING:
+        if len(self._pending) * len(self._s) >= self.PENDING:
             self._project_pending()
 
     def _project_pending(self) -> None:

@@ -10,6 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Arrays of at least this many angles, all within [-360, 360), are wrapped by one masked shift
+#: (see :func:`wrap360`); smaller ones by ``np.mod`` alone, whose call is cheaper than the check.
+_SHIFT_WRAP = 256
+
 
 def wrap180(d):
     """Wrap angle differences (degrees) into [-180, 180).
@@ -24,11 +28,17 @@ def wrap180(d):
         ``d - 360 k`` in [-180, 180), ``k`` an integer: ``wrap180(190) == -170``,
         ``wrap180(180) == -180``, ``wrap180(-180) == -180``.
     """
-    r = np.mod(np.asarray(d, dtype=float) + 180.0, 360.0)
-    return np.where(r >= 360.0, 0.0, r) - 180.0     # np.mod(-1e-20, 360) rounds to 360.0 itself
+    return wrap360(np.asarray(d, dtype=float) + 180.0) - 180.0
 
 
 def wrap360(a):
     """Wrap directions (degrees) into [0, 360): ``wrap360(-90) == 270``, ``wrap360(360) == 0``."""
-    r = np.mod(np.asarray(a, dtype=float), 360.0)
+    a = np.asarray(a, dtype=float)
+    if a.size >= _SHIFT_WRAP and -360.0 <= a.min() and a.max() < 360.0:
+        # np.mod(a, 360) there is a itself, or a + 360 where a < 0 (fmod is exact within one turn),
+        # and +0 for -0: the same numbers without fmod's cost (tests/test_contracts.py)
+        r = a + 0.0
+        np.add(r, 360.0, out=r, where=r < 0.0)
+    else:
+        r = np.mod(a, 360.0)
     return np.where(r >= 360.0, 0.0, r)             # np.mod(-1e-20, 360) rounds to 360.0 itself

@@ -146,6 +146,34 @@ def test_encode_fast_wrap_gives_the_same_numbers():
             np.testing.assert_allclose(encode(theta, n, sigma), reference(theta, n, sigma), rtol=1e-12, atol=0)
 
 
+def test_encode_fast_wrap_is_the_masked_shift_bit_for_bit():
+    """On large arrays within [-180, 540), encode's |d| wrap gives the very numbers of the masked
+    shifts it replaced (d - 360 where d > 180, then d + 360 where d < -180), which produced the
+    shipped figures: compared bit for bit, at the edges of each shift and of the range."""
+    from neurosim.groups.angles import _MASKED_WRAP, encode, preferred
+
+    rng = np.random.default_rng(1)
+    edges = np.array([-180.0, np.nextafter(-180.0, 0), 0.0, -0.0, 1e-300, 180.0, np.nextafter(180.0, 360),
+                      np.nextafter(180.0, 0), 359.99999999999994, 360.0, 539.9999999999999, 500.0, -100.0])
+    phi = preferred(36)
+    near = (phi[None, :] + np.array([[-180.0], [180.0], [0.0]])).ravel()    # d exactly +-180 and 0
+    theta = np.concatenate([edges, near[(near >= -180) & (near < 540)], rng.uniform(-180.0, 540.0, _MASKED_WRAP)])
+
+    def masked(theta, n, sigma):
+        d = np.subtract(theta[..., None], preferred(n))
+        np.subtract(d, 360.0, out=d, where=d > 180.0)
+        np.add(d, 360.0, out=d, where=d < -180.0)
+        d *= 1.0 / sigma
+        d *= d
+        d *= -0.5
+        return np.exp(d)
+
+    for th in (theta, theta[:4101].reshape(-1, 3), rng.uniform(0.0, 360.0, (400, 12))):
+        for n, sigma in ((36, 6.0), (36, 15.0), (7, 30.0), (360, 1.0)):
+            got, want = encode(th, n, sigma), masked(th, n, sigma)
+            assert got.shape == want.shape and np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
 def test_interrupt_between_a_ticks_pose_and_its_winner_keeps_the_figure(tmp_path):
     """Ctrl-C on tick 30 after the pose was logged, while the winner (run.centres) is read: the
     figure is still drawn, from the 29 ticks that have both (it was skipped on a shape mismatch)."""

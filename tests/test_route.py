@@ -23,19 +23,25 @@ def test_project_by_hand_and_the_remembered_projection():
 def test_lap_counter_by_hand_and_in_blocks():
     # a 400-long square loop; robot 0 drives it forwards in steps of 7 (the closing point crossed the
     # short way round), robot 1 backwards in steps of 3. After 600 updates: 600 x 7 / 400 = 10.5
-    # laps and -600 x 3 / 400 = -4.5. The positions are projected in blocks of PENDING (256) or when
-    # the laps are asked for: the same sums as one tick at a time (PENDING = 1), bit for bit.
+    # laps and -600 x 3 / 400 = -4.5. The positions are projected once PENDING positions wait (2 x
+    # 64 here: every 64 updates; by default more than 600 x 2) or when the laps are asked for: the
+    # same sums as one tick at a time (PENDING = 1), bit for bit.
     from neurosim.route import LapCounter
 
     route = Route([[0, 0], [100, 0], [100, 100], [0, 100]], closed=True)
     s = np.stack([np.arange(1, 601) * 7.0, -np.arange(1, 601) * 3.0], axis=1)     # (600, 2) arc lengths
     xy = route.point_at(s)
-    blocks, ticks = LapCounter(route, route.point_at(np.zeros(2))), LapCounter(route, route.point_at(np.zeros(2)))
-    ticks.PENDING = 1
+    held, blocks, ticks = (LapCounter(route, route.point_at(np.zeros(2))) for _ in range(3))
+    blocks.PENDING, ticks.PENDING = 2 * 64, 1
     for t in range(600):
-        blocks.update(xy[t])
-        ticks.update(xy[t])
+        for counter in (held, blocks, ticks):
+            counter.update(xy[t])
+        assert len(blocks._pending) < 64 and not ticks._pending
+        if t < 99:
+            assert len(blocks._pending) == (t + 1) % 64
         if t == 99:
-            assert np.array_equal(blocks.laps(), ticks.laps())          # asked mid-block
-    np.testing.assert_allclose(blocks.laps(), [10.5, -4.5])
-    assert np.array_equal(blocks.laps(), ticks.laps())
+            assert np.array_equal(held.laps(), ticks.laps())            # asked mid-block
+            assert np.array_equal(blocks.laps(), ticks.laps())
+    assert len(held._pending) == 500                                     # since it was asked
+    np.testing.assert_allclose(held.laps(), [10.5, -4.5])
+    assert np.array_equal(held.laps(), ticks.laps()) and np.array_equal(blocks.laps(), ticks.laps())

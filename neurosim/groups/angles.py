@@ -30,7 +30,24 @@ def _preferred(n: int) -> np.ndarray:
     return pref
 
 
-#: Codes of at least this many values are wrapped by masked shifts (see :func:`encode`).
+@functools.lru_cache(maxsize=None)
+def _axes(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """``cos`` and ``sin`` of the :func:`preferred` angles ``(n,)``, computed once per ``n`` (read-only)."""
+    phi = np.radians(preferred(n))
+    cos, sin = np.cos(phi), np.sin(phi)
+    cos.flags.writeable = sin.flags.writeable = False
+    return cos, sin
+
+
+@functools.lru_cache(maxsize=8)
+def _tiled(n: int, count: int) -> np.ndarray:
+    """The :func:`preferred` angles repeated ``count`` times, flat ``(count * n,)`` (read-only)."""
+    tiled = np.tile(_preferred(n), count)
+    tiled.flags.writeable = False
+    return tiled
+
+
+#: Codes of at least this many values are wrapped by their absolute values (see :func:`encode`).
 _MASKED_WRAP = 4096
 
 
@@ -69,15 +86,19 @@ def encode(theta, n: int, sigma: float) -> np.ndarray:
         ``exp(-d_k^2 / (2 sigma^2))``, d_k the wrapped difference between theta and k 360 / n.
     """
     theta = np.asarray(theta, dtype=float)
-    d = np.subtract(theta[..., None], _preferred(n))
-    # wrapped to [-180, 180] (the sign at 180 is squared away) as d - 360 rint(d / 360) would; on
-    # large arrays of angles within [-180, 540) (every caller's: azimuths and headings in
-    # [0, 360)), by one masked shift of 360 each way, which gives the same numbers without rint's
-    # temporaries
-    if d.size >= _MASKED_WRAP and -180.0 <= theta.min() and theta.max() < 540.0:
-        np.subtract(d, 360.0, out=d, where=d > 180.0)
-        np.add(d, 360.0, out=d, where=d < -180.0)
+    # d wrapped to [-180, 180] (its sign is squared away) as d - 360 rint(d / 360) would. On large
+    # arrays of angles within [-180, 540) (every caller's: azimuths and headings in [0, 360)), d is
+    # within one turn and 360 - |d| is exact where |d| > 180 (Sterbenz), so min(|d|, 360 - |d|) is
+    # |d| shifted by 360 towards 0 where |d| > 180, bit for bit; d is computed on the flat repeated
+    # angles, whose subtraction has no short inner loop.
+    if theta.size * n >= _MASKED_WRAP and -180.0 <= theta.min() and theta.max() < 540.0:
+        d = theta.repeat(n)
+        d -= _tiled(n, theta.size)
+        np.abs(d, out=d)
+        np.minimum(d, np.subtract(360.0, d), out=d)
+        d = d.reshape(*theta.shape, n)
     else:
+        d = np.subtract(theta[..., None], _preferred(n))
         d -= 360.0 * np.rint(d * (1.0 / 360.0))
     d *= 1.0 / sigma
     d *= d
@@ -102,7 +123,7 @@ def decode(code) -> tuple[np.ndarray, np.ndarray]:
         length before trusting the angle.
     """
     code = np.asarray(code, dtype=float)
-    phi = np.radians(preferred(code.shape[-1]))
-    c, s = code @ np.cos(phi), code @ np.sin(phi)
+    cos, sin = _axes(code.shape[-1])
+    c, s = code @ cos, code @ sin
     return wrap360(np.degrees(np.arctan2(s, c))), np.hypot(c, s)
 

@@ -102,7 +102,8 @@ class Merge(Group):
         what, where = x["what"], x["where"]
         b, k, n = what.shape
         diag = what.diagonal(axis1=1, axis2=2) if k == n else None
-        if diag is not None and np.count_nonzero(what) == np.count_nonzero(diag):
+        # (what != 0 counted: the same count as what's, and faster than counting the floats)
+        if diag is not None and np.count_nonzero(what != 0) == np.count_nonzero(diag):
             m = where if (diag == 1.0).all() else diag[:, :, None] * where
         else:
             m = np.matmul(what.transpose(0, 2, 1), where)              # (B, M, A)
