@@ -163,6 +163,8 @@ CASES = {
         "bend_window": case(5.0, params=HUMAN, start=CORNER),             # the corner is out of reach
         # drifting away at 45 degrees, 16.4 off at tick 1 (< 20): he judges where it will be 30 updates on (58.8 > 20)
         "bend_anticipation": case(30.0, params={**HUMAN, "reaction_ticks": 0, "bend_threshold": 20.0}, start="15, 15, 45", at=1),
+        # the same drift in the middle of the bottom side, a straight part: 16.4 off at tick 1, 56 thirty updates on
+        "straight_anticipation": case(30.0, params={**HUMAN, "reaction_ticks": 0}, start="100, 15, 45", at=1),
         "min_correction_ticks": case(30, params=STEER, steer=True, at=17),   # back at 18: still correcting
         "settle_ticks": case(30, params=STEER, steer=True, at=23),           # at 24: still settling
         "person_turn": case(30.0, params={"strategy": "person"}, command=(True, 0.5)),   # heading + 0.5 x 30

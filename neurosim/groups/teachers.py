@@ -53,7 +53,9 @@ class Teacher(Group):
          of arc length). Near bends he also looks ahead: the distance counted there is the larger
          of the robot's and of the point it would reach in ``bend_anticipation`` updates going on
          as it moved since his last update (ticks, with ``every`` 1): a robot running straight
-         into a sharp corner is seen to miss the turn before it has overshot (0: no anticipation);
+         into a sharp corner is seen to miss the turn before it has overshot (0: no anticipation).
+         ``straight_anticipation`` does the same on the straight parts: a robot heading away from
+         the route is taken over before it is ``human_threshold`` away;
       4. a correction lasts at least ``min_correction_ticks`` and until the robot is within
          ``release``; it then goes on as a short precise demonstration of ``settle_ticks`` along
          the route (steering with ``lookahead``) before he lets go and observes again.
@@ -101,6 +103,8 @@ class Teacher(Group):
         bend_anticipation: float = Field(0.0, ge=0, description="human_model: near bends, ticks ahead at which "
                                                                 "he judges the robot's distance, extrapolating "
                                                                 "its last movement (0: its distance now)")
+        straight_anticipation: float = Field(0.0, ge=0, description="human_model: the same on straight parts "
+                                                                    "(0: its distance now)")
         min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
         settle_ticks: int = Field(0, ge=0, description="human_model: guiding on along the route after a "
                                                        "correction (ticks)")
@@ -165,13 +169,15 @@ class Teacher(Group):
         return wrap360(np.degrees(np.arctan2(d[:, 1], d[:, 0])))
 
     def _seen_distance(self, xy, dist, bend):
-        """The distance the human judges: near bends the larger of ``dist`` and the route distance of
-        the point ``bend_anticipation`` ticks ahead, extrapolating the movement since the last update."""
+        """The distance the human judges: the larger of ``dist`` and the route distance of the point
+        ``bend_anticipation`` (near bends) or ``straight_anticipation`` (elsewhere) ticks ahead,
+        extrapolating the movement since the last update."""
         prev, self._prev = self._prev, xy.copy()
-        if self.p.bend_anticipation <= 0 or prev is None or not bend.any():
+        ticks = np.where(bend, self.p.bend_anticipation, self.p.straight_anticipation)
+        if prev is None or not (ticks > 0).any():
             return dist
-        ahead, _ = self._route.project(xy + self.p.bend_anticipation * (xy - prev))
-        return np.where(bend, np.maximum(dist, ahead), dist)
+        ahead, _ = self._route.project(xy + ticks[:, None] * (xy - prev))
+        return np.where(ticks > 0, np.maximum(dist, ahead), dist)
 
     def _human(self, dist, s, xy):
         p = self.p

@@ -201,6 +201,23 @@ def test_human_model_anticipates_near_bends():
     np.testing.assert_array_equal(run(make(world, batch=2, **kw), world, pos), [[0, 0], [0, 0]])   # default 0
 
 
+def test_human_model_anticipates_on_straights():
+    # the two robots of the test above. straight_anticipation 15: robot 0, on the straight part, would
+    # be at (132, 80) 15 ticks ahead, at least 52 from the route > threshold 20, so he takes over at
+    # t1; robot 1, near the corner, is judged by bend_anticipation (0 here): its distance now, 0.
+    # With 2 ticks ahead robot 0 would be at (106, 15), at most 15 away: not far. Both together: both.
+    world = StubWorld([[0.0, 0.0], [300.0, 0.0], [250.0, 50.0]])
+    kw = dict(strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=0, reaction_jitter=0,
+              threshold=20.0, bend_threshold=10.0, bend_angle=30.0, bend_window=40.0)
+    pos = [[[100, 0], [280, 0]], [[102, 5], [282, 0]]]
+    np.testing.assert_array_equal(run(make(world, batch=2, straight_anticipation=15, **kw), world, pos),
+                                  [[0, 0], [1, 0]])
+    np.testing.assert_array_equal(run(make(world, batch=2, straight_anticipation=2, **kw), world, pos),
+                                  [[0, 0], [0, 0]])
+    np.testing.assert_array_equal(run(make(world, batch=2, straight_anticipation=15, bend_anticipation=15, **kw),
+                                      world, pos), [[0, 0], [1, 1]])
+
+
 def test_human_model_reaction_variability():
     world = StubWorld(STRAIGHT)
     g = make(world, batch=64, strategy="human_model", demo_ticks=0, observe_ticks=100, reaction_ticks=2,
