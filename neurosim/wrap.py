@@ -36,7 +36,7 @@ def wrap360(a):
     a = np.asarray(a, dtype=float)
     if a.size >= _SHIFT_WRAP and -360.0 <= a.min() and a.max() < 360.0:
         # np.mod(a, 360) there is a itself, or a + 360 where a < 0 (fmod is exact within one turn),
-        # and +0 for -0: the same numbers without fmod's cost (tests/test_contracts.py)
+        # and +0 for -0: the same numbers, bit for bit, without fmod's cost (tests/test_contracts.py)
         r = a + 0.0
         np.add(r, 360.0, out=r, where=r < 0.0)
     else:

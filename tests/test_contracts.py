@@ -283,6 +283,27 @@ def test_wrap180_and_wrap360_by_hand():
     np.testing.assert_array_equal(wrap.wrap360([-90.0, 360.0, 725.0, -1e-20]), [270.0, 0.0, 5.0, 0.0])
 
 
+def test_the_shift_wrap_of_large_arrays_is_np_mod_bit_for_bit():
+    """Arrays of >= _SHIFT_WRAP angles within [-360, 360) are wrapped by one shift: the numbers of
+    the np.mod formulas, compared as 64-bit integers (the sign of a zero counts), at the edges."""
+    def mod360(a):
+        r = np.mod(np.asarray(a, dtype=float), 360.0)
+        return np.where(r >= 360.0, 0.0, r)
+
+    def mod180(d):
+        return mod360(np.asarray(d, dtype=float) + 180.0) - 180.0
+
+    edges = [0.0, -0.0, -1e-20, 1e-20, -5e-324, 5e-324, -360.0, np.nextafter(-360.0, 0), np.nextafter(360.0, 0),
+             -180.0, 180.0, np.nextafter(-180.0, -360), np.nextafter(180.0, 360), 179.99999999999997]
+    rng = np.random.default_rng(3)
+    for scale in (1.0, 180.0, 359.9, 360.0, 540.0, 1e6):       # 540 and 1e6 take np.mod (outside one turn)
+        a = np.concatenate([edges, rng.uniform(-scale, scale, wrap._SHIFT_WRAP)])
+        assert (a.min() >= -360.0 and a.max() < 360.0) == (scale <= 360.0)  # which path: as the comment says
+        for f, g in ((wrap.wrap360, mod360), (wrap.wrap180, mod180)):
+            assert np.array_equal(f(a).view(np.int64), g(a).view(np.int64)), (f.__name__, scale)
+    assert np.isnan(wrap.wrap360(np.full(wrap._SHIFT_WRAP, np.nan))).all()
+
+
 ANGLE_WRAP = re.compile(r"%\s*360|\b(?:f?mod|remainder)\(.*360")
 
 
