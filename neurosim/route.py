@@ -111,12 +111,13 @@ class LapCounter:
     driving the loop gains one lap per circuit (and loses one driving it backwards).
 
     The positions given to :meth:`update` are projected when the laps are asked for, or once
-    ``PENDING`` positions (robots x updates) wait, all at once: the same projections and the same
-    sums as one tick at a time. A basin never asks (its runs stop after a number of ticks), so its
-    400 starts x 2,000 ticks are held (13 MB) and never projected.
+    ``PENDING`` positions (robots x updates) or ``PENDING_UPDATES`` updates wait, all at once: the
+    same projections and the same sums as one tick at a time. A basin never asks (its runs stop
+    after a number of ticks), so its 400 starts x 2,000 ticks are held (13 MB) and never projected.
     """
 
     PENDING = 1 << 21                               # positions held at most: 32 MB
+    PENDING_UPDATES = 4096                          # updates held at most (one robot's: 0.5 MB of arrays)
 
     def __init__(self, route: Route, xy=None, s=None):
         self.route = route
@@ -127,7 +128,7 @@ class LapCounter:
     def update(self, xy) -> None:
         """Move on to positions ``xy`` (B, 2)."""
         self._pending.append(np.array(xy, dtype=float))
-        if len(self._pending) * len(self._s) >= self.PENDING:
+        if len(self._pending) * len(self._s) >= self.PENDING or len(self._pending) >= self.PENDING_UPDATES:
             self._project_pending()
 
     def _project_pending(self) -> None:

@@ -24,19 +24,20 @@ def test_lap_counter_by_hand_and_in_blocks():
     # a 400-long square loop; robot 0 drives it forwards in steps of 7 (the closing point crossed the
     # short way round), robot 1 backwards in steps of 3. After 600 updates: 600 x 7 / 400 = 10.5
     # laps and -600 x 3 / 400 = -4.5. The positions are projected once PENDING positions wait (2 x
-    # 64 here: every 64 updates; by default more than 600 x 2) or when the laps are asked for: the
-    # same sums as one tick at a time (PENDING = 1), bit for bit.
+    # 64 here: every 64 updates; by default more than 600 x 2), once PENDING_UPDATES updates wait
+    # (50 here) or when the laps are asked for: the same sums as one tick at a time (PENDING = 1),
+    # bit for bit.
     from neurosim.route import LapCounter
 
     route = Route([[0, 0], [100, 0], [100, 100], [0, 100]], closed=True)
     s = np.stack([np.arange(1, 601) * 7.0, -np.arange(1, 601) * 3.0], axis=1)     # (600, 2) arc lengths
     xy = route.point_at(s)
-    held, blocks, ticks = (LapCounter(route, route.point_at(np.zeros(2))) for _ in range(3))
-    blocks.PENDING, ticks.PENDING = 2 * 64, 1
+    held, blocks, ticks, updates = (LapCounter(route, route.point_at(np.zeros(2))) for _ in range(4))
+    blocks.PENDING, ticks.PENDING, updates.PENDING_UPDATES = 2 * 64, 1, 50
     for t in range(600):
-        for counter in (held, blocks, ticks):
+        for counter in (held, blocks, ticks, updates):
             counter.update(xy[t])
-        assert len(blocks._pending) < 64 and not ticks._pending
+        assert len(blocks._pending) < 64 and not ticks._pending and len(updates._pending) < 50
         if t < 99:
             assert len(blocks._pending) == (t + 1) % 64
         if t == 99:
@@ -45,3 +46,4 @@ def test_lap_counter_by_hand_and_in_blocks():
     assert len(held._pending) == 500                                     # since it was asked
     np.testing.assert_allclose(held.laps(), [10.5, -4.5])
     assert np.array_equal(held.laps(), ticks.laps()) and np.array_equal(blocks.laps(), ticks.laps())
+    assert np.array_equal(updates.laps(), ticks.laps())
