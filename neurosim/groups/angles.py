@@ -33,7 +33,7 @@ def _preferred(n: int) -> np.ndarray:
 @functools.lru_cache(maxsize=None)
 def _axes(n: int) -> tuple[np.ndarray, np.ndarray]:
     """``cos`` and ``sin`` of the :func:`preferred` angles ``(n,)``, computed once per ``n`` (read-only)."""
-    phi = np.radians(preferred(n))
+    phi = np.radians(_preferred(n))
     cos, sin = np.cos(phi), np.sin(phi)
     cos.flags.writeable = sin.flags.writeable = False
     return cos, sin
