@@ -151,6 +151,7 @@ CASES = {
         "threshold": case(20.0, params={"threshold": 40.0}),              # 30 < 40: takes control at 20
         "release": 35.0,                                                  # 30 < 35: lets go
         "first_demo_laps": case(5.0, params=HUMAN),                       # observing -> demonstrating
+        "final_demo_after": case(0.0, params=HUMAN),                      # observing -> demonstrating
         "demo_ticks": case(10, params=HUMAN),
         "observe_ticks": case(2, params={**HUMAN, "demo_ticks": 200, "demo_first": False}),
         "demo_first": case(False, params={**HUMAN, "demo_ticks": 200}),

@@ -58,7 +58,11 @@ class Teacher(Group):
          the route is taken over before it is ``human_threshold`` away;
       4. a correction lasts at least ``min_correction_ticks`` and until the robot is within
          ``release``; it then goes on as a short precise demonstration of ``settle_ticks`` along
-         the route (steering with ``lookahead``) before he lets go and observes again.
+         the route (steering with ``lookahead``) before he lets go and observes again;
+      5. with ``final_demo_after`` = L, once the robot has made L laps of progress he only
+         demonstrates, to the end of the training: he shows the route again when he judges the
+         learning done ("the precision could have been further enhanced by longer guiding the
+         robot even when the spatial learning had converged", paper Sec. V).
 
       A demonstration phase supersedes a correction under way; the observation count restarts
       after it.
@@ -86,6 +90,8 @@ class Teacher(Group):
         threshold: float = Field(20.0, gt=0, description="distance beyond which the trainer corrects")
         release: float | None = Field(None, ge=0, description="distance below which he lets go (default threshold/4)")
         first_demo_laps: float = Field(0.0, ge=0, description="human_model: laps of the first demonstration")
+        final_demo_after: float | None = Field(None, ge=0, description="human_model: after this many laps of "
+                                               "progress he only demonstrates (None: never)")
         demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each later demonstration phase")
         observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
         demo_first: bool = Field(True, description="human_model: a cycle starts with its demonstration "
@@ -195,6 +201,8 @@ class Teacher(Group):
             phase = t % max(p.demo_ticks + p.observe_ticks, 1)
             turn = (phase < p.demo_ticks) if p.demo_first else (phase >= p.observe_ticks)
         demo = first | turn
+        if p.final_demo_after is not None:
+            demo = demo | (self._lap.laps() >= p.final_demo_after)
         # a demonstration supersedes whatever was going on; the observation count restarts after it
         self._mode[demo], self._far[demo] = OBSERVE, 0
         # observing: react to a robot too far for longer than the reaction delay

@@ -124,6 +124,30 @@ def test_human_model_first_demonstration_lap():
     np.testing.assert_allclose(g._lap.progress, [410.0])
 
 
+def test_human_model_final_demonstration():
+    # the 400-long square: a first demonstration lap, then observation only (demo_ticks 0), and
+    # from 2 laps of progress on (final_demo_after) demonstration again to the end; on the route
+    # the trainer holds control only while demonstrating
+    world = StubWorld([[0.0, 0.0], [100.0, 0.0], [100.0, 100.0], [0.0, 100.0]], closed=True)
+    kw = dict(strategy="human_model", first_demo_laps=1.0, demo_ticks=0, observe_ticks=100,
+              reaction_ticks=0, reaction_jitter=0)
+    # progress 0, 100, 200, 300, 390 | 410, 500, 600, 700, 790 | 810, 900, 1000, 1100, 1190 | 1210
+    pts = [[50, 0], [100, 50], [50, 100], [0, 50], [40, 0]] + [[60, 0], [100, 50], [50, 100], [0, 50], [40, 0]] * 2 + [[60, 0]]
+    active = run(make(world, final_demo_after=2.0, **kw), world, pts)[:, 0]
+    np.testing.assert_array_equal(active, [1] * 5 + [0] * 5 + [1] * 6)
+    # 1.5 laps: from progress 600 on
+    active = run(make(world, final_demo_after=1.5, **kw), world, pts)[:, 0]
+    np.testing.assert_array_equal(active, [1] * 5 + [0, 0] + [1] * 9)
+    # None (the default): he observes on
+    np.testing.assert_array_equal(run(make(world, **kw), world, pts)[:, 0], [1] * 5 + [0] * 11)
+    # a demonstration supersedes a correction: far off the route after 2 laps he steers with
+    # `lookahead`, not `correction_lookahead`
+    g = make(world, final_demo_after=2.0, lookahead=40.0, correction_lookahead=10.0, threshold=5.0, **kw)
+    run(g, world, pts[:-1] + [[60, 20]])                         # progress 1210, 20 inside the bottom side
+    # projection s = 60, target s = 100 -> the corner (100, 0): d = (40, -20)
+    assert g.out["heading"][0, 0] == pytest.approx(360.0 - np.degrees(np.arctan2(20.0, 40.0)))
+
+
 def test_human_model_demonstrates_by_route_stretches_alternating_laps():
     # the 400-long square, a first demonstration lap, then 3 stretches a lap (133.3 each) by route
     # progress: k = floor((laps - 1) * 3); demo_first false demonstrates odd k. Lap 2 is
