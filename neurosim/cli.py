@@ -41,13 +41,17 @@ def _number(kind, low: float, what: str, high: float = math.inf, above: bool = F
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}") from None
-        if not math.isfinite(value) or value < low or (above and value == low) or value > high:
+        # an int is exact: only its size is bounded (int64, the arrays' integers)
+        finite = abs(value) <= INT64_MAX if kind is int else math.isfinite(value)
+        if not finite or value < low or (above and value == low) or value > high:
             raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
         return value
     parse.__name__ = what            # argparse names the type in some messages
     return parse
 
 
+#: The largest integer an option takes (beyond, it fits neither numpy's integers nor a float).
+INT64_MAX = 2 ** 63 - 1
 #: The most ticks ``basin --steps`` and ``field --ticks`` run each start: beyond, a run would not end.
 MAX_TICKS = 10 ** 6
 #: The largest distance or offset, in world units: beyond, positions lose all precision (and go infinite).

@@ -137,7 +137,11 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
     """
     path = Path(path)
     action = f"cannot create the {what} {path}" if directory else f"cannot write {path}"
-    if path.exists():
+    try:
+        exists = path.exists()
+    except OSError as exc:                      # a name too long for the file system
+        raise NetworkError(f"{action}: {exc.strerror.lower()}", Loc(key)) from None
+    if exists:
         if directory != path.is_dir():
             kind = "a file, not a directory" if directory else "a directory"
             raise NetworkError(f"{action}: it is {kind}", Loc(key))

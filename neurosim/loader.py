@@ -204,6 +204,14 @@ def _check_periods(groups: dict[str, GroupSpec], raw_groups) -> None:
             seen.append(ref)
 
 
+def _finite(x) -> bool:
+    """``math.isfinite(x)``, false for an int too large for a float (400 digits) instead of an error."""
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
+
+
 def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = (),
                  base_dir: str | Path | None = None) -> NetworkSpec:
     """Read, resolve and check a network file (or a network given as a mapping).
@@ -250,7 +258,7 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
                            key="name")
     dt = data.get("dt", 1.0)
     seed = data.get("seed", 0)
-    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not math.isfinite(dt) or dt <= 0:
+    if not isinstance(dt, (int, float)) or isinstance(dt, bool) or not _finite(dt) or dt <= 0:
         raise NetworkError(f"dt must be a positive number (got {shown(dt)})", loc_of(data, "dt", top), key="dt")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise NetworkError(f"seed must be a non-negative integer (got {shown(seed)})", loc_of(data, "seed", top), key="seed")

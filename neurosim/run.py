@@ -176,6 +176,7 @@ class Run:
         dev_name = spec.run_device()
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None
+        self._check_laps(laps is not None)
         self.logs: list[PhaseLog] = []
         self.record = {f"{g}.{o}": [] for g, o, _ in spec.record}
         self.report_vals = {name: [] for name in run.report}
@@ -188,6 +189,16 @@ class Run:
         #: Called with the run before each tick, between two ticks (``neurosim live``'s page and
         #: replay: inputs applied at tick boundaries, pauses); it may block.
         self.before_tick = None
+
+    def _check_laps(self, from_option: bool) -> None:
+        """Refuse a phase of laps that nothing would end: no device counts laps, and no max_steps."""
+        if self.route is not None and hasattr(self.device, "laps"):
+            return
+        for i, ph in enumerate(self.phases):
+            if ph.laps is not None and ph.max_steps is None:
+                key = "--laps" if from_option and i == 0 else f"run.phases.{i}.laps"
+                raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but the network has no device with "
+                                   "a route to count them: give steps (or max_steps)", Loc(str(self.spec.path)), key=key)
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:

@@ -273,6 +273,11 @@ LOOP = WORLDS / "arena_loop.yaml"
     (["field", "r", "--spacing", "1e300"], "--spacing"),
     (["experiment", "teachers", "n.yaml", "--basin-steps", "10000000", "--out", "x"], "--basin-steps"),
     (["schema", "-o", ""], "-o/--output"),
+    # integers too large for a float (400 digits) or for numpy's int64
+    (["run", "n.yaml", "--steps", "9" * 400], "--steps"),
+    (["run", "n.yaml", "--seed", str(2 ** 63)], "--seed"),
+    (["basin", "r", "--grid", "9" * 400], "--grid"),
+    (["live", "n.yaml", "--port", "9" * 400], "--port"),
 ])
 def test_bad_flags_name_the_option(capsys, args, option):
     with pytest.raises(SystemExit) as info:
@@ -331,6 +336,22 @@ def test_unwritable_outputs_exit_2_and_a_full_stdout_exits_1(cli, sh, write, tmp
             res = subprocess.run(command() + ["schema"], stdout=full, stderr=subprocess.PIPE, text=True, timeout=60)
         assert res.returncode == 1 and "Traceback" not in res.stderr and "Exception ignored" not in res.stderr
         assert res.stderr == "neurosim: error: [Errno 28] No space left on device\n"
+
+
+def test_an_output_name_too_long_exits_2_naming_the_option(cli, write, tmp_path):
+    net, long = write(NET), tmp_path / ("y" * 300)          # NAME_MAX is 255 on Linux file systems
+    status, _, err = cli("graph", net, "-o", f"{long}.png")
+    assert status == 2 and err.startswith(f"-o: error: cannot write {long}.png: file name too long"), err
+    status, _, err = cli("run", net, "--steps", "2", "--quiet", "--out", long)
+    assert status == 2 and err.startswith(f"--out: error: cannot create the run directory {long}"), err
+    assert "Traceback" not in err
+
+
+def test_laps_on_a_network_with_no_route_exit_2(cli, write, tmp_path):
+    # NET has no device: no lap would ever be counted, so the phase would never end
+    status, _, err = cli("run", write(NET), "--laps", "2", "--quiet", "--out", tmp_path / "r")
+    assert status == 2 and "'--laps': phase 'run' lasts 2 laps, but the network has no device with a route" in err, err
+    assert not (tmp_path / "r").exists()
 
 
 # -- Ctrl-C -----------------------------------------------------------------------------------------

@@ -107,6 +107,9 @@ def test_plugin_entry_that_is_not_a_name(error):
 @pytest.mark.parametrize("text, key, line, expected", [
     ("groups:\n  a: {type: constant}\ndt: 0\n", "dt", 3, "dt must be a positive number (got 0)"),
     ("seed: -1\ngroups:\n  a: {type: constant}\n", "seed", 1, "seed must be a non-negative integer (got -1)"),
+    # an int too large for a float: refused as an infinite one is, not an OverflowError
+    ("dt: " + "9" * 400 + "\ngroups:\n  a: {type: constant}\n", "dt", 1,
+     "dt must be a positive number (got " + "9" * 97 + "...)"),
 ])
 def test_dt_and_seed(error, text, key, line, expected):
     e = error(text)

@@ -234,6 +234,10 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     summary = dev.summary()
     lo, hi = bounds(summary, route)
     poses = free_starts(start_grid(lo, hi, grid, headings), summary)
+    if not len(poses):
+        eng.close()
+        raise NetworkError(f"every start of the {grid} x {grid} grid lies inside an object of the world: "
+                           "give a larger --grid", Loc("command line"), key="--grid")
     diag = float(np.hypot(*(hi - lo)))
     merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
     route_tol = route_tol if route_tol is not None else 0.125 * diag

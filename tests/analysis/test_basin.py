@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from neurosim.analysis.basin import settle, unsettled, window_distance
+from neurosim.analysis import basin
+from neurosim.analysis.basin import free_mask, settle, unsettled, window_distance
 from neurosim.cli import main
 
 
@@ -129,6 +130,22 @@ def test_an_incomplete_run_is_analysed_with_a_warning(run_dir, tmp_path, cli):
     status, _, err = cli("basin", run, *BASIN)
     assert status == 0 and f"warning: {run / 'metrics.json'}:1:1: not JSON: Expecting value: the run may be " \
                            "incomplete" in err, err
+
+
+def test_free_mask_drops_starts_within_an_objects_circle_by_hand():
+    # a 2 x 2 box at (5, 5): its bounding circle has radius sqrt(2) = 1.414, plus half the 0.3 m robot
+    summary = {"robot_width": 0.3, "objects": [{"position": [5.0, 5.0], "size": [2.0, 2.0, 1.0]}]}
+    poses = np.array([[5.0, 5.0, 0], [6.5, 5.0, 0], [6.6, 5.0, 0], [5.0, 3.4, 0], [9.0, 9.0, 0]])
+    # distances 0, 1.5 (< 1.564), 1.6 (> 1.564), 1.6, 5.66
+    assert free_mask(poses, summary).tolist() == [False, False, True, True, True]
+    assert free_mask(poses, {}).all()
+
+
+def test_a_grid_whose_every_start_is_inside_an_object_exits_2(run_dir, cli, monkeypatch):
+    monkeypatch.setattr(basin, "free_mask", lambda poses, summary: np.zeros(len(poses), dtype=bool))
+    status, out, err = cli("basin", run_dir, *BASIN)
+    assert status == 2 and "'--grid': every start of the 2 x 2 grid lies inside an object of the world" in err, err
+    assert "Traceback" not in err
 
 
 def test_a_target_that_does_not_exist(tmp_path, cli):

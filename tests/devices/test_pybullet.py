@@ -368,6 +368,8 @@ camera:
     (("camera:", "objects:\n  - {shape: box, position: [400.6, -3000.4], size: [1, 2, 1]}\ncamera:"), 5,
      "objects.0.position", "objects.0.position [400.6, -3000.4] is outside the room [0, 10] x [0, 7]"),
     (("room: {size: [10.0, 7.0]}", "room: {size: [1.0e+300, 7.0]}"), 2, "room.size.0", "less than or equal to 10000"),
+    # a physics step of 1e-300 s would make a tick of 1e299 steps, a run that never ends
+    (("camera:", "physics: {time_step: 1.0e-300}\ncamera:"), 4, "physics.time_step", "greater than or equal to 0.0001"),
 ])
 def test_bad_values_give_the_line(tmp_path, change, line, key, words):
     with pytest.raises(NetworkError) as e:

@@ -89,7 +89,8 @@ class CameraSpec(Params):
 
 
 class PhysicsSpec(Params):
-    time_step: float = Field(1.0 / 240.0, gt=0, le=0.05, description="physics substep, s")
+    # ge 1e-4: a 0.1 s tick is at most 1,000 physics steps (at 1e-300 it would be 1e299: it never ends)
+    time_step: float = Field(1.0 / 240.0, ge=1e-4, le=0.05, description="physics substep, s")
     solver_iterations: int = Field(50, ge=1, le=1000, description="constraint solver iterations")
 
 
