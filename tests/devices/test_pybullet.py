@@ -356,6 +356,15 @@ camera:
 """
 
 
+def test_on_footprint_of_a_turned_box_and_a_trees_trunk_by_hand():
+    from neurosim.devices.pybullet_robot.schema import ObjectSpec, _on_footprint
+    box = ObjectSpec(shape="box", position=(1.2, 1.1), size=(1.0, 1.0, 1.0), yaw=45.0)
+    # 0.6 east of the centre: in the box's frame (0.424, -0.424), within 0.5 when turned, not when square
+    assert _on_footprint(box, 1.8, 1.1) and not _on_footprint(box.model_copy(update={"yaw": 0.0}), 1.8, 1.1)
+    tree = ObjectSpec(shape="tree", position=(0.0, 0.0), size=(4.0, 4.0, 6.0))   # trunk radius 0.3
+    assert _on_footprint(tree, 0.29, 0.0) and not _on_footprint(tree, 0.31, 0.0)
+
+
 @pytest.mark.parametrize("change, line, key, words", [
     (("height: 48", "height: -4"), 6, "camera.height", "greater than"),
     (("[5, 1]", "[12, 1]"), 3, "route.points.1", "outside the room"),
@@ -368,6 +377,11 @@ camera:
     (("camera:", "objects:\n  - {shape: box, position: [400.6, -3000.4], size: [1, 2, 1]}\ncamera:"), 5,
      "objects.0.position", "objects.0.position [400.6, -3000.4] is outside the room [0, 10] x [0, 7]"),
     (("room: {size: [10.0, 7.0]}", "room: {size: [1.0e+300, 7.0]}"), 2, "room.size.0", "less than or equal to 10000"),
+    # a start inside an object (the route's first point without start:): a box turned 45 degrees, a cylinder
+    (("camera:", "objects:\n  - {shape: box, position: [1.5, 1.1], size: [1, 1, 1], yaw: 45}\ncamera:"), 3,
+     "route.points.0", "route.points.0 [1, 1] is inside objects.0 (a box at [1.5, 1.1])"),
+    (("camera:", "start: [5, 5, 0]\nobjects:\n  - {shape: cylinder, position: [5.4, 5], size: [1, 1, 1]}\ncamera:"),
+     4, "start", "start [5, 5] is inside objects.0 (a cylinder at [5.4, 5])"),
     # a physics step of 1e-300 s would make a tick of 1e299 steps, a run that never ends
     (("camera:", "physics: {time_step: 1.0e-300}\ncamera:"), 4, "physics.time_step", "greater than or equal to 0.0001"),
 ])

@@ -5,6 +5,7 @@ the file, line and key.
 """
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
@@ -205,7 +206,35 @@ def read_world(path) -> World:
     world = load_world(path, World, "pybullet")
     objects = [] if world.outdoor else [(("objects", i, "position"), o.position) for i, o in enumerate(world.objects)]
     check_inside(data, world.room.size, route_places(world) + objects, "room")
+    _check_start_clear(data, world)
     return world
+
+
+def _on_footprint(obj: ObjectSpec, x: float, y: float) -> bool:
+    """Whether (x, y) is on the ground an object stands on: a box's rotated rectangle, a cylinder's
+    disc, a tree's trunk (0.15 crown diameters wide)."""
+    dx, dy = x - obj.position[0], y - obj.position[1]
+    if obj.shape == "box":
+        c, s = math.cos(math.radians(obj.yaw)), math.sin(math.radians(obj.yaw))
+        return abs(c * dx + s * dy) <= obj.size[0] / 2 and abs(-s * dx + c * dy) <= obj.size[1] / 2
+    radius = obj.size[0] / 2 * (0.15 if obj.shape == "tree" else 1.0)
+    return math.hypot(dx, dy) <= radius
+
+
+def _check_start_clear(data, world: World) -> None:
+    """Refuse a start (``start:``, else the route's first point) inside an object: physics would throw
+    the robot out of it on the first tick."""
+    path = ("start",) if world.start is not None else ("route", "points", 0)
+    x, y = (world.start if world.start is not None else world.route.points[0])[:2]
+    for i, obj in enumerate(world.objects):
+        if _on_footprint(obj, x, y):
+            node = data
+            for k in path[:-1]:
+                node = node[k]
+            name = ".".join(str(k) for k in path)
+            raise NetworkError(f"{name} [{x:g}, {y:g}] is inside objects.{i} (a {obj.shape} at "
+                               f"[{obj.position[0]:g}, {obj.position[1]:g}]): the robot would start in it",
+                               loc_of(node, path[-1], data.loc), key=name)
 
 
 def find_world_file(base_dir, file: str, device: str) -> Path:
