@@ -128,6 +128,13 @@ class Engine(LiveParams, State):
                 raise NetworkError(f"device {name!r}: {exc.message} ({exc.loc})", loc, key=exc.key) from None
         return devices
 
+    @staticmethod
+    def check_devices(spec: NetworkSpec) -> None:
+        """Make the network's devices and close them again: a world file that is missing, of another
+        device's kind or wrong raises its NetworkError (``file:line:col``), as the engine would."""
+        for dev in Engine._make_devices(spec).values():
+            dev.close()
+
     def _infer_shapes(self) -> None:
         spec = self.spec
         self._inputs: dict[str, dict[str, list]] = {}

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from neurosim.cli import main
 
-NET = Path(__file__).resolve().parents[1] / "scripts" / "perac_2d.yaml"
+ROOT = Path(__file__).resolve().parents[1]
+NET = ROOT / "scripts" / "perac_2d.yaml"
 
 
 def test_teachers_experiment_short(tmp_path, capsys):
@@ -49,6 +50,13 @@ def test_mistakes_name_the_experiments_own_options(tmp_path, capsys):
                         (["--world", str(tmp_path / "nonexist.yaml")], "--world: error: ")):
         assert main(["experiment", "teachers", str(NET), "--out", str(tmp_path / "exp"), *args]) == 2
         assert capsys.readouterr().err.startswith(start)
+
+
+def test_a_world_of_another_kind_is_refused_before_anything_runs(tmp_path, capsys):
+    room, out = ROOT / "robots" / "worlds" / "room_small.yaml", tmp_path / "exp"
+    assert main(["experiment", "teachers", str(NET), "--world", str(room), "--seeds", "1", "--out", str(out)]) == 2
+    assert capsys.readouterr().err.startswith(f"{room}:3:1: error: 'type': this device reads 'arena2d' worlds")
+    assert not out.exists()                     # no cluster started, nothing written
 
 
 def test_a_basin_in_the_file_that_would_never_end_is_refused(capsys):

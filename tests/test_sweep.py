@@ -3,8 +3,9 @@ on 127.0.0.1 (free ports, killed at the end), the 2-D network with short phases.
 
 Checked: the cluster's results.json has the numbers of the same sweep on a local cluster; a worker
 killed while it runs a task: the sweep completes with every task once; an interrupted sweep rerun
-runs only the missing tasks; a bad --grid key exits with status 2 before anything runs; the basin
-grid in chunks gives the attractors of the whole grid.
+runs only the missing tasks, and a rerun runs a damaged task again; a bad --grid key or a world
+the device cannot read exits with status 2 before anything runs; the basin grid in chunks gives
+the attractors of the whole grid.
 """
 from __future__ import annotations
 
@@ -32,6 +33,9 @@ def phases(train: int, test: int) -> str:
 
 
 SHORT = [phases(250, 150)]                      # ~0.2 s a run on this machine
+#: the files of a whole task besides its task.json, as small as they can be (an .npz: an empty zip)
+WHOLE = {"metrics.json": b"{}", "network.yaml": b"", "weights.npz": b"PK\x05\x06" + bytes(18),
+         "record.npz": b"PK\x05\x06" + bytes(18)}
 GRID = [("groups.vigilance.tP_plus", [0.9, 0.95])]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT), "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
 
@@ -114,6 +118,17 @@ def test_bad_grid_key_exits_2_before_anything_runs(tmp_path, capsys):
     assert not out.exists()                     # nothing ran, not even the output directory
     status = main(["sweep", str(NET), "--grid", "groups.vigilance.tP_plus=0.9,high", "--out", str(out)])
     assert status == 2 and "(got 'high')" in capsys.readouterr().err and not out.exists()
+
+
+def test_a_world_the_device_cannot_read_exits_2_before_anything_runs(tmp_path, capsys):
+    out, empty, room = tmp_path / "sweep", tmp_path / "empty.yaml", ROOT / "robots" / "worlds" / "room_small.yaml"
+    empty.write_text("")
+    for world, start in ((room, f"{room}:3:1: error: 'type': this device reads 'arena2d' worlds"),
+                         (empty, f"{empty.resolve()}:1:1: error: a world file must be a mapping")):
+        status = main(["sweep", str(NET), "--worlds", f"{ROOT / 'robots' / 'worlds' / 'arena_loop.yaml'},{world}",
+                       "--out", str(out), "--quiet"])
+        assert status == 2 and capsys.readouterr().err.startswith(start)
+        assert not out.exists()                 # nothing ran, not even the output directory
 
 
 def test_tasks_and_shards_are_deterministic():
@@ -236,6 +251,22 @@ def test_an_interrupted_sweep_resumes_with_the_missing_tasks(cluster, tmp_path):
     assert all(t["status"] == "ok" for t in data["tasks"])
 
 
+def test_a_damaged_task_is_run_again(tmp_path, capsys):
+    out = tmp_path / "damaged"
+    assert sweep(NET, GRID, out, seeds=2, sets=SHORT, workers=1, quiet=True) == 0
+    cut, lost = out / "vigilance.tP_plus=0.9" / "seed_2", out / "vigilance.tP_plus=0.95" / "seed_1"
+    (cut / "metrics.json").write_text((cut / "metrics.json").read_text()[:50])
+    (lost / "record.npz").unlink()
+    capsys.readouterr()
+    assert sweep(NET, GRID, out, seeds=2, sets=SHORT, workers=1, quiet=True) == 0
+    err = capsys.readouterr().err
+    assert f"note: {cut}: metrics.json is missing or unreadable; the task is run again" in err
+    assert f"note: {lost}: record.npz is missing or unreadable; the task is run again" in err
+    timing = json.loads((out / "results.json").read_text())["timing"]
+    assert sorted(timing["ran"]) == sorted(str(p.relative_to(out)) for p in (cut, lost)) and timing["skipped"] == 2
+    assert json.loads((cut / "metrics.json").read_text())["seed"] == 2 and (lost / "record.npz").is_file()
+
+
 def test_local_workers_keep_glibcs_own_memory_thresholds(monkeypatch):
     # Dask's nanny sets MALLOC_TRIM_THRESHOLD_=65536 in its workers, which pins glibc's mmap
     # threshold at 128 KiB: a basin's large per-tick arrays then cost page faults and system time
@@ -261,8 +292,9 @@ def test_a_failed_task_is_replaced_but_files_that_are_not_a_runs_are_kept(tmp_pa
     (folder / "task.json").write_text(json.dumps({"digest": "abc", "ok": False}))
     (folder / "metrics.json").write_text("{}")
     assert state(tmp_path, task) == "failed"
-    assert commit(tmp_path, task, {"task.json": b'{"digest": "abc", "ok": true}'})
-    assert sorted(p.name for p in folder.iterdir()) == ["task.json"] and state(tmp_path, task) == "done"
+    done = {"task.json": b'{"digest": "abc", "ok": true}', **WHOLE}
+    assert commit(tmp_path, task, done)
+    assert sorted(p.name for p in folder.iterdir()) == sorted(done) and state(tmp_path, task) == "done"
     # a failed run beside a file of the user's: refused before anything runs, the file kept
     (folder / "task.json").write_text(json.dumps({"digest": "abc", "ok": False}))
     (folder / "notes.txt").write_text("mine")

@@ -17,7 +17,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.sweep.rundir import BASIN_METRICS, commit, read_record, run_task, state
+from neurosim.sweep.rundir import BASIN_METRICS, commit, damage, read_record, run_task, state
 from neurosim.sweep.tasks import Task, expand, shard
 
 __all__ = ["Task", "expand", "shard", "run_tasks", "sweep"]
@@ -33,6 +33,9 @@ def run_tasks(tasks: list[Task], out: Path, scheduler: str | None = None, worker
     """
     out.mkdir(parents=True, exist_ok=True)
     states = {t.rel: state(out, t) for t in tasks}
+    for t in tasks:
+        if states[t.rel] == "damaged":
+            print(f"note: {out / t.rel}: {damage(out / t.rel, t)}; the task is run again", file=sys.stderr)
     todo = [t for t in tasks if states[t.rel] != "done"]
     report = {"ran": [], "failed": [], "skipped": len(tasks) - len(todo), "where": None, "wall_s": 0.0}
     if not todo:

@@ -6,8 +6,9 @@ and returns its files as bytes with the metrics: workers need to see the network
 not the output directory. The client alone writes ``OUT/<rel>/``, atomically: the files go to a
 staging directory under ``OUT/.partial/`` that is then renamed. So a run directory either does not
 exist or is whole, and a task is **complete** when its ``task.json`` says it succeeded and names
-the same network (the same hash). With ``shared=True`` (a disk every worker and the client
-share) the worker does that rename itself and returns no files.
+the same network (the same hash), and its files are still there and readable (:func:`damage`: a
+damaged one is run again). With ``shared=True`` (a disk every worker and the client share) the
+worker does that rename itself and returns no files.
 
 A task run twice (its worker died after finishing, and another ran it again) gives the same files
 and the second rename finds the directory there: it is dropped, nothing is counted twice.
@@ -19,6 +20,7 @@ import os
 import shutil
 import tempfile
 import traceback
+import zipfile
 from pathlib import Path
 
 from neurosim.errors import Loc, NetworkError
@@ -90,8 +92,24 @@ def read_record(folder: Path) -> dict | None:
     return record if isinstance(record, dict) else None
 
 
+def damage(folder: Path, task: Task) -> str | None:
+    """What is wrong with the files of a task that succeeded (None: nothing), checked cheaply:
+    its JSON files are objects, its arrays' zip directories are there; no array is loaded."""
+    for name in ("metrics.json", "basin.json") if task.basin else ("metrics.json",):
+        try:
+            if not isinstance(json.loads(read_input(folder / name)), dict):
+                return f"{name} is not a JSON object"
+        except (OSError, ValueError, RecursionError):
+            return f"{name} is missing or unreadable"
+    for name in ("network.yaml", "weights.npz", "record.npz"):
+        if not (folder / name).is_file() or (name.endswith(".npz") and not zipfile.is_zipfile(folder / name)):
+            return f"{name} is missing or unreadable"
+    return None
+
+
 def state(out: Path, task: Task) -> str:
-    """``"done"``, ``"failed"`` (to be run again) or ``"missing"``; raises if the directory holds another network."""
+    """``"done"``, ``"failed"`` or ``"damaged"`` (to be run again: see :func:`damage`) or ``"missing"``;
+    raises if the directory holds another network."""
     folder = out / task.rel
     if not folder.exists():
         return "missing"
@@ -102,14 +120,14 @@ def state(out: Path, task: Task) -> str:
     if rec.get("digest") != task.digest:
         raise NetworkError(f"{folder} holds a run of another network (hash {rec.get('digest')}, this sweep's "
                            f"is {task.digest}): remove it or choose another --out", Loc("--out"))
-    if rec.get("ok"):
+    if rec.get("ok") and damage(folder, task) is None:
         return "done"
     _, others = run_entries(folder)
     if others:
-        raise NetworkError(f"{folder} holds a failed run of this task and files that are not a run's "
-                           f"({', '.join(str(p.relative_to(folder)) for p in others[:4])}): move them so "
+        raise NetworkError(f"{folder} holds a failed or damaged run of this task and files that are not a "
+                           f"run's ({', '.join(str(p.relative_to(folder)) for p in others[:4])}): move them so "
                            "that the task can be run again, or choose another --out", Loc("--out"))
-    return "failed"
+    return "damaged" if rec.get("ok") else "failed"
 
 
 def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:

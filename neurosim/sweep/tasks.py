@@ -3,8 +3,9 @@
 A :class:`Task` is plain data (it is pickled to the workers): the network file, the ``--set``
 assignments that make its grid point and world, its seed and where its run directory goes under
 the sweep's output directory. :func:`expand` builds them in a fixed order (grid point, world,
-seed) and loads every task's network first, so that a bad key or value is reported with its
-place before anything runs; :func:`shard` takes a deterministic share of that list.
+seed) and loads every task's network (and has its device read each world) first, so that a bad
+key, value or world is reported with its place before anything runs; :func:`shard` takes a
+deterministic share of that list.
 """
 from __future__ import annotations
 
@@ -97,7 +98,8 @@ def device_of(spec) -> str:
 def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list[str] = (), sets=(),
            laps: float | None = None, basin: tuple[int, int, int, int] | None = None,
            name: Callable = default_name) -> list[Task]:
-    """Every task of a sweep, each task's network loaded (a mistake raises before anything runs).
+    """Every task of a sweep, each task's network loaded and each world read by the device that
+    will read it (a mistake raises before anything runs).
 
     Parameters
     ----------
@@ -114,6 +116,7 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
     name : callable
         ``name(point, world, seed) -> str``: a task's run directory under the output directory.
     """
+    from neurosim.engine import Engine
     from neurosim.loader import load_network
 
     file = str(Path(file).resolve())
@@ -134,7 +137,9 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
         for w in worlds:
             if not Path(w).is_file():
                 raise NetworkError("no such world file", Loc("--worlds"), key=str(w))
-            world_sets.append((str(w), (f"devices.{dev}.file={json.dumps(str(Path(w).resolve()))}",)))
+            wsets = (f"devices.{dev}.file={json.dumps(str(Path(w).resolve()))}",)
+            Engine.check_devices(load_network(file, sets + wsets))     # a world the device cannot read
+            world_sets.append((str(w), wsets))
     tasks, rels = [], set()
     for values in product(*(v for _, v in grid)):
         point = tuple(zip(keys, values))
