@@ -2,6 +2,7 @@
 world-file errors, batches and resets."""
 from __future__ import annotations
 
+import sys
 import textwrap
 
 import numpy as np
@@ -535,3 +536,21 @@ def test_a_ceiling_closes_the_room_above_the_far_wall(tmp_path):
     bad = CORRIDOR.replace("texture_seed: 1%s}", "texture_seed: 1, ceiling: true}\noutdoor: true")
     with pytest.raises(NetworkError, match="ceiling"):
         make(tmp_path, bad, "bad.yaml")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="X displays")
+def test_gui_without_a_display_that_opens_is_an_error(monkeypatch):
+    """Without DISPLAY, or with one that cannot be opened, gui: true is refused before PyBullet, which
+    would print its own lines and exit the process."""
+    import ctypes.util
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    dev = PyBulletRobot("robot", PyBulletRobot.Params(file="room_small.yaml", gui=True), ".")
+    with pytest.raises(NetworkError, match="DISPLAY is not set"):
+        dev.reset(0)
+    if ctypes.util.find_library("X11") is None:
+        pytest.skip("no libX11 to open a display with")
+    monkeypatch.setenv("DISPLAY", ":987")                    # no X server there
+    with pytest.raises(NetworkError, match="DISPLAY=:987 cannot be opened") as e:
+        dev.reset(0)
+    assert e.value.key == "gui"

@@ -23,6 +23,25 @@ from neurosim.wrap import wrap180, wrap360
 from neurosim.yamlio import load_file
 
 
+def _display_opens() -> bool:
+    """Whether the X display of ``DISPLAY`` can be opened (true when there is no libX11 to ask)."""
+    import ctypes
+    import ctypes.util
+
+    name = ctypes.util.find_library("X11")
+    if name is None:
+        return True
+    x11 = ctypes.CDLL(name)
+    x11.XOpenDisplay.restype = ctypes.c_void_p
+    x11.XOpenDisplay.argtypes = [ctypes.c_char_p]
+    display = x11.XOpenDisplay(None)
+    if not display:
+        return False
+    x11.XCloseDisplay.argtypes = [ctypes.c_void_p]
+    x11.XCloseDisplay(display)
+    return True
+
+
 @device_type("pybullet")
 class PyBulletRobot(Device):
     """A differential-drive robot with a panoramic camera and a compass in a PyBullet world.
@@ -74,9 +93,13 @@ class PyBulletRobot(Device):
 
         import pybullet as pb
         self.pb = pb
-        if self.p.gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
-            raise NetworkError("gui: true needs a display (DISPLAY is not set); run headless with gui: false",
-                               Loc(str(self.path)), key="gui")
+        if self.p.gui and sys.platform.startswith("linux"):
+            if not os.environ.get("DISPLAY"):
+                raise NetworkError("gui: true needs a display (DISPLAY is not set); run headless with gui: false",
+                                   Loc(str(self.path)), key="gui")
+            if not _display_opens():                     # else PyBullet prints its own lines and exits
+                raise NetworkError(f"gui: true needs a display, and DISPLAY={os.environ['DISPLAY']} cannot be "
+                                   "opened; run headless with gui: false", Loc(str(self.path)), key="gui")
         self.cid = pb.connect(pb.GUI if self.p.gui else pb.DIRECT)
         if self.cid < 0:
             raise NetworkError("cannot connect to PyBullet", Loc(str(self.path)))
