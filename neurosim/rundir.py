@@ -25,6 +25,8 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import check_output, read_input, sha256, write_bytes, write_text
 
 INPUTS = "inputs.json"
+#: the device parameter that names the file of each role of :meth:`~neurosim.device.Device.files`
+FILE_PARAMS = {"world": "file", "robot": "robot_file"}
 WHERE = Loc("--out")
 #: the first line of a run's network.yaml (the hash follows): what marks a directory as a neurosim run
 HEADER = "# resolved network file; sha256[:16] = "
@@ -221,8 +223,9 @@ def copy_inputs(out: Path, engine) -> dict:
     """Copy each device's files into ``out/inputs/<device>/`` and write ``inputs.json`` (hashes, originals),
     when there are any.
 
-    The world goes to ``inputs/<device>/worlds/<name>`` and the other files beside ``worlds/``, so a
-    copied world finds its robot file the way the original did.
+    The world goes to ``inputs/<device>/worlds/<name>`` and the other files beside ``worlds/``.
+    The copies are the originals' bytes (a copied world still names its robot file as the original
+    did: in a subfolder, absolute); :func:`input_overrides` points the device at each copy.
     """
     record = {}
     for dev, d in engine.devices.items():
@@ -261,6 +264,6 @@ def input_overrides(run_dir: Path) -> list[str]:
             elif sha256(orig) != f["sha256"]:
                 print(f"warning: {orig} (the {f['role']} file of device {dev!r}) has changed since the run; "
                       f"using the run's copy {copy}", file=sys.stderr)
-            if f["role"] == "world":
-                sets.append(f"devices.{dev}.file={json.dumps(str(copy.resolve()))}")
+            if f["role"] in FILE_PARAMS:
+                sets.append(f"devices.{dev}.{FILE_PARAMS[f['role']]}={json.dumps(str(copy.resolve()))}")
     return sets

@@ -20,6 +20,7 @@ import numpy as np
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import read_data, sha256
 from neurosim.limits import check_bytes
+from neurosim.rundir import FILE_PARAMS
 
 
 def network_hash(spec) -> str:
@@ -31,7 +32,7 @@ def network_hash(spec) -> str:
 
     def free(d) -> set:
         cls = DEVICE_TYPES.get((d or {}).get("type"))
-        return {"file", *getattr(cls, "execution_params", ())}
+        return {*FILE_PARAMS.values(), *getattr(cls, "execution_params", ())}
     data["devices"] = {n: {k: v for k, v in (d or {}).items() if k not in free(d)}
                        for n, d in (data.get("devices") or {}).items()}
     return hashlib.sha256(repr(data).encode()).hexdigest()[:16]

@@ -27,6 +27,7 @@ from neurosim.run import Run
 
 ROOT = Path(__file__).resolve().parents[1]
 NET2D = ROOT / "scripts" / "perac_2d.yaml"
+NETNAV = ROOT / "scripts" / "perac_nav.yaml"
 WORLD = ROOT / "robots" / "worlds" / "arena_loop.yaml"
 
 SMALL = """\
@@ -367,6 +368,54 @@ def test_basin_uses_the_runs_copy_of_its_world_and_warns_when_the_original_chang
     (out / "inputs" / "world" / "worlds" / "world.yaml").write_text("type: arena2d\n")
     status, _, err = run_cli("basin", out, "--grid", "2", "--headings", "1", "--steps", "4")
     assert status == 2 and "was modified" in err
+
+
+def _robot_run(tmp_path, robot_file: str) -> Path:
+    """A 5-tick PyBullet run (scripts/perac_nav.yaml, the small room) whose world, in worlds/, names
+    ``robot_file``; the run directory."""
+    pytest.importorskip("pybullet")
+    from tests.conftest import small_world
+    world = tmp_path / "worlds" / "w.yaml"
+    world.parent.mkdir()
+    world.write_text(small_world(tmp_path).read_text().replace("file: koala.yaml", f"file: {robot_file}"))
+    out = tmp_path / "run"
+    assert run_cli("run", NETNAV, "--world", world, "--steps", "5", "--quiet", "--out", out)[0] == 0
+    return out
+
+
+ANALYSES = [("basin", "--grid", "2", "--headings", "1", "--steps", "3"), ("field", "--ticks", "1", "--offsets", "0.1")]
+
+
+@pytest.mark.parametrize("analysis", ANALYSES, ids=["basin", "field"])
+def test_a_runs_robot_file_in_a_subfolder_is_read_from_its_copy(tmp_path, analysis):
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "k2.yaml").write_text((ROOT / "robots" / "koala.yaml").read_text())
+    out = _robot_run(tmp_path, "sub/k2.yaml")
+    status, _, err = run_cli(analysis[0], out, *analysis[1:])
+    assert status == 0 and "warning" not in err, err
+
+
+@pytest.mark.parametrize("analysis", ANALYSES, ids=["basin", "field"])
+def test_a_runs_absolute_robot_file_changed_since_is_read_from_its_copy(tmp_path, analysis):
+    robot = tmp_path / "elsewhere" / "k2.yaml"
+    robot.parent.mkdir()
+    robot.write_text((ROOT / "robots" / "koala.yaml").read_text())
+    out = _robot_run(tmp_path, str(robot))
+    robot.write_text(robot.read_text() + "bogus_key: 1\n")          # the original no longer loads
+    status, _, err = run_cli(analysis[0], out, *analysis[1:])
+    assert status == 0 and "has changed since the run; using the run's copy" in err, err
+    files = json.loads((out / "inputs.json").read_text())["robot"]
+    copy = out / next(f["copy"] for f in files if f["role"] == "robot")
+    copy.write_text(copy.read_text() + "# modified\n")
+    status, _, err = run_cli(analysis[0], out, *analysis[1:])
+    assert status == 2 and "was modified" in err and "Traceback" not in err, err
+
+
+def test_a_robot_file_given_to_the_device_that_is_not_there_exits_2(tmp_path):
+    pytest.importorskip("pybullet")
+    status, _, err = run_cli("run", NETNAV, "--set", f"devices.robot.robot_file={tmp_path / 'no.yaml'}",
+                             "--steps", "1", "--quiet", "--out", tmp_path / "run")
+    assert status == 2 and f"'robot_file': device 'robot': robot file not found ({tmp_path / 'no.yaml'})" in err, err
 
 
 @pytest.mark.parametrize("args", [

@@ -5,6 +5,7 @@ See the package's docstring for the world, the robot and the camera.
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import numpy as np
 
@@ -14,7 +15,7 @@ from neurosim.devices.pybullet_robot.panorama import Panorama
 from neurosim.devices.pybullet_robot.render_pool import RenderPool, render_views
 from neurosim.devices.pybullet_robot.scene import Scene
 from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR, World, find_robot_file, find_world_file, read_robot, read_world
-from neurosim.devices.worldfile import route_and_start
+from neurosim.devices.worldfile import resolve, route_and_start
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params
 from neurosim.registry import device_type
@@ -62,6 +63,9 @@ class PyBulletRobot(Device):
     class Params(Params):
         file: str = Field(..., description="the world file (relative to the network file's directory, "
                                            "else to robots/worlds/)")
+        robot_file: Optional[str] = Field(None, description="the robot file, instead of the world's robot.file "
+                                                "(absolute, or relative to the network file's directory): how "
+                                                "basin, field and replay read a run directory's copy")
         gui: bool = Field(False, description="open the PyBullet GUI window (default: headless DIRECT)")
         render_workers: int = Field(0, ge=0, le=16, description="extra processes rendering the panorama's "
                                     "views in parallel with this one (the pixels are the same; faster in "
@@ -71,7 +75,10 @@ class PyBulletRobot(Device):
         super().__init__(name, params, base_dir)
         self.path = path = find_world_file(base_dir, params.file, name)
         self.world = w = read_world(path)
-        self.robot_path = find_robot_file(path, w.robot.file)
+        given = params.robot_file                  # instead of the world's: a run directory's copy (rundir.py)
+        self.robot_path = resolve(base_dir, given) if given is not None else find_robot_file(path, w.robot.file)
+        if given is not None and not self.robot_path.exists():
+            raise NetworkError("robot file not found", Loc(str(self.robot_path)), key="robot_file")
         if not self.robot_path.exists():
             raw = load_file(path)["robot"]
             raise NetworkError(f"robot file not found: {w.robot.file} (looked in {path.parent.parent}, "
