@@ -101,8 +101,9 @@ def resolve(base_dir: str | Path, file: str | Path) -> Path:
     return p
 
 
-def load_world(path: str | Path, schema: type[Params], expect_type: str) -> Params:
-    """Load a world file and validate it against ``schema`` (whose ``type`` must be ``expect_type``)."""
+def world_data(path: str | Path, expect_type: str):
+    """A world file as read (:func:`neurosim.yamlio.load_file`), once it is a mapping of ``type``
+    ``expect_type``: a world of another kind is named as such before any of its keys is checked."""
     path = Path(path)
     data = load_file(path)
     if not isinstance(data, dict):
@@ -111,4 +112,10 @@ def load_world(path: str | Path, schema: type[Params], expect_type: str) -> Para
     if wtype != expect_type:
         raise NetworkError(f"this device reads '{expect_type}' worlds, the file says type: {wtype!r}",
                            data.where("type") if "type" in data else data.loc, key="type")
+    return data
+
+
+def load_world(path: str | Path, schema: type[Params], expect_type: str) -> Params:
+    """Load a world file and validate it against ``schema`` (whose ``type`` must be ``expect_type``)."""
+    data = world_data(path, expect_type)
     return validate(schema, data, f"world file ({expect_type})", data.loc)

@@ -370,6 +370,8 @@ def test_on_footprint_of_a_turned_box_and_a_trees_trunk_by_hand():
     (("height: 48", "height: -4"), 6, "camera.height", "greater than"),
     (("[5, 1]", "[12, 1]"), 3, "route.points.1", "outside the room"),
     (("type: pybullet", "type: arena2d"), 1, "type", "reads 'pybullet' worlds"),
+    # a world of another kind is named as such, not by its first key this kind does not know
+    (("type: pybullet", "type: arena2d\nsize: [400, 400]"), 1, "type", "reads 'pybullet' worlds"),
     (("camera:", "objects:\n  - {shape: cylinder, position: [2, 2], size: [1, 2, 1]}\ncamera:"), 5, "objects.0",
      "is round"),
     (("room:", "objets: []\nroom:"), 2, "objets", "did you mean 'objects'"),

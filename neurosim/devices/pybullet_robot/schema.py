@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
 from pydantic import field_validator, model_validator
 
-from neurosim.devices.worldfile import START, Point, Pose, RouteSpec, check_inside, load_world, resolve, route_places
+from neurosim.devices.worldfile import START, Point, Pose, RouteSpec, check_inside, resolve, route_places, world_data
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import closest, load_file, loc_of
@@ -201,9 +201,9 @@ def check_keys(model: type[Params], data, what: str, prefix: str = "") -> None:
 
 def read_world(path) -> World:
     """Load and check a ``pybullet`` world file (errors name the file, line and key)."""
-    data = load_file(path)
+    data = world_data(path, "pybullet")
     check_keys(World, data, "world file (pybullet)")
-    world = load_world(path, World, "pybullet")
+    world = validate(World, data, "world file (pybullet)", data.loc)
     objects = [] if world.outdoor else [(("objects", i, "position"), o.position) for i, o in enumerate(world.objects)]
     check_inside(data, world.room.size, route_places(world) + objects, "room")
     _check_start_clear(data, world)
