@@ -167,6 +167,12 @@ def test_version_from_the_console_script(sh):
     assert res.returncode == 0 and res.stdout.strip() == f"neurosim {__version__}"
 
 
+def test_python_m_neurosim_is_the_command_line():
+    res = subprocess.run([sys.executable, "-m", "neurosim", "--version"], capture_output=True, text=True, timeout=60,
+                         cwd=Path(__file__).resolve().parents[1])
+    assert res.returncode == 0 and res.stdout.strip() == f"neurosim {__version__}", res.stderr
+
+
 # -- bad input: exit status 2, file:line:col: error:, no traceback --------------------------------
 BAD = {
     "yaml syntax": ("groups:\n  a: {type: constant, value: [1, 2}\n", 2, 35),
