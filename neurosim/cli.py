@@ -136,9 +136,13 @@ def load(args):
 
     sets = list(args.sets)
     if getattr(args, "world", None) or getattr(args, "gui", False):
-        dev = load_network(args.file, sets).run_device()
+        spec = load_network(args.file, sets)
+        dev = spec.run_device()
         if dev is None:
             raise NetworkError("--world/--gui need a network with a device", CLI)
+        cls = spec.devices[dev][0]
+        if args.gui and "gui" not in cls.Params.model_fields:
+            raise NetworkError(f"device {dev!r} ({cls.type_name}) has no window to open", Loc("--gui"))
         if args.world:
             world = Path(args.world)
             if not world.exists():

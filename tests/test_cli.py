@@ -353,6 +353,13 @@ def test_an_output_name_too_long_exits_2_naming_the_option(cli, write, tmp_path)
     assert "Traceback" not in err
 
 
+def test_gui_on_a_device_without_a_window_names_the_option(cli, tmp_path):
+    from tests.conftest import east_network
+
+    status, _, err = cli("check", east_network(tmp_path), "--gui")
+    assert status == 2 and err.startswith("--gui: error: device 'world' (arena2d) has no window to open"), err
+
+
 def test_laps_on_a_network_with_no_route_exit_2(cli, write, tmp_path):
     # NET has no device: no lap would ever be counted, so the phase would never end
     status, _, err = cli("run", write(NET), "--laps", "2", "--quiet", "--out", tmp_path / "r")
