@@ -88,12 +88,6 @@ groups:
     # of room_9x7_tri): over the default room and the four unseen rooms, seeds 1-3, 11 of 12
     # unseen-room runs within 2 widths with it, 8 of 12 without (README)
     first_demo_laps: 1
-    # and after 3 laps he shows the route once more, a whole lap of demonstration, before he leaves
-    # the robot alone ("the precision could have been further enhanced by longer guiding the robot
-    # even when the spatial learning had converged", Sec. V): each place the route crosses then
-    # holds his movement there, not a correction's steep return learned beside the route nor the
-    # robot's own drift on the last observed stretch (docs/results.md, December 24, evening)
-    final_demo_after: 3
     demo_ticks: 300          # 30 s of demonstration ...
     observe_ticks: 300       # ... then 30 s of observing and correcting
     demo_first: false        # each cycle starts by observing
@@ -151,7 +145,7 @@ run:
   # 12 starts; 1200 ticks are about two laps (600 ticks, half a lap, cannot tell a loop from a part)
   basin: {grid: 3, headings: 2, steps: 1200}
   phases:
-    - {name: train, laps: 4, max_steps: 8000}       # 3 laps of teaching, then his last demonstration
+    - {name: train, laps: 3, max_steps: 6000}
     - {name: test, laps: 2, max_steps: 3000, learning: false, evaluate: true,
        set: {teacher: {strategy: none}}}
   report:
