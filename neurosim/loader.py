@@ -22,8 +22,8 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.params import validate
 from neurosim.runspec import check_run
 from neurosim.spec import GroupSpec, LinkSpec, NetworkSpec, split_ref, update_graph
-from neurosim.yamlio import (LocDict, LocList, closest, dump, kind_of, load_file, load_text, loc_of, plain,
-                             require_list, require_mapping, shown, unshared)
+from neurosim.yamlio import (PROMETHE_HINT, LocDict, LocList, closest, dump, kind_of, load_file, load_text, loc_of,
+                             looks_like_promethe, plain, require_list, require_mapping, shown, unshared)
 
 TOP_KEYS = ("name", "description", "dt", "seed", "devices", "groups", "links", "record",
             "include", "plugins", "run", "templates")
@@ -235,7 +235,8 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         path = Path(source)
         data = load_file(path)
     if not isinstance(data, dict):
-        raise NetworkError("a network file must be a mapping with 'groups' and 'links'",
+        hint = PROMETHE_HINT if looks_like_promethe(data if isinstance(data, str) else "", str(path)) else ""
+        raise NetworkError("a network file must be a mapping with 'groups' and 'links'" + hint,
                            loc_of(data, default=Loc(str(path), 1, 1)))
     top = data.loc
     for key in data:

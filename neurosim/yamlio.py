@@ -157,6 +157,15 @@ def _check_expansion(node: yaml.Node, filename: str) -> None:
     size(node)
 
 
+PROMETHE_HINT = ("; this looks like a Promethe script (.script, .symb, .net), not a neurosim network: "
+                 "neurosim reads YAML files of groups and links (docs/architecture.md)")
+
+
+def looks_like_promethe(text: str, filename: str) -> bool:
+    """A Promethe file: its suffix, or its ``nombre de groupes = N`` header."""
+    return filename.endswith((".script", ".symb", ".net", ".res")) or "nombre de groupes" in text[:2000]
+
+
 def load_text(text: str, filename: str = "<string>") -> Any:
     """Parse YAML text safely; a syntax error becomes a NetworkError with its line.
 
@@ -184,7 +193,8 @@ def load_text(text: str, filename: str = "<string>") -> Any:
         if isinstance(exc, yaml.constructor.ConstructorError) and "determine a constructor" in str(exc.problem):
             raise NetworkError(f"YAML tag not allowed ({exc.problem}): network files are read with a safe "
                                "loader and hold plain YAML only", loc) from None
-        raise NetworkError(f"YAML syntax error: {exc.problem or exc}", loc) from None
+        hint = PROMETHE_HINT if looks_like_promethe(text, filename) else ""
+        raise NetworkError(f"YAML syntax error: {exc.problem or exc}{hint}", loc) from None
     except yaml.YAMLError as exc:
         raise NetworkError(f"YAML error: {exc}", Loc(filename)) from None
     except RecursionError:

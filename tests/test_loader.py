@@ -116,6 +116,19 @@ def test_dt_and_seed(error, text, key, line, expected):
     assert (e.key, e.loc.line, e.message) == (key, line, expected)
 
 
+@pytest.mark.parametrize("name, text", [
+    ("net.script", "%!ignore_include \nnombre de groupes = 238\n%Les commentaires doivent etre mis ici.\n"),
+    ("net.yaml", "nombre de groupes = 70\ngroupe = 0 , type = 14 , nbre neurones = 1 , seuil = 0.000000\n"),
+    ("net.net", "ordinateur\n\tlocal\n"),
+])
+def test_a_promethe_file_is_named_as_such(tmp_path, name, text):
+    (tmp_path / name).write_text(text)
+    with pytest.raises(NetworkError) as e:
+        load_network(str(tmp_path / name))
+    assert e.value.message.endswith("this looks like a Promethe script (.script, .symb, .net), not a neurosim "
+                                    "network: neurosim reads YAML files of groups and links (docs/architecture.md)")
+
+
 def test_no_groups(error):
     e = error("""
     name: empty
