@@ -178,6 +178,11 @@ def cmd_run(args) -> int:
     except DeviceStopped as exc:
         print(f"{exc.message}; saved weights, record and metrics in {run.out}", file=sys.stderr)
         return 3
+    except Exception:
+        if run.status == "failed" and run.out is not None and (run.out / "metrics.json").exists():
+            print(f"failed at tick {run.engine.t}: saved weights, record and metrics in {run.out} "
+                  "(status: failed); the error follows", file=sys.stderr)
+        raise
     finally:
         run.engine.close()                  # devices stop (a real robot gets a zero command)
     keys = [k for k in ("e_t", "e_p", "max_deviation", "max_deviation_widths", "places", "landmarks",

@@ -27,8 +27,9 @@ from tqdm import tqdm
 from tqdm.contrib import DummyTqdmFile
 
 from neurosim.engine import Engine
-from neurosim.errors import DeviceStopped, Loc, NetworkError
-from neurosim.fileio import json_text, save_figure, save_npz, write_text
+from neurosim.errors import DeviceStopped, Loc, NetworkError, ShapeError
+from neurosim.fileio import json_text, save_figure, save_npz, sha256, write_text
+from neurosim.limits import check_bytes, human
 from neurosim.rundir import HEADER, RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
 from neurosim.spec import NetworkSpec
@@ -161,8 +162,11 @@ class Run:
 
     def _setup(self, load, steps: int | None, laps: float | None) -> None:
         spec = self.spec
+        #: the weights the run started from (``--load``): their path and SHA-256, in metrics.json
+        self.loaded = None
         if load:
             self.engine.load(load)
+            self.loaded = {"path": str(Path(load).resolve()), "sha256": sha256(load)}
         run = spec.run
         self.phases = [ph.model_copy() for ph in run.phases] or [PhaseParams(name="run", steps=run.steps)]
         if laps is not None:
@@ -199,6 +203,24 @@ class Run:
                 key = "--laps" if from_option and i == 0 else f"run.phases.{i}.laps"
                 raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but the network has no device with "
                                    "a route to count them: give steps (or max_steps)", Loc(str(self.spec.path)), key=key)
+
+    def _check_record_size(self) -> None:
+        """Refuse a ``record:`` that would pass the memory limit over the ticks the phases will run
+        (those of ``steps`` or ``max_steps``; a phase of laps alone is not counted), before the run
+        directory is made."""
+        spec = self.spec
+        if not spec.record:
+            return
+        ticks = sum(ph.steps if ph.steps is not None else (ph.max_steps or 0) for ph in self.phases)
+        if self.max_total is not None:
+            ticks = min(ticks, self.max_total) if ticks else self.max_total
+        per_tick = sum(self.engine.groups[g].out[o].nbytes for g, o, _ in spec.record)
+        try:
+            check_bytes(float(ticks) * per_tick, f"recording {len(spec.record)} outputs for {ticks:,} ticks "
+                                                 f"({human(per_tick)} a tick)")
+        except ShapeError as exc:
+            raise NetworkError(f"{exc}; record fewer outputs or run fewer ticks", spec.record[0][2],
+                               key="record") from None
 
     # -- the loop -------------------------------------------------------------------------------
     def _has_pose(self) -> bool:
@@ -238,6 +260,8 @@ class Run:
         only ask the run to stop between two ticks (a second one, while ticking, stops the tick at
         once); during the save they are deferred. The devices are closed at the end.
         """
+        if self.before_tick is None:          # a live session or a replay records what it is shown
+            self._check_record_size()
         previous = self._catch_signals()
         try:
             lock = RunDir(self.out, self.force).acquire()
@@ -389,6 +413,8 @@ class Run:
              "realtime_factor": round(ticks * self.engine.dt / self.wall, 3) if self.wall > 0 else None,
              "phases": [{"name": lg.name, "ticks": lg.ticks, "laps": _round_laps(lg.laps), "learning": lg.learning,
                          "evaluate": lg.evaluate} for lg in self.logs]}
+        if self.loaded:
+            m["loaded"] = self.loaded
         if self.stop_reason:
             m["stop_reason"] = self.stop_reason
         if self.realtime:
@@ -481,15 +507,29 @@ class Run:
         poses = [p for lg in self.logs for p in lg.poses]
         # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
         n = min([len(v) for v in self.record.values()] + ([len(poses)] if poses else []), default=self.engine.t)
-        rec = {k: np.stack(v[:n]) for k, v in self.record.items() if n}
-        rec["t"] = np.arange(1, n + 1) * self.engine.dt
-        if poses:
-            rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
-        save_npz(self.out / "record.npz", rec)
+        record_error = None
+        try:
+            rec = {k: np.stack(v[:n]) for k, v in self.record.items() if n}
+            rec["t"] = np.arange(1, n + 1) * self.engine.dt
+            if poses:
+                rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
+            save_npz(self.out / "record.npz", rec)
+        except MemoryError:                  # the stacked copy: the weights and metrics are still saved
+            rec = None
+            record_error = f"record.npz not written: its {n:,} ticks do not fit in memory a second time"
+            print(f"warning: {record_error}", file=sys.stderr)
         if self.record_sensors:
             from neurosim.recording import save as save_sensors
             save_sensors(self.out / "sensors.npz", self.engine.devices)
         metrics = self.metrics()
+        non_finite = [k for k, v in self.engine.state_dict().items() if v.dtype.kind in "fc" and not np.isfinite(v).all()]
+        if non_finite:                       # a network that diverged: say so, not only numpy's warnings
+            metrics["non_finite"] = non_finite
+            print(f"warning: the run diverged: {', '.join(non_finite[:3])}{' ...' if len(non_finite) > 3 else ''} "
+                  "hold NaN or infinite values (metrics.json: non_finite); --load, basin and field refuse them",
+                  file=sys.stderr)
+        if record_error:
+            metrics["record_error"] = record_error
         if self.route is not None and any(lg.poses for lg in self.logs):
             try:
                 from neurosim.analysis.plots import trajectory_figure

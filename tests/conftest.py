@@ -187,10 +187,12 @@ class Learner(Group):
 
 @group_type("tst_interrupt")
 class Interrupt(Group):
-    """Raises KeyboardInterrupt in its ``at``-th update, as Ctrl-C would (for run tests)."""
+    """Raises KeyboardInterrupt in its ``at``-th update, as Ctrl-C would (for run tests); with
+    ``bug`` true a ZeroDivisionError instead, as a group's bug would."""
 
     class Params(GroupParams):
         at: int = Field(..., ge=1, description="the update that raises")
+        bug: bool = Field(False, description="raise ZeroDivisionError instead")
 
     outputs = ("out",)
 
@@ -204,7 +206,7 @@ class Interrupt(Group):
     def update(self, x):
         self.n += 1
         if self.n == self.p.at:
-            raise KeyboardInterrupt
+            raise ZeroDivisionError("a bug in update") if self.p.bug else KeyboardInterrupt
 
 
 @device_type("tst_device")

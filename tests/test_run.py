@@ -160,6 +160,11 @@ def test_load_continues_from_saved_weights(cli, write, tmp_path):
     assert w["group:l:count"].tolist() == [10]
     first = load_npz(tmp_path / "first" / "weights.npz")
     assert np.array_equal(w["link:noise.out->b.input"], first["link:noise.out->b.input"])
+    # the run says what it started from: the weights' path and SHA-256
+    start = tmp_path / "first" / "weights.npz"
+    assert json.loads((tmp_path / "second" / "metrics.json").read_text())["loaded"] == {
+        "path": str(start.resolve()), "sha256": hashlib.sha256(start.read_bytes()).hexdigest()}
+    assert "loaded" not in json.loads((tmp_path / "first" / "metrics.json").read_text())
 
 
 def test_load_of_weights_that_do_not_fit(cli, write, tmp_path):
@@ -220,6 +225,21 @@ def test_interrupted_run_saves_what_it_has(cli, write, tmp_path):
     assert load_npz(out / "weights.npz")["group:l:count"].tolist() == [4]
 
 
+def test_a_run_that_fails_mid_way_says_where_it_saved(capsys, write, tmp_path):
+    # a group whose 5th update raises (a bug): one line saying what was saved, then the error
+    from neurosim.cli import main
+
+    net = write(NET.replace("groups:\n", "groups:\n  stop: {type: tst_interrupt, at: 5, bug: true}\n"))
+    out = tmp_path / "run"
+    with pytest.raises(ZeroDivisionError, match="a bug in update"):
+        main(["run", str(net), "--out", str(out), "--quiet"])
+    err = capsys.readouterr().err
+    assert f"failed at tick 4: saved weights, record and metrics in {out} (status: failed)" in err, err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["status"] == "failed" and metrics["ticks"] == 4
+    assert load_npz(out / "record.npz")["b.out"].shape == (4, 1, 2)
+
+
 def test_interrupt_between_two_recorded_outputs_keeps_the_record_consistent(load, tmp_path):
     from neurosim.run import Run
 
@@ -262,3 +282,63 @@ def test_a_snapshot_that_is_not_an_image_is_refused_before_the_first_tick(tmp_pa
         assert main([*cmd, "--set", f"run.snapshot={json.dumps(snapshot)}"]) == 2
         assert f"error: '{key}'" in capsys.readouterr().err
     assert not (tmp_path / "r" / "metrics.json").exists()
+
+
+# -- what a run refuses or reports about its own arrays ----------------------------------------------
+BIG_RECORD = """
+name: bigrec
+groups:
+  big: {type: noise, size: 100}
+record: [big]
+run: {steps: 2000}
+"""
+
+
+def test_a_record_over_the_memory_limit_is_refused_before_anything_runs(cli, write, tmp_path, monkeypatch):
+    # 2,000 ticks x 100 floats = 1.6 MB of record, over a limit of 1 MB
+    monkeypatch.setenv("NEUROSIM_MAX_MEMORY", "1M")
+    status, _, err = cli("run", write(BIG_RECORD), "--out", tmp_path / "run", "--quiet")
+    assert status == 2 and "net.yaml:4:10: error: 'record': recording 1 outputs for 2,000 ticks (800 B a tick) " \
+                           "would take 1.5 MB, more than the limit of 1.0 MB" in err, err
+    assert not (tmp_path / "run").exists()
+    assert cli("run", write(BIG_RECORD), "--steps", "1000", "--out", tmp_path / "run", "--quiet")[0] == 0  # 0.8 MB
+
+
+def test_a_record_that_cannot_be_stacked_still_leaves_weights_and_metrics(load, tmp_path, monkeypatch, capsys):
+    from neurosim import run as run_module
+    from neurosim.run import Run
+
+    run = Run(load(NET), out=tmp_path / "run", quiet=True)
+
+    def no_memory(arrays):
+        raise MemoryError
+    monkeypatch.setattr(run_module.np, "stack", no_memory)
+    metrics = run.execute()
+    assert metrics["record_error"].startswith("record.npz not written: its ") and metrics["status"] == "finished"
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["record_error"] == metrics["record_error"]
+    assert (tmp_path / "run" / "weights.npz").exists() and not (tmp_path / "run" / "record.npz").exists()
+    assert "warning: record.npz not written" in capsys.readouterr().err
+
+
+DIVERGING = """
+name: diverge
+groups:
+  a: {type: constant, value: [1.0, 2.0]}
+  t: {type: constant, value: [5.0, 5.0, 5.0]}
+  assoc: {type: lms, size: 3, rate: 1.0e6}
+links:
+  - {from: a, to: assoc, kind: one_to_all, learn: true, init: zeros}
+  - {from: t, to: assoc, port: desired}
+run: {steps: 50}
+"""
+
+
+def test_a_diverging_run_says_which_arrays_went_non_finite(cli, write, tmp_path):
+    # LMS at rate 1e6: W grows by a factor ~5e6 a tick and overflows to inf, then NaN
+    with np.errstate(all="ignore"):
+        status, _, err = cli("run", write(DIVERGING), "--out", tmp_path / "run", "--quiet")
+    assert status == 0 and "warning: the run diverged: link:a.out->assoc.input hold NaN or infinite values" in err
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["non_finite"] == ["link:a.out->assoc.input"]
+    # a run that stays finite says nothing
+    assert cli("run", write(DIVERGING.replace("1.0e6", "0.1")), "--out", tmp_path / "ok", "--quiet")[0] == 0
+    assert "non_finite" not in json.loads((tmp_path / "ok" / "metrics.json").read_text())
