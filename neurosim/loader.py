@@ -98,9 +98,13 @@ def _import_plugins(plugins, where: Loc) -> None:
                                plugins.where(i) if isinstance(plugins, LocList) else where, key="plugins")
         try:
             importlib.import_module(mod)
-        except Exception as exc:  # noqa: BLE001 - any failure to import is the user's to fix
-            raise NetworkError(f"cannot import plugin module {mod!r}: {exc}",
-                               plugins.where(i) if isinstance(plugins, LocList) else where, key="plugins") from None
+        except KeyboardInterrupt:
+            raise
+        except BaseException as exc:  # noqa: BLE001 - any failure to import, sys.exit() too, is the user's to fix
+            what = (f"plugin module {mod!r} exited during import" if isinstance(exc, SystemExit)
+                    else f"cannot import plugin module {mod!r}: {exc}")
+            raise NetworkError(what, plugins.where(i) if isinstance(plugins, LocList) else where,
+                               key="plugins") from None
 
 
 def _prefixed(name: str, prefix: str, local: set) -> str:

@@ -18,6 +18,16 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.yamlio import LocDict, LocList, closest, loc_of, shown
 
 
+#: Upper bounds of parameters whose arithmetic would otherwise overflow (a traceback instead of an
+#: error at the key): a width, sigma, radius, distance, rate or strength is squared, exponentiated or
+#: made into a kernel or padding size, which beyond MAX_SPAN nothing needs and beyond ~1e154 overflows;
+MAX_SPAN = 1e6
+#: tick counts, delays and other counts are compared and drawn as numpy int64 (C long);
+MAX_COUNT = 10 ** 9
+#: image sides and pixel offsets: OpenCV refuses images of SHRT_MAX (32767) pixels or more.
+MAX_PIXELS = 32766
+
+
 class Params(BaseModel):
     """Base of every parameter model: unknown keys are errors, values are checked on assignment,
     NaN and infinity are refused wherever a number is read (docs/reliability.md)."""

@@ -108,6 +108,29 @@ def test_a_quoted_number_is_not_a_number_nor_yes_a_boolean(tmp_path):
     assert e.key == "learn" and "valid boolean" in e.message
 
 
+# values within the old ranges whose arithmetic overflowed (a traceback at build or at tick 0)
+@pytest.mark.parametrize("text, key", [
+    ("f: {type: neural_field, size: 4, sigma_exc: 1e200}", "sigma_exc"),       # ring_kernel: sigma ** 2
+    ("f: {type: neural_field, size: 4, sigma_inh: 1e200}", "sigma_inh"),
+    ("c: {type: population_code, size: 5, sigma: 1e200}", "sigma"),
+    ("t: {type: teacher, strategy: human_model, reaction_jitter: 9223372036854775808}", "reaction_jitter"),
+    ("t: {type: teacher, strategy: human_model, reaction_ticks: 9223372036854775808}", "reaction_ticks"),
+    ("t: {type: teacher, strategy: human_model, demo_ticks: 9223372036854775808}", "demo_ticks"),
+    ("t: {type: teacher, strategy: human_model, observe_ticks: 9223372036854775808}", "observe_ticks"),
+    ("v: {type: log_polar_views, radius: 1e308}", "radius"),                   # int(np.ceil(radius + ...))
+    ("v: {type: log_polar_views, smooth: 1e308}", "smooth"),                   # cv2.GaussianBlur
+    ("v: {type: log_polar_views, size: [1, 100000]}", "size"),                 # cv2.remap: < SHRT_MAX
+    ("p: {type: points_of_interest, radius: 1e200}", "radius"),                # radius ** 2
+    ("n: {type: neurons, size: 5}\nlinks:\n  - {from: a, to: n, kind: one_to_neighborhood, sigma: 1e308}",
+     "sigma"),                                                                 # math.ceil(3 * sigma)
+])
+def test_a_huge_parameter_is_refused_at_its_key(tmp_path, text, key):
+    net = write(tmp_path, f"groups:\n  a: {{type: constant, size: 5}}\n  {text}\n")
+    status, _, err = run_cli("check", net)
+    line = 3 + text.count("\n")
+    assert status == 2 and err.startswith(f"{net}:{line}:") and f"'{key}'" in err and "Traceback" not in err, err
+
+
 def test_the_shipped_networks_and_worlds_still_load():
     for net in sorted((ROOT / "scripts").glob("*.yaml")):
         load_network(net)

@@ -104,6 +104,25 @@ def test_plugin_entry_that_is_not_a_name(error):
     assert e.key == "plugins" and (e.loc.line, e.loc.col) == (3, 11) and "module name" in e.message
 
 
+@pytest.mark.parametrize("body", ["import sys\nsys.exit(0)\n", "raise SystemExit(3)\n"])
+def test_plugin_that_exits_while_importing(error, plugin, body):
+    """An exit inside a plugin's import used to end check/run with its status (0: silently)."""
+    module, _ = plugin(body)
+    e = error(f"""
+    groups:
+      a: {{type: constant}}
+    plugins: [{module}]
+    """)
+    assert e.key == "plugins" and (e.loc.line, e.loc.col) == (3, 11)
+    assert e.message == f"plugin module {module!r} exited during import"
+
+
+def test_plugin_interrupted_while_importing_is_not_swallowed(load, plugin):
+    module, _ = plugin("raise KeyboardInterrupt\n")
+    with pytest.raises(KeyboardInterrupt):
+        load(f"groups:\n  a: {{type: constant}}\nplugins: [{module}]\n")
+
+
 @pytest.mark.parametrize("text, key, line, expected", [
     ("groups:\n  a: {type: constant}\ndt: 0\n", "dt", 3, "dt must be a positive number (got 0)"),
     ("seed: -1\ngroups:\n  a: {type: constant}\n", "seed", 1, "seed must be a non-negative integer (got -1)"),

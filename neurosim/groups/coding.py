@@ -8,15 +8,16 @@ from pydantic import model_validator
 
 from neurosim.group import NO_LEARNING, Group, GroupParams, Port
 from neurosim.wrap import wrap180, wrap360
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 
 class CodeParams(GroupParams):
     """The parameters a code and its decoder share."""
 
-    size: int = Field(..., ge=2, description="number of neurons")
-    sigma: float = Field(..., gt=0.0, description="tuning width (gaussian) or half-width (triangular), in value units")
+    size: int = Field(..., ge=2, le=MAX_COUNT, description="number of neurons")
+    sigma: float = Field(..., gt=0.0, le=MAX_SPAN,
+                         description="tuning width (gaussian) or half-width (triangular), in value units")
     tuning: Literal["gaussian", "triangular"] = Field("gaussian", description="tuning curve")
     circular: bool = Field(False, description="an angle in degrees over [0, 360): neuron k prefers k * 360 / size")
     range: tuple[float, float] = Field((0.0, 1.0), description="not circular: [lo, hi], preferred values evenly "
@@ -88,7 +89,7 @@ class Decode(Group):
     """
 
     class Params(CodeParams):
-        sigma: float = Field(1.0, gt=0.0, description="unused (the code's width)")
+        sigma: float = Field(1.0, gt=0.0, le=MAX_SPAN, description="unused (the code's width)")
         method: Literal["population_vector", "argmax"] = Field("population_vector", description="decoding")
 
     ports = {"input": Port("input", multiple=True, doc="the population code, shape (size,)")}

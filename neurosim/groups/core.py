@@ -12,7 +12,7 @@ from pydantic import model_validator
 from neurosim.errors import ShapeError
 from neurosim.fileio import read_data, read_npy
 from neurosim.group import NO_LEARNING, Group, GroupParams, Port
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, Field
 from neurosim.registry import group_type
 
 
@@ -22,7 +22,7 @@ class Constant(Group):
 
     class Params(GroupParams):
         value: float | list[float] = Field(0.0, description="the value (a number or a list)")
-        size: int = Field(1, ge=1, description="number of neurons when value is a number")
+        size: int = Field(1, ge=1, le=MAX_COUNT, description="number of neurons when value is a number")
 
     outputs = ("out",)
     shape_params = ("size",)
@@ -97,7 +97,7 @@ class Neurons(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(1, ge=1, description="number of neurons")
+        size: int = Field(1, ge=1, le=MAX_COUNT, description="number of neurons")
         transfer: Literal["linear", "threshold", "sigmoid", "tanh", "relu"] = Field("linear", description="f")
         threshold: float = Field(0.0, description="threshold of threshold/sigmoid/relu")
         slope: float = Field(1.0, description="slope of sigmoid/tanh")
@@ -205,13 +205,14 @@ class Signal(Group):
         loop: bool = Field(False, description="file: start again after the last row (else hold it)")
         waveform: Literal["sine", "square", "triangle", "sawtooth", "ramp", "step", "pulse"] | None = Field(
             None, description="a generated waveform instead of a file")
-        start: int = Field(0, ge=0, description="waveform: the tick it starts on (offset alone before)")
-        duration: int | None = Field(None, ge=1, description="waveform: ticks it lasts from start (default: for "
-                                                              "ever; pulse: 1)")
-        period: float = Field(100.0, gt=0.0, description="waveform period in ticks")
+        start: int = Field(0, ge=0, le=MAX_COUNT, description="waveform: the tick it starts on (offset alone before)")
+        duration: int | None = Field(None, ge=1, le=MAX_COUNT,
+                                     description="waveform: ticks it lasts from start (default: for "
+                                                 "ever; pulse: 1)")
+        period: float = Field(100.0, gt=0.0, le=MAX_COUNT, description="waveform period in ticks")
         amplitude: float = Field(1.0, description="waveform amplitude")
         offset: float = Field(0.0, description="added to the waveform")
-        size: int = Field(1, ge=1, description="waveform: number of neurons (all carry the value)")
+        size: int = Field(1, ge=1, le=MAX_COUNT, description="waveform: number of neurons (all carry the value)")
 
         @model_validator(mode="after")
         def _one_source(self):
@@ -296,7 +297,7 @@ class WTA(Group):
     when every input is 0."""
 
     class Params(GroupParams):
-        k: int = Field(1, ge=1, description="number of winners")
+        k: int = Field(1, ge=1, le=MAX_COUNT, description="number of winners")
         keep_values: bool = Field(False, description="output the winners' values instead of 1")
 
     ports = {"input": Port("input", multiple=True, doc="competing activities (any shape)")}

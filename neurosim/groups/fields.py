@@ -5,7 +5,7 @@ import numpy as np
 from scipy.special import expit
 
 from neurosim.group import Group, GroupParams, Port
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 
@@ -35,17 +35,18 @@ class NeuralField(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(..., ge=1, description="number of neurons on the ring")
-        tau: float = Field(10.0, gt=0.0, description="time constant (same unit as dt)")
-        dt: float = Field(1.0, gt=0.0, description="Euler step; dt / tau above 1 overshoots")
+        size: int = Field(..., ge=1, le=MAX_COUNT, description="number of neurons on the ring")
+        tau: float = Field(10.0, gt=0.0, le=MAX_SPAN, description="time constant (same unit as dt)")
+        dt: float = Field(1.0, gt=0.0, le=MAX_SPAN, description="Euler step; dt / tau above 1 overshoots")
         h: float = Field(-2.0, description="resting level")
-        beta: float = Field(4.0, gt=0.0, description="slope of the sigmoid f")
-        w_exc: float = Field(1.0, ge=0.0, description="lateral excitation strength")
-        sigma_exc: float = Field(2.0, gt=0.0, description="lateral excitation width (neurons)")
-        w_inh: float = Field(0.0, ge=0.0, description="lateral inhibition strength")
-        sigma_inh: float = Field(6.0, gt=0.0, description="lateral inhibition width (neurons)")
-        w_global: float = Field(0.0, ge=0.0, description="global inhibition (subtracted for every active neuron)")
-        noise: float = Field(0.0, ge=0.0, description="q: strength of the Gaussian noise on u (0: none)")
+        beta: float = Field(4.0, gt=0.0, le=MAX_SPAN, description="slope of the sigmoid f")
+        w_exc: float = Field(1.0, ge=0.0, le=MAX_SPAN, description="lateral excitation strength")
+        sigma_exc: float = Field(2.0, gt=0.0, le=MAX_SPAN, description="lateral excitation width (neurons)")
+        w_inh: float = Field(0.0, ge=0.0, le=MAX_SPAN, description="lateral inhibition strength")
+        sigma_inh: float = Field(6.0, gt=0.0, le=MAX_SPAN, description="lateral inhibition width (neurons)")
+        w_global: float = Field(0.0, ge=0.0, le=MAX_SPAN,
+                                description="global inhibition (subtracted for every active neuron)")
+        noise: float = Field(0.0, ge=0.0, le=MAX_SPAN, description="q: strength of the Gaussian noise on u (0: none)")
 
     ports = {"input": Port("input", required=False, multiple=True, doc="stimulus s, shape (size,)")}
     outputs = ("f", "u")

@@ -17,7 +17,7 @@ from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import encode
 from neurosim.groups.vision import port_shape_of
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_PIXELS, MAX_SPAN, Field
 from neurosim.registry import group_type
 from neurosim.wrap import wrap360
 
@@ -57,7 +57,7 @@ class Landmarks(Group):
     """
 
     class Params(GroupParams):
-        capacity: int = Field(200, ge=1, description="M: number of landmark neurons")
+        capacity: int = Field(200, ge=1, le=MAX_COUNT, description="M: number of landmark neurons")
         vigilance: float = Field(0.85, ge=0, le=1, description="a view matching no landmark this well is learned")
         winner_only: bool = Field(True, description="each row keeps only its best match (false: all matches)")
 
@@ -140,10 +140,13 @@ class AzimuthCode(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(36, ge=1, description="A: number of azimuth neurons (neuron a prefers a 360/A degrees)")
-        sigma: float = Field(20.0, gt=0, description="width of the circular Gaussian (degrees), as landmark_percepts")
-        width: int | None = Field(None, ge=1, description="W: width of the panorama the columns come from "
-                                                          "(pixels; default: the width of the device's panorama)")
+        size: int = Field(36, ge=1, le=MAX_COUNT,
+                          description="A: number of azimuth neurons (neuron a prefers a 360/A degrees)")
+        sigma: float = Field(20.0, gt=0, le=MAX_SPAN,
+                             description="width of the circular Gaussian (degrees), as landmark_percepts")
+        width: int | None = Field(None, ge=1, le=MAX_PIXELS,
+                                  description="W: width of the panorama the columns come from "
+                                              "(pixels; default: the width of the device's panorama)")
 
     ports = {"columns": Port("input", doc="(N,) panorama column of each point, -1 when missing"),
              "heading": Port("input", doc="(1,) compass heading (degrees)"),
@@ -192,14 +195,17 @@ class ElevationCode(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(9, ge=1, description="E: number of elevation neurons, evenly spaced from low to high")
-        sigma: float = Field(3.0, gt=0, description="width of the Gaussian (degrees)")
+        size: int = Field(9, ge=1, le=MAX_COUNT,
+                          description="E: number of elevation neurons, evenly spaced from low to high")
+        sigma: float = Field(3.0, gt=0, le=MAX_SPAN, description="width of the Gaussian (degrees)")
         low: float | None = Field(None, ge=-90, le=90, description="preferred elevation of neuron 0 "
                                   "(degrees; default: the bottom row's)")
         high: float | None = Field(None, ge=-90, le=90, description="preferred elevation of neuron E - 1 "
                                    "(degrees; default: the top row's)")
-        width: int | None = Field(None, ge=1, description="W: width of the panorama (pixels; default: the device's)")
-        height: int | None = Field(None, ge=1, description="H: height of the panorama (pixels; default: the device's)")
+        width: int | None = Field(None, ge=1, le=MAX_PIXELS,
+                                  description="W: width of the panorama (pixels; default: the device's)")
+        height: int | None = Field(None, ge=1, le=MAX_PIXELS,
+                                   description="H: height of the panorama (pixels; default: the device's)")
 
         @model_validator(mode="after")
         def _range(self):

@@ -16,7 +16,7 @@ import numpy as np
 from neurosim.errors import NetworkError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.links.base import support, take_columns
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 
@@ -73,8 +73,8 @@ class LMS(_Learner):
     """
 
     class Params(GroupParams):
-        size: int = Field(..., ge=1, description="number of neurons")
-        rate: float = Field(0.1, ge=0.0, description="learning rate")
+        size: int = Field(..., ge=1, le=MAX_COUNT, description="number of neurons")
+        rate: float = Field(0.1, ge=0.0, le=MAX_SPAN, description="learning rate")
 
     ports = {
         "input": Port("input", multiple=True, doc="s = W x, through learnable one_to_all links"),
@@ -105,9 +105,9 @@ class Hebb(_Learner):
     """
 
     class Params(GroupParams):
-        size: int = Field(..., ge=1, description="number of neurons")
-        rate: float = Field(0.01, ge=0.0, description="learning rate")
-        decay: float = Field(0.0, ge=0.0, description="weight decay per learning step")
+        size: int = Field(..., ge=1, le=MAX_COUNT, description="number of neurons")
+        rate: float = Field(0.01, ge=0.0, le=MAX_SPAN, description="learning rate")
+        decay: float = Field(0.0, ge=0.0, le=MAX_SPAN, description="weight decay per learning step")
         rule: Literal["hebb", "oja"] = Field("hebb", description="hebb (with decay) or oja")
 
     ports = {

@@ -7,7 +7,7 @@ import numpy as np
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import ACTION_SIGMA, decode, encode
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 
@@ -24,8 +24,8 @@ class Motor(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(36, ge=1, description="N_Ac: number of action neurons covering 360 degrees")
-        sigma: float = Field(ACTION_SIGMA, gt=0, description="width of the re-coded action (degrees)")
+        size: int = Field(36, ge=1, le=MAX_COUNT, description="N_Ac: number of action neurons covering 360 degrees")
+        sigma: float = Field(ACTION_SIGMA, gt=0, le=MAX_SPAN, description="width of the re-coded action (degrees)")
 
     ports = {"input": Port("input", doc="the predicted movement (lms_vigilance.prediction)"),
              "desired": Port("desired", required=False, doc="the teacher's movement (teacher.action)"),

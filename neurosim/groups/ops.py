@@ -15,7 +15,7 @@ from pydantic import model_validator
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.core import summed_shape
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 _NAMES = "abcdefgh"
@@ -76,8 +76,9 @@ class Concat(Group):
     """
 
     class Params(GroupParams):
-        axis: int | None = Field(None, ge=0, description="join along this axis of the per-sample operands "
-                                                         "(default: flatten them)")
+        axis: int | None = Field(None, ge=0, le=MAX_COUNT,
+                                 description="join along this axis of the per-sample operands "
+                                             "(default: flatten them)")
 
     ports = _operand_ports(1, "concatenation")
     outputs = ("out",)
@@ -123,7 +124,7 @@ class Select(Group):
             None, description="one position (the axis is dropped) or a non-empty list")
         range: list[int] | None = Field(None, min_length=2, max_length=3,
                                         description="[start, stop] or [start, stop, step] (a slice)")
-        axis: int = Field(0, ge=0, description="the axis to select along (0: rows)")
+        axis: int = Field(0, ge=0, le=MAX_COUNT, description="the axis to select along (0: rows)")
         flatten: bool = Field(False, description="flatten the input first (flat indices)")
 
         @model_validator(mode="after")
@@ -188,9 +189,9 @@ class Noise(Group):
 
     class Params(GroupParams):
         dist: Literal["gaussian", "uniform"] = Field("gaussian", description="distribution of each draw")
-        size: int = Field(1, ge=1, description="number of neurons")
+        size: int = Field(1, ge=1, le=MAX_COUNT, description="number of neurons")
         mean: float = Field(0.0, description="gaussian: mean")
-        std: float = Field(1.0, ge=0.0, description="gaussian: standard deviation")
+        std: float = Field(1.0, ge=0.0, le=MAX_SPAN, description="gaussian: standard deviation")
         low: float = Field(0.0, description="uniform: lower bound")
         high: float = Field(1.0, description="uniform: upper bound (excluded)")
 

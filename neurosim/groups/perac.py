@@ -14,7 +14,7 @@ from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
 from neurosim.groups.angles import angle_diff, decode, encode
 from neurosim.links.base import support, take_columns
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 
 
@@ -38,9 +38,10 @@ class LandmarkPercepts(Group):
     """
 
     class Params(GroupParams):
-        azimuths: int = Field(36, ge=1, description="A: number of azimuth neurons covering 360 degrees")
-        sigma: float = Field(20.0, gt=0, description="width of the azimuth code (degrees)")
-        landmarks: int | None = Field(None, ge=1, description="L: number of landmarks (default: the device's)")
+        azimuths: int = Field(36, ge=1, le=MAX_COUNT, description="A: number of azimuth neurons covering 360 degrees")
+        sigma: float = Field(20.0, gt=0, le=MAX_SPAN, description="width of the azimuth code (degrees)")
+        landmarks: int | None = Field(None, ge=1, le=MAX_COUNT,
+                                      description="L: number of landmarks (default: the device's)")
         egocentric: bool = Field(False, description="code the azimuth relative to the heading (azimuth_ego)")
 
     ports = {}
@@ -125,7 +126,7 @@ class PlaceCells(Group):
     """
 
     class Params(GroupParams):
-        capacity: int = Field(300, ge=1, description="C: maximum number of places")
+        capacity: int = Field(300, ge=1, le=MAX_COUNT, description="C: maximum number of places")
 
     ports = {"input": Port("input", doc="m: the constellation (merge)"),
              "vigilance": Port("modulation", at="learn", doc="V: recruit a place when > 0.5")}
@@ -279,9 +280,9 @@ class LMSVigilance(Group):
     """
 
     class Params(GroupParams):
-        size: int = Field(36, ge=1, description="N_Ac: number of action neurons")
-        rate: float = Field(1.0, ge=0, description="learning rate of Eq. 5 (1 = as printed)")
-        min_visit: int = Field(0, ge=0, description="ticks a visit must last for its delayed adaptation "
+        size: int = Field(36, ge=1, le=MAX_COUNT, description="N_Ac: number of action neurons")
+        rate: float = Field(1.0, ge=0, le=MAX_SPAN, description="learning rate of Eq. 5 (1 = as printed)")
+        min_visit: int = Field(0, ge=0, le=MAX_COUNT, description="ticks a visit must last for its delayed adaptation "
                                                     "(Eq. 4-5) to count (0: every visit, as printed)")
 
     ports = {"input": Port("input", doc="P through a learnable one_to_all link: gives s (Eq. 1)"),
@@ -387,7 +388,7 @@ class Vigilance(Group):
     class Params(GroupParams):
         tP_plus: float = Field(0.95, description="tP+: recognition confidence threshold on P_M")
         tP_minus: float = Field(0.8, description="tP-: non-recognition threshold on P_M (<= tP+)")
-        tEa_plus: float = Field(30.0, ge=0, description="tEa+: sensorimotor error threshold (degrees)")
+        tEa_plus: float = Field(30.0, ge=0, le=MAX_SPAN, description="tEa+: sensorimotor error threshold (degrees)")
 
     ports = {"PM": Port("input", doc="P_M: the best place's activity (place_cells.max)"),
              "Ea": Port("input", doc="E_a: sensorimotor error in degrees (sensorimotor_error.abs)"),

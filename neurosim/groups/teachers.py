@@ -8,7 +8,7 @@ import numpy as np
 from neurosim.errors import ShapeError
 from neurosim.group import NO_LEARNING, Group, GroupParams
 from neurosim.groups.angles import ACTION_SIGMA, encode
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field
 from neurosim.registry import group_type
 from neurosim.route import LapCounter, Route
 from neurosim.wrap import wrap360
@@ -82,37 +82,48 @@ class Teacher(Group):
     class Params(GroupParams):
         strategy: Literal["prescriptive", "proscriptive", "human_model", "person", "none"] = Field(
             "proscriptive", description="teaching strategy (read every tick)")
-        size: int = Field(36, ge=1, description="N_Ac: action neurons covering 360 degrees")
-        sigma: float = Field(ACTION_SIGMA, gt=0, description="width of the action code (degrees)")
-        lookahead: float = Field(40.0, gt=0, description="pure pursuit: arc length ahead of the projection")
-        correction_lookahead: float | None = Field(None, gt=0, description="pure pursuit while correcting "
+        size: int = Field(36, ge=1, le=MAX_COUNT, description="N_Ac: action neurons covering 360 degrees")
+        sigma: float = Field(ACTION_SIGMA, gt=0, le=MAX_SPAN, description="width of the action code (degrees)")
+        lookahead: float = Field(40.0, gt=0, le=MAX_SPAN,
+                                 description="pure pursuit: arc length ahead of the projection")
+        correction_lookahead: float | None = Field(None, gt=0, le=MAX_SPAN, description="pure pursuit while correcting "
                                                    "(proscriptive, human corrections; default lookahead)")
-        threshold: float = Field(20.0, gt=0, description="distance beyond which the trainer corrects")
-        release: float | None = Field(None, ge=0, description="distance below which he lets go (default threshold/4)")
-        first_demo_laps: float = Field(0.0, ge=0, description="human_model: laps of the first demonstration")
-        final_demo_after: float | None = Field(None, ge=0, description="human_model: after this many laps of "
-                                               "progress he only demonstrates (None: never)")
-        demo_ticks: int = Field(200, ge=0, description="human_model: ticks of each later demonstration phase")
-        observe_ticks: int = Field(400, ge=0, description="human_model: ticks of each observation phase")
+        threshold: float = Field(20.0, gt=0, le=MAX_SPAN, description="distance beyond which the trainer corrects")
+        release: float | None = Field(None, ge=0, le=MAX_SPAN,
+                                      description="distance below which he lets go (default threshold/4)")
+        first_demo_laps: float = Field(0.0, ge=0, le=MAX_COUNT,
+                                       description="human_model: laps of the first demonstration")
+        final_demo_after: float | None = Field(None, ge=0, le=MAX_COUNT,
+                                               description="human_model: after this many laps of "
+                                                           "progress he only demonstrates (None: never)")
+        demo_ticks: int = Field(200, ge=0, le=MAX_COUNT,
+                                description="human_model: ticks of each later demonstration phase")
+        observe_ticks: int = Field(400, ge=0, le=MAX_COUNT, description="human_model: ticks of each observation phase")
         demo_first: bool = Field(True, description="human_model: a cycle starts with its demonstration "
                                                    "(false: with its observation)")
-        demo_segments: int = Field(0, ge=0, description="human_model: K > 0 alternates demonstration and "
+        demo_segments: int = Field(0, ge=0, le=MAX_COUNT, description="human_model: K > 0 alternates demonstration and "
                                    "observation over K stretches of each lap (by route position; odd K: "
                                    "each lap the complement of the one before) instead of tick cycles")
-        reaction_ticks: int = Field(5, ge=0, description="human_model: reaction delay (ticks)")
-        reaction_jitter: int = Field(3, ge=0, description="human_model: extra random delay, 0..jitter ticks")
-        human_threshold: float | None = Field(None, gt=0, description="human_model: distance threshold on "
+        reaction_ticks: int = Field(5, ge=0, le=MAX_COUNT, description="human_model: reaction delay (ticks)")
+        reaction_jitter: int = Field(3, ge=0, le=MAX_COUNT,
+                                     description="human_model: extra random delay, 0..jitter ticks")
+        human_threshold: float | None = Field(None, gt=0, le=MAX_SPAN, description="human_model: distance threshold on "
                                                                       "straight parts (default threshold)")
-        bend_threshold: float = Field(10.0, gt=0, description="human_model: distance threshold near bends")
-        bend_angle: float = Field(30.0, ge=0, description="human_model: a bend turns more than this (degrees)")
-        bend_window: float = Field(40.0, gt=0, description="human_model: arc length either side to look for a bend")
-        bend_anticipation: float = Field(0.0, ge=0, description="human_model: near bends, ticks ahead at which "
-                                                                "he judges the robot's distance, extrapolating "
+        bend_threshold: float = Field(10.0, gt=0, le=MAX_SPAN, description="human_model: distance threshold near bends")
+        bend_angle: float = Field(30.0, ge=0, le=MAX_SPAN,
+                                  description="human_model: a bend turns more than this (degrees)")
+        bend_window: float = Field(40.0, gt=0, le=MAX_SPAN,
+                                   description="human_model: arc length either side to look for a bend")
+        bend_anticipation: float = Field(0.0, ge=0, le=MAX_COUNT,
+                                         description="human_model: near bends, ticks ahead at which "
+                                                     "he judges the robot's distance, extrapolating "
                                                                 "its last movement (0: its distance now)")
-        straight_anticipation: float = Field(0.0, ge=0, description="human_model: the same on straight parts "
-                                                                    "(0: its distance now)")
-        min_correction_ticks: int = Field(10, ge=0, description="human_model: shortest correction (ticks)")
-        settle_ticks: int = Field(0, ge=0, description="human_model: guiding on along the route after a "
+        straight_anticipation: float = Field(0.0, ge=0, le=MAX_COUNT,
+                                             description="human_model: the same on straight parts "
+                                                         "(0: its distance now)")
+        min_correction_ticks: int = Field(10, ge=0, le=MAX_COUNT,
+                                          description="human_model: shortest correction (ticks)")
+        settle_ticks: int = Field(0, ge=0, le=MAX_COUNT, description="human_model: guiding on along the route after a "
                                                        "correction (ticks)")
         person_turn: float = Field(15.0, gt=0, le=180, description="person: heading change (degrees from the "
                                                                    "robot's heading) of a full left/right")

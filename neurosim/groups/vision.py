@@ -21,8 +21,14 @@ from pydantic import field_validator, model_validator
 
 from neurosim.errors import ShapeError
 from neurosim.group import Group, GroupParams, Port
-from neurosim.params import Field
+from neurosim.params import MAX_COUNT, MAX_PIXELS, Field
 from neurosim.registry import group_type
+
+#: Largest radius of a local view and sigma of a blur (pixels): the panorama is padded by about
+#: radius + 3 smooth (log_polar_views) or 4 sigma2 (points_of_interest) pixels on every side, and a
+#: padded image must stay within memory and OpenCV's MAX_PIXELS; views wider than that see nothing more.
+MAX_VIEW = 1000.0
+MAX_BLUR = 100.0
 
 
 def port_shape_of(inputs: dict, port: str, ndim: int | None = None) -> tuple | None:
@@ -58,8 +64,10 @@ class PanoramaCamera(Group):
     """
 
     class Params(GroupParams):
-        width: int | None = Field(None, ge=1, description="panorama width W (default: the device's panorama sensor)")
-        height: int | None = Field(None, ge=1, description="panorama height H (default: the device's panorama sensor)")
+        width: int | None = Field(None, ge=1, le=MAX_PIXELS,
+                                  description="panorama width W (default: the device's panorama sensor)")
+        height: int | None = Field(None, ge=1, le=MAX_PIXELS,
+                                   description="panorama height H (default: the device's panorama sensor)")
         every: int | str | None = Field(None, description="period in ticks (default: the period of the device's "
                                                        "panorama sensor, else 1)")
 
@@ -124,12 +132,14 @@ class PointsOfInterest(Group):
     """
 
     class Params(GroupParams):
-        n: int = Field(20, ge=1, description="number of points kept (the n strongest)")
-        sigma1: float = Field(1.5, gt=0, description="centre Gaussian of the DoG (pixels)")
-        sigma2: float = Field(3.0, gt=0, description="surround Gaussian of the DoG (pixels), > sigma1")
-        radius: float = Field(10.0, ge=0, description="exclusion radius of the competition (pixels)")
-        margin: int = Field(8, ge=0, description="rows ignored at the top and at the bottom of the image")
-        margin_top: int | None = Field(None, ge=0, description="rows ignored at the top (default: margin)")
+        n: int = Field(20, ge=1, le=MAX_COUNT, description="number of points kept (the n strongest)")
+        sigma1: float = Field(1.5, gt=0, le=MAX_BLUR, description="centre Gaussian of the DoG (pixels)")
+        sigma2: float = Field(3.0, gt=0, le=MAX_BLUR, description="surround Gaussian of the DoG (pixels), > sigma1")
+        radius: float = Field(10.0, ge=0, le=MAX_PIXELS, description="exclusion radius of the competition (pixels)")
+        margin: int = Field(8, ge=0, le=MAX_PIXELS,
+                            description="rows ignored at the top and at the bottom of the image")
+        margin_top: int | None = Field(None, ge=0, le=MAX_PIXELS,
+                                       description="rows ignored at the top (default: margin)")
         threshold: float = Field(0.0, description="minimum DoG response R of a point of interest")
 
         @model_validator(mode="after")
@@ -237,9 +247,9 @@ class LogPolarViews(Group):
 
     class Params(GroupParams):
         size: int | list[int] = Field(16, description="rho x theta samples: a number for both, or [rho, theta]")
-        radius: float = Field(12.0, gt=0, description="outer radius of a local view (pixels)")
-        inner: float = Field(1.0, gt=0, description="inner radius of the log-polar rings (pixels)")
-        smooth: float = Field(1.0, ge=0, description="sigma of a Gaussian blur before sampling (0: none)")
+        radius: float = Field(12.0, gt=0, le=MAX_VIEW, description="outer radius of a local view (pixels)")
+        inner: float = Field(1.0, gt=0, le=MAX_VIEW, description="inner radius of the log-polar rings (pixels)")
+        smooth: float = Field(1.0, ge=0, le=MAX_BLUR, description="sigma of a Gaussian blur before sampling (0: none)")
 
         @field_validator("size")
         @classmethod
@@ -247,6 +257,8 @@ class LogPolarViews(Group):
             sizes = [v, v] if isinstance(v, int) else list(v)
             if len(sizes) != 2 or min(sizes) < 1:
                 raise ValueError("size must be a positive number or a list [rho, theta] of two")
+            if max(sizes) > MAX_PIXELS:
+                raise ValueError(f"size must be at most {MAX_PIXELS} (OpenCV's image size limit)")
             return v
 
         @property

@@ -38,7 +38,7 @@ from pydantic import model_validator
 from neurosim.errors import InitError, ShapeError
 from neurosim.fileio import read_npy
 from neurosim.limits import check_shape
-from neurosim.params import Field, Params, check_rows
+from neurosim.params import MAX_COUNT, Field, Params, check_rows
 
 
 #: Largest initial weight (in absolute value): beyond it, a tick's products overflow to infinity.
@@ -85,7 +85,7 @@ class LinkParams(Params):
     init: InitSpec | Literal["zeros", "constant", "uniform", "normal"] | None = Field(
         None, description="initial weights: a dist name, or {dist, value, low, high, mean, std}, or "
                           "{matrix: [[...]]} or {file: w.npy} (default: zeros when learnable, else constant 1)")
-    delay: int = Field(0, ge=0, description="read the source's output from this many ticks earlier")
+    delay: int = Field(0, ge=0, le=MAX_COUNT, description="read the source's output from this many ticks earlier")
 
     model_config = dict(Params.model_config, populate_by_name=True)
 

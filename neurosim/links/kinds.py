@@ -10,7 +10,7 @@ from scipy.ndimage import correlate
 
 from neurosim.errors import ShapeError
 from neurosim.links.base import Link, LinkParams, take_columns
-from neurosim.params import Field, check_rows
+from neurosim.params import MAX_COUNT, MAX_SPAN, Field, check_rows
 from neurosim.registry import link_kind
 
 
@@ -123,8 +123,8 @@ class OneToNeighborhood(Link):
     class Params(LinkParams):
         kernel: Literal["gaussian", "box"] | list[float] | list[list[float]] = Field(
             "gaussian", description="gaussian, box, or explicit weights (a list, or a list of rows for 2-D)")
-        sigma: float = Field(1.0, gt=0.0, description="gaussian: width in neurons")
-        radius: int | None = Field(None, ge=0, description="half-size of gaussian/box kernels in neurons")
+        sigma: float = Field(1.0, gt=0.0, le=MAX_SPAN, description="gaussian: width in neurons")
+        radius: int | None = Field(None, ge=0, le=MAX_COUNT, description="half-size of gaussian/box kernels in neurons")
         weight: float = Field(1.0, description="gain multiplying the kernel")
         wrap: bool = Field(False, description="wrap around at the edges")
 
@@ -186,7 +186,7 @@ class Random(Link):
 
     class Params(LinkParams):
         p: float | None = Field(None, ge=0.0, le=1.0, description="probability of each connection")
-        n: int | None = Field(None, ge=1, description="number of sources per target neuron")
+        n: int | None = Field(None, ge=1, le=MAX_COUNT, description="number of sources per target neuron")
 
         @model_validator(mode="after")
         def _p_or_n(self):
@@ -229,7 +229,7 @@ class Modulation(Link):
 
     class Params(LinkParams):
         reduce: Literal["max", "mean", "sum", "value"] = Field("max", description="how the source becomes one number")
-        index: int = Field(0, ge=0, description="value: which source neuron (flat index)")
+        index: int = Field(0, ge=0, le=MAX_COUNT, description="value: which source neuron (flat index)")
         gain: float = Field(1.0, description="multiplies the number (Promethe's link norm)")
 
     def build(self, src_shape, port_shape):

@@ -346,8 +346,8 @@ def test_neighborhood_kernel_reaches_at_most_the_whole_map():
     """radius: 300000000 on 3 neurons passed `check` and took 14 GB; sigma: 1e300 overflowed np.arange."""
     with pytest.raises(ShapeError, match=r"radius 300000000 is wider than the map \(3,\): a radius of 2"):
         make("one_to_neighborhood", (3,), (3,), kernel="box", radius=300_000_000)
-    wide = make("one_to_neighborhood", (3,), (3,), sigma=1e300)          # default radius 3e300 -> 2
-    np.testing.assert_array_equal(wide.kernel, np.ones(5))               # flat: every neuron, once
+    wide = make("one_to_neighborhood", (3,), (3,), sigma=1e6)            # default radius 3e6 -> 2 (1e300: refused)
+    np.testing.assert_allclose(wide.kernel, np.ones(5))                  # flat: every neuron, once
     np.testing.assert_allclose(wide.forward(np.array([[1.0, 10.0, 100.0]])), [[111.0] * 3])
     # without wrap, taps beyond n - 1 see only the zero padding: the same numbers as before
     x = np.array([[[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]]])
