@@ -102,7 +102,9 @@ class LiveParams:
         """Change several parameters of ``group`` at once (checked together, as a phase's ``set:``).
 
         ``where`` is the place errors point at (default: the group in the network file); it may
-        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`.
+        be a mapping ``key -> Loc``. Returns ``{key: (old, new)}``; see :meth:`set_param`. If the
+        group raises while it takes the new values (``params_changed``), it gets its old ones back
+        and the exception goes on.
         """
         if isinstance(changes.get("every"), str) and "phase" not in changes:
             changes = {**changes, "phase": 0}      # every: <group>: the leader's phase comes with its ticks
@@ -113,15 +115,23 @@ class LiveParams:
         old = g.p
         keys = frozenset(k for k in changes if getattr(old, k) != getattr(new, k))
         if keys:
-            g.p = new
-            if keys & {"every", "phase"}:
-                moved = self._followers.set(group, new.every)   # followers move with their leader (periods.py)
-                self._schedule()
-                for name in moved:
-                    if name != group:
-                        self.groups[name].params_changed(frozenset({"every", "phase"}), self.t)
-            g.params_changed(keys, self.t)
+            try:
+                self._put_params(g, new, keys)
+            except Exception:
+                self._put_params(g, old, keys)      # a group that cannot take the values keeps its old ones
+                raise
         return {k: (getattr(old, k), getattr(new, k)) for k in changes}
+
+    def _put_params(self, g, p, keys: frozenset) -> None:
+        """Give group ``g`` the parameters ``p`` (``keys`` changed): its followers and its own state follow."""
+        g.p = p
+        if keys & {"every", "phase"}:
+            moved = self._followers.set(g.name, p.every)    # followers move with their leader (periods.py)
+            self._schedule()
+            for name in moved:
+                if name != g.name:
+                    self.groups[name].params_changed(frozenset({"every", "phase"}), self.t)
+        g.params_changed(keys, self.t)
 
     def check_params(self, group: str, changes: dict, where=None):
         """``(group, validated new params)`` for :meth:`set_params`, changing nothing."""

@@ -6,6 +6,7 @@ import numpy as np
 from neurosim.docs import _first_paragraph
 from neurosim.graph import BOX_W, plan
 from neurosim.live.frames import panorama_refs
+from neurosim.live.params import names_file
 from neurosim.params import describe
 
 
@@ -50,10 +51,11 @@ def graph_info(spec) -> dict:
 
 
 def param_rows(group) -> list[dict]:
-    """Each parameter of a group: its declaration (as ``neurosim groups`` lists it) and its value."""
+    """Each parameter of a group: its declaration (as ``neurosim groups`` lists it), its value, and
+    why it cannot change (``fixed``: it sets a shape, or names a file), if so."""
     rows, fixed = [], group.fixed_params()
     for row in describe(type(group.p)):
         value = getattr(group.p, row["name"], None)
         rows.append({**{k: _plain(v) for k, v in row.items()}, "value": _plain(value),
-                     "fixed": fixed.get(row["name"])})
+                     "fixed": fixed.get(row["name"]) or ("names a file" if names_file(row["name"]) else None)})
     return rows

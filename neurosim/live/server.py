@@ -5,14 +5,19 @@ not change (groups, outputs and shapes, the network's drawing, the world), ``/ws
 the page sends JSON messages (:data:`MESSAGES`), the server sends JSON text (status, answers,
 errors) and binary frames (:mod:`neurosim.live.frames`), only the latest of each view, as fast as
 the page takes them. A bad message gets ``{"type": "error"}`` and changes nothing.
+
+Only the page itself may talk to the server: a request whose ``Origin`` is another site's (any web
+page open in the same browser could otherwise drive the session) is refused (:func:`own_origin`).
 """
 from __future__ import annotations
 
 import asyncio
+import ipaddress
 import json
 import threading
 import time
 from pathlib import Path
+from urllib.parse import urlsplit
 
 from aiohttp import WSMsgType, web
 
@@ -23,6 +28,36 @@ MAX_MESSAGE = 4096                     # bytes; a longer message is answered wit
 MESSAGES = {"subscribe": ("views",), "drive": ("active",), "pause": (), "resume": (), "step": (),
             "speed": ("value",), "learning": ("on",), "params": ("group",), "set": ("group", "key", "value")}
 RUN_INPUTS = {"pause", "resume", "step", "speed", "learning", "set"}     # applied by the run, between ticks
+BOOLEANS = {"drive": "active", "learning": "on"}                          # message -> its field that is true/false
+VIEWS = ("status", "world", "panorama", "activity")                      # and group:<group>[.<output>]
+
+
+def own_origin(request) -> bool:
+    """Whether ``request`` comes from the page this server serves, or from no browser at all.
+
+    A browser always sends ``Origin`` with a websocket handshake (and with a request that changes
+    anything), so a request without one is from a tool (``aiohttp``, ``curl``, the tests), which
+    could as well run anything on this machine: allowed. With one, it must be this server's own
+    address as the browser reached it (``http://`` + ``Host``), and that address an IP address or
+    ``localhost``: a DNS name could be re-pointed at 127.0.0.1 by another site (DNS rebinding).
+    """
+    origin = request.headers.get("Origin")
+    if origin is None:
+        return True
+    name = urlsplit(f"//{request.host}").hostname or ""
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        if name != "localhost":
+            return False
+    return origin == f"http://{request.host}"
+
+
+@web.middleware
+async def _same_origin(request, handler):
+    if not own_origin(request):
+        return web.Response(status=403, text="forbidden: this server only answers its own page\n")
+    return await handler(request)
 
 
 class Client:
@@ -79,7 +114,7 @@ class LiveServer:
     def _serve(self) -> None:
         loop = self.loop = asyncio.new_event_loop()
         asyncio.set_event_loop(loop)
-        app = web.Application()
+        app = web.Application(middlewares=[_same_origin])
         app.router.add_get("/", self._index)
         app.router.add_get("/api/info", self._info)
         app.router.add_get("/ws", self._ws)
@@ -190,7 +225,12 @@ class LiveServer:
             return
         msg, kind = error, error["type"]
         if kind == "subscribe":
-            client.views = {str(v) for v in msg["views"]}
+            unknown = [v for v in msg["views"] if not self._known_view(v)]
+            if unknown:
+                shown = ", ".join(repr(v) for v in unknown[:5]) + (" ..." if len(unknown) > 5 else "")
+                await self._send(client, {"type": "error", "for": kind, "message": f"no such view: {shown} (views: "
+                                          f"{', '.join(VIEWS)}, group:<group> or group:<group>.<output>)"})
+            client.views = {v for v in msg["views"] if v not in unknown}
             self._update_views()
             for v in client.views & set(self.latest):
                 client.dirty.add(v)
@@ -201,7 +241,7 @@ class LiveServer:
                 await self._send(client, {"type": "error", "message": "'turn' must be a number in [-1, 1]"})
                 return
             self._driver = client
-            self.session.drive = (bool(msg["active"]), float(turn), time.perf_counter())
+            self.session.drive = (msg["active"], float(turn), time.perf_counter())
         elif kind == "params":
             await self._send(client, self._params(msg["group"]))
         elif self.session.finished:
@@ -209,11 +249,22 @@ class LiveServer:
         else:
             self.session.inputs.put((msg, self._reply(client)))
 
+    def _known_view(self, view) -> bool:
+        """Whether ``view`` is one the run can show (:data:`VIEWS`, a group or one of its outputs)."""
+        if not isinstance(view, str):
+            return False
+        if view in VIEWS:
+            return True
+        group, _, out = view.removeprefix("group:").partition(".")
+        outputs = {g["name"]: g["outputs"] for g in self.info["groups"]}
+        return view.startswith("group:") and group in outputs and (not out or out in outputs[group])
+
     @staticmethod
     def _check(text: str):
         """The message as a dict, or what is wrong with it."""
-        if len(text) > MAX_MESSAGE:
-            return f"message too long ({len(text)} bytes; at most {MAX_MESSAGE})"
+        size = len(text.encode("utf-8", "surrogatepass"))
+        if size > MAX_MESSAGE:
+            return f"message too long ({size} bytes; at most {MAX_MESSAGE})"
         try:
             msg = json.loads(text)
         except ValueError:
@@ -230,6 +281,9 @@ class LiveServer:
         wrong = [k for k in ("group", "key") if k in msg and not isinstance(msg[k], str)]
         if wrong:
             return f"{wrong[0]!r} must be a string"
+        flag = BOOLEANS.get(msg["type"])
+        if flag and not isinstance(msg[flag], bool):
+            return f"{flag!r} must be true or false (got {json.dumps(msg[flag])})"
         return msg
 
     def _params(self, group: str) -> dict:

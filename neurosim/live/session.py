@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import queue
 import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -23,22 +24,24 @@ import numpy as np
 from neurosim.errors import NetworkError
 from neurosim.groups.teachers import Teacher
 from neurosim.live.frames import Frames
-from neurosim.live.params import parse_value, set_param
+from neurosim.live.params import PAGE, parse_value, set_param
 
 DEAD_MAN = 0.5          # seconds without a repeated command: the person no longer drives
 SPEEDS = "max, or a real-time factor (1 = real time, 0.5 = slower, 20 = faster)"
 
 
 def parse_speed(value) -> float | None:
-    """``'max'`` (None: as fast as possible) or a positive real-time factor."""
+    """``'max'`` (None: as fast as possible) or a positive real-time factor (a number, or its text
+    as the page's menu sends it; not a boolean). Errors name the message's ``value``."""
     if value in (None, "max"):
         return None
     try:
-        f = float(value)
+        f = -1.0 if isinstance(value, bool) else float(value)
     except (TypeError, ValueError):
         f = -1.0
     if not f > 0 or not np.isfinite(f):
-        raise NetworkError(f"speed must be 'max' or a positive real-time factor (got {value!r})", key="speed")
+        raise NetworkError(f"speed must be 'max' or a positive real-time factor (got {value!r})", PAGE,
+                           key="value")
     return f
 
 
@@ -73,6 +76,7 @@ class Session:
         self._pace = None                   # (wall time, tick) the pacing counts from
         self._rate, self._tps = None, 0.0   # (wall time, tick) of the last ticks/s measure
         self._reports: dict[str, list] = {}
+        self._failed: set[tuple] = set()    # (group, key) of the edits a group could not take, told on stderr
         run.before_tick = self.before_tick
 
     # -- the log ------------------------------------------------------------------------------
@@ -94,38 +98,42 @@ class Session:
 
     # -- between two ticks --------------------------------------------------------------------
     def before_tick(self, run) -> None:
-        """Apply the queued inputs, the dead-man rule, emit due frames; wait while paused; pace."""
+        """Apply the queued inputs, the dead-man rule, emit due frames; wait while paused or until
+        the tick is due (at the pace), still applying what comes meanwhile, in slices of 0.05 s."""
         if self._log is None:
             self._write({"input": "session", "paused": self.paused})
-        self._drain()
-        self._person()
-        self.frames.emit(self.status)
-        while self.paused and not self.pending_steps and not run._stop:
+        while True:
+            self._drain()
+            self._person()
+            self.frames.emit(self.status)
+            if self.paused and not self.pending_steps:
+                self._pace = None
+                wait = 0.05
+            else:
+                wait = self._until_due()
+            if wait <= 0 or run._stop:
+                break
             try:
-                msg, reply = self.inputs.get(timeout=0.05)
+                msg, reply = self.inputs.get(timeout=min(wait, 0.05))
                 self._apply(msg, reply)
             except queue.Empty:
                 pass
-            self._person()
-            self.frames.emit(self.status)
-            self._pace = None
         if self.pending_steps:
             self.pending_steps -= 1
-        self._wait_pace()
 
-    def _wait_pace(self) -> None:
+    def _until_due(self) -> float:
+        """Seconds until this tick is due at the pace (0 when not paced)."""
         if self.speed is None or self.paused:
             self._pace = None
-            return
+            return 0.0
         now = time.perf_counter()
         if self._pace is None:
             self._pace = (now, self.engine.t)
         t0, tick0 = self._pace
         due = t0 + (self.engine.t - tick0) * self.engine.dt / self.speed
-        if due > now:
-            time.sleep(min(due - now, 1.0))
-        elif now - due > 0.5:                       # too far behind (a slow tick): count from here
+        if now - due > 0.5:                         # too far behind (a slow tick): count from here
             self._pace = (now, self.engine.t)
+        return due - now
 
     def _drain(self) -> None:
         while True:
@@ -176,6 +184,14 @@ class Session:
                 self._write({"input": "speed", "value": msg["value"]})
         except NetworkError as exc:
             reply({"type": "error", "message": str(exc), "for": kind})
+        except Exception as exc:  # noqa: BLE001 - one message from the page must never end the run
+            where = (msg.get("group"), msg.get("key"))
+            if where not in self._failed:
+                self._failed.add(where)
+                print(f"warning: live {kind} {msg}: {exc!r}; nothing changed", file=sys.stderr)
+            what = f"{where[0]}.{where[1]} = {msg.get('value')!r}" if kind == "set" else kind
+            reply({"type": "error", "message": f"{PAGE}: error: {what} cannot be applied ({type(exc).__name__}: "
+                                               f"{exc}); nothing changed", "for": kind})
 
     def status(self) -> dict:
         """What the page's status line shows."""

@@ -169,3 +169,49 @@ def test_info_describes_groups_graph_and_world(served):
     assert all(len(e["points"]) >= 2 for e in graph["edges"])
     assert len(info["world"]["landmarks"]) == 14 and info["world"]["closed"] is True
     assert "http" not in page.replace("http-equiv", "") and "//cdn" not in js   # nothing from elsewhere
+
+
+def test_only_the_page_itself_is_served(served):
+    """Another site's page in the same browser (its Origin), or a DNS name re-pointed at 127.0.0.1, is refused."""
+    server, _ = served
+    own = f"127.0.0.1:{server.port}"
+
+    async def handshake(**kw):
+        async with aiohttp.ClientSession() as http:
+            try:
+                async with http.ws_connect(f"http://{own}/ws", **kw) as ws:
+                    await ws.send_str(json.dumps({"type": "subscribe", "views": ["status"]}))
+                    return json.loads((await ws.receive(timeout=3)).data)["type"]
+            except aiohttp.WSServerHandshakeError as exc:
+                return exc.status
+
+    async def info(origin):
+        async with aiohttp.ClientSession() as http:
+            async with http.get(f"http://{own}/api/info", headers={"Origin": origin}) as r:
+                return r.status
+
+    assert asyncio.run(handshake(origin="http://evil.example")) == 403
+    assert asyncio.run(handshake(origin=f"http://evil.example:{server.port}",
+                                 headers={"Host": f"evil.example:{server.port}"})) == 403
+    assert asyncio.run(info("http://evil.example")) == 403
+    assert asyncio.run(handshake(origin=f"http://{own}")) == "status"      # the page's own address
+    assert asyncio.run(handshake(origin=f"http://localhost:{server.port}",
+                                 headers={"Host": f"localhost:{server.port}"})) == "status"
+    assert asyncio.run(handshake()) == "status"                            # a tool: no Origin
+
+
+def test_unknown_views_and_values_of_the_wrong_type_are_refused(served):
+    server, session = served
+    learning = session.engine.learning
+    msgs = [{"type": "subscribe", "views": ["status", "group:nope", "group:places.nope", 3, "group:places"]},
+            {"type": "learning", "on": "false"}, {"type": "drive", "active": "no"}, {"type": "speed", "value": True}]
+    answers = asyncio.run(_talk(server.port, [json.dumps(m) for m in msgs] + ["é" * 3000], expect=12))
+    errors = [a["message"] for a in answers if a["type"] == "error"]      # the speed's comes from the run
+    assert errors[0].startswith("no such view: 'group:nope', 'group:places.nope', 3 (views: status, world")
+    assert errors[1:3] == ["'on' must be true or false (got \"false\")", "'active' must be true or false (got \"no\")"]
+    assert "message too long (6000 bytes; at most 4096)" in errors                 # 3000 characters
+    assert "page: error: 'value': speed must be 'max' or a positive real-time factor (got True)" in errors
+    assert session.engine.learning == learning and session.speed == 50.0 and session.drive[0] is False
+    assert "group:places" in server.latest                                      # the known views are shown
+    kept = set(server.latest) | set(server.sent) | set(session.frames._due)
+    assert not {"group:nope", "group:places.nope", "3"} & kept                   # nothing kept for the others

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import json
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +14,7 @@ from neurosim.errors import NetworkError
 from neurosim.groups.angles import encode, wrap180
 from neurosim.groups.teachers import Teacher
 from neurosim.live.frames import pack, unpack
+from neurosim.live.info import param_rows
 from neurosim.live.params import parse_value, set_param
 from neurosim.live.session import Session, parse_speed
 from neurosim.network import load_network
@@ -166,3 +169,77 @@ def test_lms_vigilance_learns_from_a_person_as_from_a_simulated_trainer():
         np.testing.assert_allclose(wb[k], wa[k], atol=1e-6, err_msg=k)
     a.close()
     b.close()
+
+
+def test_a_parameter_that_names_a_file_is_not_changed_from_the_page(tmp_path):
+    """Else the page could have the server read any file, and the error quote its lines."""
+    (tmp_path / "rows.csv").write_text("1\n2\n")
+    (tmp_path / "secret.txt").write_text("top secret line\nsecond secret line\n")
+    (tmp_path / "n.yaml").write_text("name: sig\ngroups:\n  s: {type: signal, file: rows.csv}\n"
+                                     "  n: {type: neurons, size: 1}\nlinks:\n  - {from: s, to: n, kind: one_to_all}\n")
+    run = Run(load_network(tmp_path / "n.yaml"), out=tmp_path / "run", quiet=True, steps=5)
+    run.out.mkdir()
+    session = Session(run)
+    replies = []
+    for value in (str(tmp_path / "secret.txt"), "/etc/passwd"):
+        session.inputs.put(({"type": "set", "group": "s", "key": "file", "value": value}, replies.append))
+    session.before_tick(run)
+    assert [r["type"] for r in replies] == ["error", "error"]
+    assert replies[0]["message"] == ("page: error: 'file': a parameter that names a file cannot be changed from "
+                                     "the page (set it in the network file or with --set)")
+    assert all("secret" not in r["message"] and "root" not in r["message"] for r in replies)
+    assert run.engine.groups["s"].p.file == "rows.csv"
+    rows = {r["name"]: r for r in param_rows(run.engine.groups["s"])}
+    assert rows["file"]["fixed"] == "names a file" and rows["loop"]["fixed"] is None   # the page greys it out
+    session.close()
+    run.engine.close()
+
+
+def test_a_value_the_group_cannot_take_is_refused_and_the_run_goes_on(tmp_path, capsys):
+    """sigma_exc = 1e200 passes the checks, then the field's kernel overflows: an error, not the end."""
+    run = Run(load_network(ROOT / "scripts/examples/field_memory.yaml"), out=tmp_path, quiet=True, steps=5)
+    session = Session(run)
+    memory = run.engine.groups["memory"]
+    before, kernel = memory.p, memory._w_hat.copy()
+    run.engine.step()
+    replies = []
+    for value in ("1e200", "1e200", "5"):
+        session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": value}, replies.append))
+    session.before_tick(run)
+    assert replies[0]["type"] == "error" and replies[0]["for"] == "set"
+    assert replies[0]["message"].startswith("page: error: memory.sigma_exc = '1e200' cannot be applied (OverflowError")
+    assert replies[0]["message"].endswith("nothing changed") and replies[1] == replies[0]
+    assert capsys.readouterr().err.count("OverflowError") == 1          # told once on stderr
+    assert replies[2]["type"] == "set" and replies[2]["old"] == before.sigma_exc and replies[2]["new"] == 5.0
+    session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": "1e200"}, replies.append))
+    session.before_tick(run)
+    assert memory.p.sigma_exc == 5.0 and replies[3]["type"] == "error"  # the last good value holds
+    session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": before.sigma_exc},
+                        replies.append))
+    session.before_tick(run)
+    np.testing.assert_array_equal(memory._w_hat, kernel)               # its state follows its parameters
+    run.engine.step()                                                  # and it goes on
+    session.close()
+    run.engine.close()
+
+
+def test_a_slow_speed_is_honoured_and_inputs_apply_while_waiting(tmp_path):
+    """0.5x real time with dt = 1 s: 2 s a tick, not at most 1 s; a message sent meanwhile applies at once."""
+    run = Run(load_network(LIVE), out=tmp_path, quiet=True, steps=2)
+    session = Session(run, speed=0.5)
+    thread = threading.Thread(target=run.execute, daemon=True)
+    t0 = time.monotonic()
+    thread.start()
+    end = t0 + 10
+    while run.engine.t < 1 and time.monotonic() < end:
+        time.sleep(0.01)
+    session.inputs.put(({"type": "learning", "on": False}, print))
+    while run.engine.learning and thread.is_alive():
+        time.sleep(0.01)
+    applied = time.monotonic() - t0
+    thread.join(10)
+    elapsed = time.monotonic() - t0
+    assert not thread.is_alive() and run.engine.t == 2
+    assert applied < 1.0 and 1.9 < elapsed < 4.0
+    session.close()
+    run.engine.close()
