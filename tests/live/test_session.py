@@ -195,23 +195,31 @@ def test_a_parameter_that_names_a_file_is_not_changed_from_the_page(tmp_path):
     run.engine.close()
 
 
-def test_a_value_the_group_cannot_take_is_refused_and_the_run_goes_on(tmp_path, capsys):
-    """sigma_exc = 1e200 passes the checks, then the field's kernel overflows: an error, not the end."""
+def test_a_value_the_group_cannot_take_is_refused_and_the_run_goes_on(tmp_path, capsys, monkeypatch):
+    """A value that passes the checks and then makes the group raise (here a field whose kernel is made
+    to overflow beyond sigma_exc 1e5): an error reply, not the end of the run."""
     run = Run(load_network(ROOT / "scripts/examples/field_memory.yaml"), out=tmp_path, quiet=True, steps=5)
     session = Session(run)
     memory = run.engine.groups["memory"]
+    changed = type(memory).params_changed
+
+    def overflowing(self, keys, tick):
+        if self.p.sigma_exc > 1e5:
+            raise OverflowError(34, "Numerical result out of range")
+        return changed(self, keys, tick)
+    monkeypatch.setattr(type(memory), "params_changed", overflowing)
     before, kernel = memory.p, memory._w_hat.copy()
     run.engine.step()
     replies = []
-    for value in ("1e200", "1e200", "5"):
+    for value in ("5e5", "5e5", "5"):
         session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": value}, replies.append))
     session.before_tick(run)
     assert replies[0]["type"] == "error" and replies[0]["for"] == "set"
-    assert replies[0]["message"].startswith("page: error: memory.sigma_exc = '1e200' cannot be applied (OverflowError")
+    assert replies[0]["message"].startswith("page: error: memory.sigma_exc = '5e5' cannot be applied (OverflowError")
     assert replies[0]["message"].endswith("nothing changed") and replies[1] == replies[0]
     assert capsys.readouterr().err.count("OverflowError") == 1          # told once on stderr
     assert replies[2]["type"] == "set" and replies[2]["old"] == before.sigma_exc and replies[2]["new"] == 5.0
-    session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": "1e200"}, replies.append))
+    session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": "5e5"}, replies.append))
     session.before_tick(run)
     assert memory.p.sigma_exc == 5.0 and replies[3]["type"] == "error"  # the last good value holds
     session.inputs.put(({"type": "set", "group": "memory", "key": "sigma_exc", "value": before.sigma_exc},
