@@ -216,6 +216,15 @@ def _finite(x) -> bool:
         return False
 
 
+def _absolute_file(d: dict, base: Path) -> None:
+    """Name ``d["file"]`` absolutely when it is a relative name of a file in ``base`` (the network
+    file's directory), as a device's file is: the resolved network (a run directory's
+    ``network.yaml``) then reads the same file wherever it is loaded from."""
+    file = d.get("file")
+    if isinstance(file, str) and not Path(file).is_absolute() and (base / file).exists():
+        d["file"] = str((base / file).resolve())
+
+
 def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = (),
                  base_dir: str | Path | None = None) -> NetworkSpec:
     """Read, resolve and check a network file (or a network given as a mapping).
@@ -313,6 +322,8 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         if params.device is not None and params.device not in devices:
             raise NetworkError(f"no device named {params.device!r}{closest(params.device, devices)}",
                                loc_of(g, "device", gloc), key="device")
+        if isinstance(getattr(params, "file", None), str):
+            _absolute_file(g, path.parent)             # a signal's file
         groups[gname] = GroupSpec(gname, cls, params, gloc)
     _check_periods(groups, raw_groups)
 
@@ -332,6 +343,8 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
             if req not in link:
                 raise NetworkError(f"a link needs '{req}'", lloc, key=req)
         params = validate(cls.Params, link, f"link {i + 1} ({kind})", lloc)
+        if isinstance(link.get("init"), dict):
+            _absolute_file(link["init"], path.parent)  # init: {file: w.npy}
         src, output = split_ref(params.from_, "'from'", loc_of(link, "from", lloc), groups, "from")
         dst = params.to
         if dst not in groups:
@@ -374,6 +387,12 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         g, o = split_ref(r, "a record entry", rloc, groups, "record")
         record.append((g, o, rloc))
 
+    phases = data["run"].get("phases") if isinstance(data.get("run"), dict) else None
+    for ph in phases if isinstance(phases, list) else ():
+        sets = ph.get("set") if isinstance(ph, dict) else None
+        for gname, changes in sets.items() if isinstance(sets, dict) else ():
+            if gname in groups and "file" in groups[gname].cls.Params.model_fields and isinstance(changes, dict):
+                _absolute_file(changes, path.parent)   # a phase's set: {signal: {file: ...}}
     run = check_run(data, groups, devices)
 
     resolved = plain(data)

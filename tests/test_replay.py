@@ -69,3 +69,65 @@ def test_replay_device_errors(tmp_path, capsys):
     assert r.t == 0 and set(got) == set(first)
     for k in first:
         np.testing.assert_array_equal(got[k], first[k])
+
+
+# -- `neurosim replay RUN_DIR` of a live session: what it runs when files are missing or edits conflict -----------
+LIVE = ROOT / "scripts" / "perac_live.yaml"
+
+
+def _session(out: Path, log: list[dict]) -> Path:
+    """A 30-tick served run of the live network, with ``log`` as its inputs.jsonl."""
+    assert main(["run", str(LIVE), "--serve", "--port", "0", "--steps", "30", "--quiet", "--out", str(out)]) == 0
+    (out / "inputs.jsonl").write_text("".join(json.dumps(e) + "\n" for e in log))
+    return out
+
+
+def _bounded(seconds: int):
+    """Make a replay that runs on (the live network's open-ended phase) fail after ``seconds``."""
+    import signal
+
+    def expire(signum, frame):
+        raise TimeoutError(f"the replay ran for more than {seconds} s")
+    signal.signal(signal.SIGALRM, expire)
+    signal.alarm(seconds)
+
+
+def test_a_replay_without_metrics_stops_where_the_session_s_files_end(tmp_path, capsys):
+    """A session killed (no metrics.json) with steps null: not the network's 10^8-tick phase."""
+    start = {"tick": 0, "input": "start", "load": None, "laps": None, "steps": None}
+    d = _session(tmp_path / "live", [start, {"tick": 12, "input": "speed", "value": "max"}])   # no change
+    (d / "metrics.json").unlink()
+    _bounded(120)
+    try:
+        assert main(["replay", str(d), "--quiet"]) == 0              # record.npz: its 30 ticks, the same
+        err = capsys.readouterr().err
+        assert "metrics.json is missing" in err and "replaying 30 ticks, up to the end of record.npz" in err
+        (d / "record.npz").unlink()                                   # nothing but the log: its last tick
+        assert main(["replay", str(d), "--quiet"]) == 1               # no live record to compare with
+    finally:
+        import signal
+        signal.alarm(0)
+    assert "replaying 12 ticks, up to the last tick logged in inputs.jsonl" in capsys.readouterr().err
+    assert json.loads((d / "replay" / "metrics.json").read_text())["ticks"] == 12
+
+
+def test_edits_that_conflict_only_together_are_refused_before_the_replay_runs(tmp_path, capsys):
+    """Each edit is checked with the edits before it, and the error names its line of inputs.jsonl."""
+    net = tmp_path / "noise.yaml"
+    net.write_text("name: noise\ngroups:\n  nz: {type: noise, dist: uniform, size: 4}\nrecord: [nz]\n")
+    d = tmp_path / "live"
+    assert main(["run", str(net), "--serve", "--port", "0", "--steps", "40", "--quiet", "--out", str(d)]) == 0
+    log = [{"tick": 0, "input": "start", "load": None, "laps": None, "steps": 40},
+           {"tick": 20, "input": "param", "group": "nz", "key": "low", "old": 0.0, "new": 0.5},
+           {"tick": 30, "input": "param", "group": "nz", "key": "high", "old": 1.0, "new": 0.7}]
+    (d / "inputs.jsonl").write_text("".join(json.dumps(e) + "\n" for e in log))
+    assert main(["replay", str(d), "--quiet"]) == 1                 # valid together: run (and differs)
+    log[2]["new"] = 0.3                                             # valid alone, not after low = 0.5
+    (d / "inputs.jsonl").write_text("".join(json.dumps(e) + "\n" for e in log))
+    import shutil
+    shutil.rmtree(d / "replay")
+    capsys.readouterr()
+    assert main(["replay", str(d), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"{d / 'inputs.jsonl'}:3:1: error: 'high': ") and "below low (0.5)" in err
+    assert "\n" not in err.rstrip("\n") and not (d / "replay").exists()      # nothing was run

@@ -2,7 +2,8 @@
 
 The run directory's ``network.yaml`` (resolved, with its seed) is run again from the weights it
 started from; each logged input (a person's command, a parameter edit, learning on/off) is applied
-at the tick boundary it was applied at live, and the run stops at the tick the session stopped at.
+at the tick boundary it was applied at live, and the run stops at the tick the session stopped at
+(``metrics.json``; a session killed has none: the end of its ``record.npz``, else its last logged tick).
 Same network, same inputs at the same ticks: the same ``record.npz``, bit for bit.
 
 Everything the replay reads from the run directory is checked before the first tick (each line of
@@ -14,6 +15,7 @@ anything else there is refused) or to ``--out``.
 from __future__ import annotations
 
 import json
+import sys
 import zipfile
 from pathlib import Path, PurePosixPath
 from typing import Any
@@ -133,13 +135,24 @@ def _entry(value, where: Loc) -> Entry:
     return validate(KINDS[kind], value, f"a {kind!r} input", where)
 
 
-def read_ticks(run_dir: Path) -> int | None:
-    """The ticks the session ran (``metrics.json``), or None when it has none (a session killed)."""
+def read_ticks(run_dir: Path, entries: list[tuple[Loc, Entry]], live: dict | None) -> int:
+    """The ticks the session ran: ``metrics.json``'s, else (a session killed) what was logged.
+
+    Without ``metrics.json`` the replay stops where the session's files end, with a warning: at
+    the end of the live ``record.npz`` (``live``) when there is one, else at the last tick logged
+    in ``inputs.jsonl``; never in the network's own open-ended phase.
+    """
     from neurosim.rundir import read_metrics
 
     metrics = read_metrics(run_dir)
     if metrics is None:
-        return None
+        if live is not None and "t" in live:
+            ticks, what = len(live["t"]), "the end of record.npz"
+        else:
+            ticks, what = max((e.tick for _, e in entries), default=0), f"the last tick logged in {LOG}"
+        print(f"warning: {run_dir / 'metrics.json'} is missing (the session was killed?): replaying {ticks} "
+              f"ticks, up to {what}", file=sys.stderr)
+        return ticks
     ticks = metrics.get("ticks")
     if not isinstance(ticks, int) or isinstance(ticks, bool) or ticks < 0:
         raise NetworkError(f"expected the run's metrics, with ticks an integer >= 0 (got {ticks!r})",
@@ -179,11 +192,13 @@ def weights_of(run_dir: Path, start: tuple[Loc, StartEntry] | None) -> Path | No
 class Replayer:
     """``run.before_tick`` of a replay: the logged inputs of each tick, then a stop at the last one.
 
-    The inputs that change the run are checked against its network when it is made (a person's
-    group must be a teacher, an edit's value valid for its parameter), before the first tick.
+    The inputs that change the run are checked against its network when it is made, before the
+    first tick: a person's group must be a teacher, and the edits, in the order they apply, each
+    valid for its group together with the edits before it (a copy of the parameters: nothing is
+    changed), an error naming the line of ``inputs.jsonl`` and its key.
     """
 
-    def __init__(self, run, entries: list[tuple[Loc, Entry]], ticks: int | None):
+    def __init__(self, run, entries: list[tuple[Loc, Entry]], ticks: int):
         from neurosim.groups.teachers import Teacher
 
         self.run = run
@@ -191,20 +206,22 @@ class Replayer:
         self.done = False
         self.by_tick: dict[int, list[Entry]] = {}
         eng = run.engine
-        for where, e in entries:
+        edits: dict[str, dict] = {}                   # each group's edits so far
+        for where, e in sorted(entries, key=lambda we: we[1].tick):   # the order they apply in
             if isinstance(e, PersonEntry) and not isinstance(eng.groups.get(e.group), Teacher):
                 teachers = [n for n, g in eng.groups.items() if isinstance(g, Teacher)]
                 raise NetworkError(f"no teacher group named {e.group!r} in the network{closest(e.group, teachers)}",
                                    where, key="group")
-            if isinstance(e, ParamEntry):
-                eng.check_params(e.group, {e.key: e.new}, where)      # changes nothing
+            if isinstance(e, ParamEntry):             # this edit first: an error names its key
+                edits[e.group] = {e.key: e.new, **{k: v for k, v in edits.get(e.group, {}).items() if k != e.key}}
+                eng.check_params(e.group, edits[e.group], where)      # changes nothing
             if isinstance(e, (PersonEntry, ParamEntry, LearningEntry)):
                 self.by_tick.setdefault(e.tick, []).append(e)
         run.before_tick = self
 
     def __call__(self, run) -> None:
         eng = run.engine
-        if self.ticks is not None and eng.t >= self.ticks:
+        if eng.t >= self.ticks:
             self.done = True                  # the live session stopped here: stop and save, as Ctrl-C does
             run._stop = True
             return
@@ -244,8 +261,8 @@ def replay(run_dir, out=None, quiet: bool = True):
         raise NetworkError("no network.yaml: not a run directory", Loc(str(run_dir)))
     entries = read_log(run_dir)
     start = next(((w, e) for w, e in entries if isinstance(e, StartEntry)), None)
-    ticks = read_ticks(run_dir)
     live = read_record(run_dir / "record.npz") if (run_dir / "record.npz").exists() else None
+    ticks = read_ticks(run_dir, entries, live)
     load = weights_of(run_dir, start)
     default = out is None
     out = replay_dir(run_dir) if default else Path(out)
