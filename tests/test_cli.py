@@ -108,7 +108,7 @@ def test_groups_of_one_type(cli):
     assert status == 0
     assert out.startswith("neurons: ")
     assert "  parameters:" in out
-    assert "    size (int, default 1, >= 1): " in out
+    assert "    size (int, default 1, >= 1, <= 1000000000): " in out
     assert "    every (int | str, default 1): period in ticks" in out
     assert "    transfer (" in out and "default 'linear'" in out
     assert "  ports:\n    input (input, optional, several links)" in out

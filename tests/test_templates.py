@@ -128,4 +128,4 @@ def test_cli_groups_lists_the_generic_pieces(capsys):
     for name in ("product", "concat", "select", "noise", "turn_actuator", "wheel_actuator"):
         assert f"\n{name}: " in out
     assert main(["groups", "signal"]) == 0
-    assert "start (int, default 0, >= 0)" in capsys.readouterr().out
+    assert "start (int, default 0, >= 0, <= 1000000000)" in capsys.readouterr().out
