@@ -61,7 +61,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from pydantic import field_validator, model_validator
 
-from neurosim.params import Field, Params
+from neurosim.params import MAX_COUNT, Field, Params
 
 
 @dataclass(frozen=True)
@@ -96,7 +96,8 @@ class GroupParams(Params):
 
     every: int | str = Field(1, description="period in ticks: the group runs when tick % every == phase; or the "
                                          "name of another group: run on its ticks (its every and phase)")
-    phase: int = Field(0, ge=0, description="offset of the ticks the group runs on")
+    # every and phase count ticks: bounded like the other tick counts (MAX_COUNT, see neurosim/params.py)
+    phase: int = Field(0, ge=0, le=MAX_COUNT, description="offset of the ticks the group runs on")
     device: str | None = Field(None, description="name of the device (in `devices:`) this group talks to")
     learning: bool = Field(True, description="false freezes this group's learning")
 
@@ -107,6 +108,8 @@ class GroupParams(Params):
     def _period(cls, v):
         if isinstance(v, int) and v < 1:
             raise ValueError("every must be greater than or equal to 1 (or the name of a group)")
+        if isinstance(v, int) and v > MAX_COUNT:
+            raise ValueError(f"every must be less than or equal to {MAX_COUNT} (or the name of a group)")
         return v
 
     @model_validator(mode="after")

@@ -224,7 +224,7 @@ class ElevationCode(Group):
             return None
         self._size = (self.p.height, self.p.width) if self.p.width and self.p.height else \
             panorama_shape(self, "elevation_code needs the panorama's size", "`width` and `height`")
-        low, high = self.preferred()[[0, -1]]
+        low, high = self._ends()            # not preferred()[[0, -1]]: no table of `size` values to check two
         if self.p.size > 1 and not low < high:
             raise ShapeError(f"low ({low:g} degrees) must be below high ({high:g}); "
                              "an unset one is the bottom or top row's elevation")
@@ -239,11 +239,16 @@ class ElevationCode(Group):
         h, w = self._hw()
         return np.degrees(np.arctan((h / 2.0 - np.asarray(rows, float) - 0.5) * (2 * math.pi / w)))
 
-    def preferred(self) -> np.ndarray:
-        """Preferred elevation (degrees) of each neuron."""
+    def _ends(self) -> tuple:
+        """The preferred elevations (degrees) of the first and the last neuron."""
         h = self._hw()[0]
         low = self.elevation(h - 1) if self.p.low is None else self.p.low
         high = self.elevation(0) if self.p.high is None else self.p.high
+        return low, high
+
+    def preferred(self) -> np.ndarray:
+        """Preferred elevation (degrees) of each neuron."""
+        low, high = self._ends()
         return np.linspace(low, high, self.p.size) if self.p.size > 1 else np.array([(low + high) / 2.0])
 
     def update(self, x):

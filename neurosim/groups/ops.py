@@ -7,6 +7,7 @@ several links therefore needs one port per factor.
 """
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -211,5 +212,8 @@ class Noise(Group):
         p, shape = self.p, (self.batch, self.p.size)
         if p.dist == "gaussian":
             self.out["out"] = self.rng.normal(p.mean, p.std, shape)
-        else:
+        elif math.isfinite(p.high - p.low):
             self.out["out"] = self.rng.uniform(p.low, p.high, shape)
+        else:   # a span beyond the largest float, which numpy refuses: the same draws, without the overflow
+            u = self.rng.random(shape)
+            self.out["out"] = p.low * (1.0 - u) + p.high * u
