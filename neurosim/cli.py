@@ -327,10 +327,16 @@ def shard_arg(text: str) -> tuple[int, int]:
         raise NetworkError(f"expected i/n (e.g. 2/4), got {text!r}", Loc("--shard")) from None
 
 
+#: Ctrl-C stops a sweep's workers before they free their semaphores: multiprocessing's resource tracker
+#: (a process of its own, which reads this from its environment) frees them, and need not warn about it.
+TRACKER_QUIET = "ignore:resource_tracker:UserWarning:multiprocessing.resource_tracker"
+
+
 def cmd_sweep(args) -> int:
     from neurosim.fileio import check_output
     from neurosim.sweep import sweep
 
+    os.environ["PYTHONWARNINGS"] = ",".join(filter(None, (os.environ.get("PYTHONWARNINGS"), TRACKER_QUIET)))
     check_output(args.out, "--out", directory=True)
     grid = [grid_arg(g) for g in args.grid]
     worlds = [w for w in (args.worlds or "").split(",") if w]

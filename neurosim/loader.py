@@ -73,6 +73,8 @@ def apply_override(data: dict, assignment: str) -> None:
                                    key=path)
             if last:
                 node[idx] = value
+                if isinstance(node, LocList):  # as below: errors about this value point at --set
+                    node.item_locs[idx] = where
             node = node[idx]
         elif isinstance(node, dict):
             if last:

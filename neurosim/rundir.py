@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import fcntl
 import json
+import json.scanner
 import os
 import re
 import sys
@@ -23,6 +24,7 @@ from pathlib import Path, PurePosixPath
 
 from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import check_output, read_input, sha256, write_bytes, write_text
+from neurosim.yamlio import load_file
 
 INPUTS = "inputs.json"
 #: the device parameter that names the file of each role of :meth:`~neurosim.device.Device.files`
@@ -203,10 +205,49 @@ def read_metrics(run_dir: Path) -> dict | None:
     return metrics
 
 
+class DuplicateKey(json.JSONDecodeError):
+    """A key given twice in a JSON object (``json.loads`` would keep the last)."""
+
+    def __init__(self, key: str, text: str, pos: int):
+        super().__init__(f"duplicate key {key!r}", text, pos)
+        self.key = key
+
+
+def _object(s_and_end, strict, scan_once, object_hook, object_pairs_hook, memo=None):
+    """json.decoder.JSONObject that refuses a key given twice (DuplicateKey at its second value)."""
+    starts = []
+
+    def scan(text, idx):                       # called for each value of this object (not of those in it)
+        starts.append(idx)
+        return scan_once(text, idx)
+
+    pairs, end = json.decoder.JSONObject(s_and_end, strict, scan, None, list, memo)
+    seen = set()
+    for (key, _), at in zip(pairs, starts):
+        if key in seen:
+            raise DuplicateKey(key, s_and_end[0], at)
+        seen.add(key)
+    return dict(pairs), end
+
+
+class _Decoder(json.JSONDecoder):
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.parse_object = _object
+        self.scan_once = json.scanner.py_make_scanner(self)   # the C scanner ignores parse_object
+
+
+def loads(text: str, **kwargs):
+    """``json.loads`` that refuses duplicate keys, as YAML files are refused (``**kwargs``: its own)."""
+    return json.loads(text, cls=_Decoder, **kwargs)
+
+
 def _read_json(path: Path):
     """The JSON value in ``path``; a NetworkError naming it (with the line and column of a syntax error)."""
     try:
-        return json.loads(read_input(path).decode("utf-8"))
+        return loads(read_input(path).decode("utf-8"))
+    except DuplicateKey as exc:
+        raise NetworkError(exc.msg, Loc(str(path), exc.lineno, exc.colno), key=exc.key) from None
     except json.JSONDecodeError as exc:
         raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), exc.lineno, exc.colno)) from None
     except RecursionError:
@@ -251,7 +292,10 @@ def input_overrides(run_dir: Path) -> list[str]:
     """
     path = run_dir / INPUTS
     sets = []
+    devices = _devices(run_dir)
     for dev, files in read_inputs(run_dir).items():
+        if devices is not None and dev not in devices:
+            raise NetworkError(f"the run's network.yaml has no device named {dev!r}", Loc(str(path)), key=dev)
         for f in files:
             copy = run_dir / f["copy"]
             if not copy.is_file() or sha256(copy) != f["sha256"]:
@@ -267,3 +311,13 @@ def input_overrides(run_dir: Path) -> list[str]:
             if f["role"] in FILE_PARAMS:
                 sets.append(f"devices.{dev}.{FILE_PARAMS[f['role']]}={json.dumps(str(copy.resolve()))}")
     return sets
+
+
+def _devices(run_dir: Path) -> set | None:
+    """The names of the devices of a run's network.yaml; None when it cannot be read (loading it says why)."""
+    try:
+        data = load_file(run_dir / "network.yaml")
+    except NetworkError:
+        return None
+    devices = data.get("devices") if isinstance(data, dict) else None
+    return set(devices) if isinstance(devices, dict) else set()

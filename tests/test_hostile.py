@@ -456,3 +456,41 @@ def test_schema_into_a_closed_pipe_ends_without_a_traceback(tmp_path):
     proc = subprocess.run(f"{sys.executable} -m neurosim.cli schema | head -c 10", shell=True, cwd=ROOT,
                           capture_output=True, text=True, timeout=120, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
     assert proc.stdout.startswith("{") and "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
+
+
+@pytest.mark.parametrize("robot_file", ["{tmp}", "/dev/null"], ids=["directory", "device"])
+def test_a_robot_file_that_is_not_a_regular_file_is_placed_at_the_worlds_robot_file(tmp_path, robot_file):
+    pytest.importorskip("pybullet")
+    from tests.conftest import small_world
+    world = small_world(tmp_path)
+    world.write_text(world.read_text().replace("file: koala.yaml", f"file: {robot_file.format(tmp=tmp_path)}"))
+    line = next(n for n, t in enumerate(world.read_text().splitlines(), 1) if t.startswith("robot:"))
+    status, _, err = run_cli("check", NETNAV, "--world", world)
+    assert status == 2 and err.startswith(f"{world}:{line}:") and "'robot.file': " in err, err
+    assert "not a regular file" in err and "Traceback" not in err
+
+
+def test_a_device_of_inputs_json_that_the_network_lacks_is_blamed_on_inputs_json(tmp_path):
+    from neurosim.rundir import input_overrides
+    (tmp_path / "network.yaml").write_text("groups:\n  a: {type: constant, value: [1]}\n")
+    (tmp_path / "inputs.json").write_text(json.dumps({"nosuch": []}))
+    with pytest.raises(NetworkError) as e:
+        input_overrides(tmp_path)
+    assert str(e.value).startswith(f"{tmp_path / 'inputs.json'}: error: 'nosuch': ") and "no device" in str(e.value)
+
+
+@pytest.mark.parametrize("name", ["inputs.json", "metrics.json"])
+def test_a_duplicate_key_in_a_run_directorys_json_is_refused_at_its_line(tmp_path, name):
+    from neurosim.rundir import read_inputs, read_metrics
+    (tmp_path / name).write_text('{\n  "a": {"x": 1},\n  "b": [{"x": 1}, {"x": 2,\n  "x": 3}]\n}\n')
+    with pytest.raises(NetworkError) as e:
+        (read_inputs if name == "inputs.json" else read_metrics)(tmp_path)
+    assert str(e.value) == f"{tmp_path / name}:4:8: error: 'x': duplicate key 'x'"
+
+
+def test_signal_csv_errors_name_the_files_line_and_1_000_is_read_as_python_reads_it():
+    from neurosim.groups.core import _csv_rows
+    with pytest.raises(ValueError) as e:
+        _csv_rows("# c\nx,y\n1,2\n\n3,4,5\n")
+    assert str(e.value) == "line 5 has 3 values, line 3 has 2: every row has as many"
+    assert _csv_rows("1_000,2\n3,4\n").tolist() == [[1000, 2], [3, 4]]         # numpy said "row 0"

@@ -687,3 +687,13 @@ def test_mapping_errors_name_the_key():
         load_network({"groups": {"a": {"type": "constant", "valeu": 1}}})
     assert e.value.key == "valeu" and "did you mean 'value'" in e.value.message
     assert str(e.value).startswith("<mapping>:")
+
+
+@pytest.mark.parametrize("override, key", [("links.0=null", "from"), ("links.0={a: 1}", "from"),
+                                           ("run.phases.0=null", "phases.0"), ("run.phases.0=3", "phases.0")])
+def test_a_list_item_replaced_by_set_is_blamed_on_set_not_the_file(tmp_path, override, key):
+    net = tmp_path / "net.yaml"
+    net.write_text(GOOD + "run: {phases: [{steps: 1}]}\n")
+    with pytest.raises(NetworkError) as e:
+        load_network(net, [override])
+    assert str(e.value.loc) == "--set" and e.value.key == key, str(e.value)

@@ -131,3 +131,22 @@ def test_edits_that_conflict_only_together_are_refused_before_the_replay_runs(tm
     err = capsys.readouterr().err
     assert err.startswith(f"{d / 'inputs.jsonl'}:3:1: error: 'high': ") and "below low (0.5)" in err
     assert "\n" not in err.rstrip("\n") and not (d / "replay").exists()      # nothing was run
+
+
+def test_a_duplicate_key_a_second_start_and_an_edit_after_the_end_are_not_silent(tmp_path, capsys):
+    import shutil
+    net = tmp_path / "noise.yaml"
+    net.write_text("name: noise\ngroups:\n  nz: {type: noise, dist: uniform, size: 4}\nrecord: [nz]\n")
+    d = tmp_path / "live"
+    assert main(["run", str(net), "--serve", "--port", "0", "--steps", "10", "--quiet", "--out", str(d)]) == 0
+    start = '{"tick": 0, "input": "start", "load": null, "laps": null, "steps": 10}\n'
+    edit = '{"tick": 50, "input": "param", "group": "nz", "key": "low", "old": 0.0, "new": 0.5}\n'
+    for log, status, message in [
+            (start.replace('"steps": 10', '"steps": 10, "steps": 5'), 2, ":1:81: error: 'steps': duplicate key"),
+            (start + start, 2, ":2:1: error: 'input': a second 'start' line (the first is line 1)"),
+            (start + edit, 0, ":2:1: tick 50 is after the session's last (10): this 'param' line is not replayed")]:
+        (d / "inputs.jsonl").write_text(log)
+        shutil.rmtree(d / "replay", ignore_errors=True)
+        capsys.readouterr()
+        assert main(["replay", str(d), "--quiet"]) == status
+        assert f"{d / 'inputs.jsonl'}{message}" in capsys.readouterr().err

@@ -353,3 +353,31 @@ def test_a_task_whose_files_cannot_be_moved_into_place_is_an_error_not_a_silent_
     with pytest.raises(NetworkError, match="cannot move the task's files .* Invalid cross-device link"):
         rundir.commit(tmp_path, task, {"task.json": b"{}"})
     assert not (tmp_path / task.rel).exists() and not any((tmp_path / ".partial").iterdir())
+
+
+def test_a_long_value_of_a_swept_key_makes_a_figure_without_a_warning(tmp_path):
+    import warnings
+
+    from neurosim.sweep.results import key_figure
+    v = "x" * 300
+    data = {"grid": {"description": [v, "y"]},
+            "tasks": [{"world": None, "status": "ok", "point": {"description": x}, "metrics": {"e_t": 1.0}}
+                      for x in (v, "y")]}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        key_figure(data, "description", "e_t", tmp_path / "fig.png")
+    assert (tmp_path / "fig.png").stat().st_size > 0
+
+
+def test_sweep_silences_the_resource_trackers_leaked_semaphore_warning(tmp_path, monkeypatch):
+    """Ctrl-C leaves a worker's semaphore to the resource tracker, which warned about it at exit."""
+    import neurosim.sweep
+    from neurosim.cli import TRACKER_QUIET
+    monkeypatch.setenv("PYTHONWARNINGS", "default")
+    monkeypatch.setattr(neurosim.sweep, "sweep", lambda *a, **k: 0)
+    assert main(["sweep", str(NET), "--grid", "seed=1", "--out", str(tmp_path)]) == 0
+    assert os.environ["PYTHONWARNINGS"] == f"default,{TRACKER_QUIET}"
+    leak = "import multiprocessing as mp, os; s = mp.get_context('spawn').Semaphore(); os._exit(0)"
+    for env, leaked in ((ENV, True), ({**ENV, "PYTHONWARNINGS": os.environ["PYTHONWARNINGS"]}, False)):
+        err = subprocess.run([sys.executable, "-c", leak], env=env, capture_output=True, text=True, timeout=60).stderr
+        assert ("leaked semaphore" in err) == leaked, err

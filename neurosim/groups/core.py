@@ -160,14 +160,20 @@ def _csv_rows(text: str) -> np.ndarray:
     for n, r in rows:
         if not _is_numbers(r):
             raise ValueError(f"line {n} is not comma-separated numbers: {r[:100]!r}")
+        if r.count(",") != rows[0][1].count(","):
+            raise ValueError(f"line {n} has {r.count(',') + 1} values, line {rows[0][0]} has "
+                             f"{rows[0][1].count(',') + 1}: every row has as many")
     if not rows:
         raise ValueError("it has no rows of numbers" + (
             f" (its one line, {header[0][1][:100]!r}, is read as a header; values are separated by commas)"
             if header else ""))
-    return np.loadtxt([r for _, r in rows], delimiter=",", ndmin=2)
+    return np.loadtxt([r.replace("_", "") for _, r in rows], delimiter=",", ndmin=2)  # NumPy reads no 1_000
 
 
 def _is_numbers(row: str) -> bool:
+    """Whether ``row`` is comma-separated numbers as Python reads them, in ASCII (``1_000`` is one)."""
+    if not row.isascii():
+        return False
     try:
         [float(v) for v in row.split(",")]
     except ValueError:

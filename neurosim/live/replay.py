@@ -26,6 +26,7 @@ from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import read_data
 from neurosim.live.params import set_param
 from neurosim.params import Field, Params, validate
+from neurosim.rundir import DuplicateKey, loads
 from neurosim.yamlio import closest
 
 LOG = "inputs.jsonl"
@@ -81,7 +82,9 @@ def _no_constant(name: str):
 def _json_line(text: str, path: Path, line: int):
     """Line ``line`` of ``path`` parsed as JSON (no NaN or infinity); a NetworkError at its column otherwise."""
     try:
-        return json.loads(text, parse_constant=_no_constant)
+        return loads(text, parse_constant=_no_constant)
+    except DuplicateKey as exc:
+        raise NetworkError(exc.msg, Loc(str(path), line, exc.colno), key=exc.key) from None
     except json.JSONDecodeError as exc:
         raise NetworkError(f"not JSON: {exc.msg}", Loc(str(path), line, exc.colno)) from None
     except RecursionError:
@@ -115,8 +118,8 @@ def read_log(run_dir: Path) -> list[tuple[Loc, Entry]]:
             continue
         try:
             value = _json_line(text, path, i)
-        except NetworkError:
-            if i == len(lines):                    # a last line cut by a crash
+        except NetworkError as exc:
+            if i == len(lines) and exc.key is None:  # a last line cut by a crash (not a duplicate key)
                 break
             raise
         entries.append((where, _entry(value, where)))
@@ -217,6 +220,9 @@ class Replayer:
                 eng.check_params(e.group, edits[e.group], where)      # changes nothing
             if isinstance(e, (PersonEntry, ParamEntry, LearningEntry)):
                 self.by_tick.setdefault(e.tick, []).append(e)
+                if e.tick > ticks:
+                    print(f"warning: {where}: tick {e.tick} is after the session's last ({ticks}): this "
+                          f"{e.input!r} line is not replayed", file=sys.stderr)
         run.before_tick = self
 
     def __call__(self, run) -> None:
@@ -260,7 +266,11 @@ def replay(run_dir, out=None, quiet: bool = True):
     if not (run_dir / "network.yaml").exists():
         raise NetworkError("no network.yaml: not a run directory", Loc(str(run_dir)))
     entries = read_log(run_dir)
-    start = next(((w, e) for w, e in entries if isinstance(e, StartEntry)), None)
+    starts = [(w, e) for w, e in entries if isinstance(e, StartEntry)]
+    if len(starts) > 1:
+        raise NetworkError(f"a second 'start' line (the first is line {starts[0][0].line}): a session starts "
+                           "once", starts[1][0], key="input")
+    start = starts[0] if starts else None
     live = read_record(run_dir / "record.npz") if (run_dir / "record.npz").exists() else None
     ticks = read_ticks(run_dir, entries, live)
     load = weights_of(run_dir, start)

@@ -7,6 +7,8 @@ numbers do not depend on where or in which order the tasks ran (timings are kept
 from __future__ import annotations
 
 import json
+import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -80,6 +82,11 @@ def markdown(data: dict, metric: str, descending: bool, columns: list[str]) -> s
     return "\n".join(lines) + "\n"
 
 
+def _short(text: str, limit: int = 20) -> str:
+    """``text`` cut to ``limit`` characters for a figure (a long value would squeeze the plot away)."""
+    return text if len(text) <= limit else text[:limit - 1] + "…"
+
+
 def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
     """``metric`` against the values of ``key`` (pooled over the other keys' values), error bars
     one standard deviation over the seeds, one line per world."""
@@ -100,13 +107,16 @@ def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
             stds.append(np.std(vals) if vals else np.nan)
         ax.errorbar(xs, means, yerr=stds, marker="o", capsize=4, label=Path(world).stem if world else "default world")
     if not numeric_x:
-        ax.set_xticks(xs, [json.dumps(v) if not isinstance(v, str) else v for v in values])
-    ax.set_xlabel(key)
-    ax.set_ylabel(metric)
+        ax.set_xticks(xs, [_short(json.dumps(v) if not isinstance(v, str) else v) for v in values])
+    ax.set_xlabel(_short(key, 60))
+    ax.set_ylabel(_short(metric, 40))
     over = "seeds" if len(data["grid"]) == 1 else "seeds and the other keys' values"
-    ax.set_title(f"{metric} against {key} (mean ± std over {over})", fontsize=9)
+    ax.set_title(textwrap.fill(f"{_short(metric, 40)} against {_short(key, 60)} (mean ± std over {over})", 80),
+                 fontsize=9)
     ax.legend(fontsize=8)
-    fig.tight_layout()
+    with warnings.catch_warnings():          # many values still crowd it: the figure is kept, unwarned
+        warnings.simplefilter("ignore", UserWarning)
+        fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
 

@@ -353,3 +353,23 @@ def test_the_ros_network_is_the_main_jobs_network_with_another_device():
         assert (ros.groups[name].cls, ros.groups[name].params) == (g.cls, g.params), name
     assert [(l.cls, l.params) for l in ros.links] == [(l.cls, l.params) for l in main_job.links]
     assert [r[:2] for r in ros.record] == [r[:2] for r in main_job.record]
+
+
+def test_robot_sim_says_the_topic_of_an_unsubscribe_is_not_subscribed():
+    from neurosim.devices.ros2.sim import _Client
+
+    class WS:
+        def __init__(self):
+            self.sent = []
+
+        def send(self, text):
+            self.sent.append(json.loads(text))
+
+    arena = RobotSim(ROOT / "robots" / "worlds" / "arena_loop.yaml", port=0)    # not started: no socket
+    client = _Client(WS())
+    arena._on_message(client, json.dumps({"op": "subscribe", "topic": "/odom"}))
+    arena._on_message(client, json.dumps({"op": "unsubscribe", "topic": "/odom"}))
+    assert client.topics == set() and client.ws.sent == []
+    for topic in (5, "/odom", ["x"]):
+        arena._on_message(client, json.dumps({"op": "unsubscribe", "topic": topic}))
+        assert client.ws.sent[-1]["level"] == "warning" and "is not subscribed" in client.ws.sent[-1]["msg"]

@@ -252,12 +252,14 @@ def find_world_file(base_dir, file: str, device: str) -> Path:
 def find_robot_file(world_path: Path, name: str) -> Path:
     """``robot.file`` is relative to robots/: the world file's parent folder, else the package's robots/."""
     p = Path(name)
-    if p.is_absolute():
-        return p
-    for base in (world_path.parent.parent, world_path.parent, ROBOTS_DIR):
-        if (base / p).exists():
-            return base / p
-    return world_path.parent.parent / p
+    if not p.is_absolute():
+        bases = (world_path.parent.parent, world_path.parent, ROBOTS_DIR)
+        p = next((base / p for base in bases if (base / p).exists()), world_path.parent.parent / p)
+    if p.exists() and not p.is_file():          # a directory or a device: refused at the world's robot.file
+        raw = load_file(world_path)
+        raise NetworkError(f"the robot file is not a regular file (a directory or a device): {p}",
+                           loc_of(raw.get("robot"), "file", raw.where("robot")), key="robot.file")
+    return p
 
 
 def read_robot(path) -> RobotFile:

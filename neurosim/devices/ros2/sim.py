@@ -154,8 +154,11 @@ class RobotSim:
             client.topics.add(topic)
         elif op == "subscribe":                 # not kept: names of any size would fill the memory
             self._status(client, "warning", f"robot-sim publishes {', '.join(PUBLISHED)}, not {str(topic)[:80]!r}")
-        elif op == "unsubscribe" and isinstance(topic, str):
+        elif op == "unsubscribe" and isinstance(topic, str) and topic in client.topics:
             client.topics.discard(topic)
+        elif op == "unsubscribe":
+            self._status(client, "warning", f"robot-sim: {str(topic)[:80]!r} is not subscribed (robot-sim "
+                                            f"publishes {', '.join(PUBLISHED)})")
         elif op in ("advertise", "unadvertise"):
             pass
         elif op == "publish" and topic == CMD:
