@@ -381,3 +381,12 @@ def test_sweep_silences_the_resource_trackers_leaked_semaphore_warning(tmp_path,
     for env, leaked in ((ENV, True), ({**ENV, "PYTHONWARNINGS": os.environ["PYTHONWARNINGS"]}, False)):
         err = subprocess.run([sys.executable, "-c", leak], env=env, capture_output=True, text=True, timeout=60).stderr
         assert ("leaked semaphore" in err) == leaked, err
+
+
+def test_a_task_json_with_a_key_given_twice_is_not_read(tmp_path):
+    from neurosim.sweep.rundir import read_record
+
+    (tmp_path / "task.json").write_text('{"ok": true, "digest": "x", "ok": false}')
+    assert read_record(tmp_path) is None              # unreadable, as a cut or non-JSON file: run again
+    (tmp_path / "task.json").write_text('{"ok": true, "digest": "x"}')
+    assert read_record(tmp_path) == {"ok": True, "digest": "x"}

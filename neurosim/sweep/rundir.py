@@ -15,7 +15,6 @@ and the second rename finds the directory there: it is dropped, nothing is count
 """
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -25,7 +24,7 @@ from pathlib import Path
 
 from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import json_text, read_input
-from neurosim.rundir import run_entries
+from neurosim.rundir import loads, run_entries
 from neurosim.sweep.tasks import Task
 
 #: metrics that say how fast a run went on its machine, not what it did (kept out of the comparisons)
@@ -86,7 +85,7 @@ def read_record(folder: Path) -> dict | None:
     """The task.json of a run directory (None when there is none, or it cannot be read: not a regular
     file, too big, not JSON, not an object)."""
     try:
-        record = json.loads(read_input(folder / "task.json"))
+        record = loads(read_input(folder / "task.json"))        # a key given twice: unreadable
     except (OSError, ValueError, RecursionError):
         return None
     return record if isinstance(record, dict) else None
@@ -97,7 +96,7 @@ def damage(folder: Path, task: Task) -> str | None:
     its JSON files are objects, its arrays' zip directories are there; no array is loaded."""
     for name in ("metrics.json", "basin.json") if task.basin else ("metrics.json",):
         try:
-            if not isinstance(json.loads(read_input(folder / name)), dict):
+            if not isinstance(loads(read_input(folder / name)), dict):
                 return f"{name} is not a JSON object"
         except (OSError, ValueError, RecursionError):
             return f"{name} is missing or unreadable"
