@@ -241,8 +241,9 @@ INIT_DIST = {"value": "constant", "low": "uniform", "high": "uniform", "mean": "
 
 def _link_cases():
     out = []
-    assert set(LINK_NETS) >= set(registry.LINK_KINDS), "a new link kind needs a network in LINK_NETS"
-    for kind in sorted(registry.LINK_KINDS):
+    kinds = sorted(n for n, c in registry.LINK_KINDS.items() if c.__module__.startswith("neurosim."))  # not tests'
+    assert set(LINK_NETS) >= set(kinds), "a new link kind needs a network in LINK_NETS"
+    for kind in kinds:
         base = LINK_NETS[kind][2]
         for param, f in _numeric_fields(registry.LINK_KINDS[kind].Params).items():
             for v in _values(f.annotation, f.metadata):
