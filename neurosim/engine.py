@@ -387,6 +387,18 @@ class Engine(LiveParams, State):
             if callback is not None:
                 callback(self)
 
+    def check_outputs(self) -> None:
+        """A NetworkError at the first group whose output does not have the shape it declared
+        (``(batch, *shape)``): a group type's bug (a plugin's), caught after a tick rather than
+        recorded with another shape."""
+        for name, g in self.groups.items():
+            for out, shape in g.shapes.items():
+                got = np.shape(g.out.get(out))
+                if got != (self.batch, *shape):
+                    raise NetworkError(f"group {name!r} ({g.type_name}) wrote its output {out!r} with shape {got}, "
+                                       f"not the {(self.batch, *shape)} (batch, *shape) it declared: a bug of "
+                                       "the group type", self.spec.groups[name].loc, key=name)
+
     def output(self, ref: str) -> np.ndarray:
         """The current value of ``group`` or ``group.output``."""
         gname, _, out = ref.partition(".")

@@ -313,6 +313,8 @@ class Run:
                         self.stop_reason = reason
                         raise DeviceStopped(reason, eng.t)
                     eng.step()
+                    if eng.t == 1:                      # once: every group wrote what it declared
+                        eng.check_outputs()
                     log.ticks += 1
                     if ph.quiet is not None:
                         on = float(np.asarray(eng.output(ph.quiet)).reshape(-1)[0]) > 0.5

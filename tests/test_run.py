@@ -342,3 +342,18 @@ def test_a_diverging_run_says_which_arrays_went_non_finite(cli, write, tmp_path)
     # a run that stays finite says nothing
     assert cli("run", write(DIVERGING.replace("1.0e6", "0.1")), "--out", tmp_path / "ok", "--quiet")[0] == 0
     assert "non_finite" not in json.loads((tmp_path / "ok" / "metrics.json").read_text())
+
+
+def test_a_group_that_writes_another_shape_than_it_declared_stops_the_run(cli, write, tmp_path, monkeypatch):
+    # the engine's own types write what they declare; a (plugin's) type that does not is named after tick 1
+    from neurosim.groups.core import Constant
+
+    def update(self, x):
+        self.out["out"] = np.zeros((self.batch, 7))             # declared (2,)
+    monkeypatch.setattr(Constant, "update", update)
+    net = write("name: shapes\ngroups:\n  a: {type: constant, value: [1, 2]}\nrecord: [a]\nrun: {steps: 5}\n")
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 2 and "error: 'a': group 'a' (constant) wrote its output 'out' with shape (1, 7), not the (1, 2)" \
+                           in err, err
+    assert "failed at tick 1: saved weights, record and metrics" in err
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "failed"
