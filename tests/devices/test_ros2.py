@@ -373,3 +373,15 @@ def test_robot_sim_says_the_topic_of_an_unsubscribe_is_not_subscribed():
     for topic in (5, "/odom", ["x"]):
         arena._on_message(client, json.dumps({"op": "unsubscribe", "topic": topic}))
         assert client.ws.sent[-1]["level"] == "warning" and "is not subscribed" in client.ws.sent[-1]["msg"]
+
+
+@pytest.mark.parametrize("url, words", [
+    ("ws://[::1", "Invalid IPv6 URL"),
+    ("ws://127.0.0.1:99999", "Port out of range"),
+    ("ws://", "no host"),
+])
+def test_a_malformed_url_is_a_mistake_in_the_file_not_a_server_down(capsys, url, words):
+    assert main(["check", str(NET), "--set", f"devices.robot.url={url}"]) == 2
+    err = capsys.readouterr().err
+    assert f"'url': device 'robot' (ros2): value error, not a websocket address: {words}" in err, err
+    assert main(["check", str(NET), "--set", "devices.robot.url=wss://robot.local:9090/bridge"]) == 0

@@ -26,9 +26,11 @@ import math
 import sys
 import threading
 import time
+from urllib.parse import urlsplit
 from typing import Literal, Optional
 
 import numpy as np
+from pydantic import field_validator
 
 from neurosim.device import Device, Sensor
 from neurosim.devices.ros2 import messages as m
@@ -61,6 +63,20 @@ class Ros2Robot(Device):
 
     class Params(Params):
         url: str = Field("ws://127.0.0.1:9090", pattern=r"^wss?://", description="the rosbridge server")
+
+        @field_validator("url")
+        @classmethod
+        def _url(cls, v):
+            # a malformed address (an unclosed IPv6 bracket, a port beyond 65535) is a mistake in the
+            # file, not a server that is down
+            try:
+                parts = urlsplit(v)
+                parts.port
+            except ValueError as exc:
+                raise ValueError(f"not a websocket address: {exc}") from None
+            if not parts.hostname:
+                raise ValueError("not a websocket address: no host")
+            return v
         world: Optional[str] = Field(None, description="a world file (pybullet or arena2d) giving the route, room "
                                                        "and robot width in the odometry frame, for the trainer "
                                                        "and the metrics (relative to the network file, else "
