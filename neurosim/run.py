@@ -525,11 +525,19 @@ class Run:
             save_sensors(self.out / "sensors.npz", self.engine.devices)
         metrics = self.metrics()
         non_finite = [k for k, v in self.engine.state_dict().items() if v.dtype.kind in "fc" and not np.isfinite(v).all()]
-        if non_finite:                       # a network that diverged: say so, not only numpy's warnings
+        first = {}                           # each recorded output's first tick (0-based) with a NaN or an infinity
+        for k, v in (rec or {}).items():
+            bad = ~np.isfinite(v).reshape(len(v), -1).all(axis=1) if v.dtype.kind in "fc" and v.size else ()
+            if np.any(bad):
+                first[k] = int(np.argmax(bad))
+        if non_finite or first:              # a network that diverged: say so, not only numpy's warnings
             metrics["non_finite"] = non_finite
-            print(f"warning: the run diverged: {', '.join(non_finite[:3])}{' ...' if len(non_finite) > 3 else ''} "
-                  "hold NaN or infinite values (metrics.json: non_finite); --load, basin and field refuse them",
-                  file=sys.stderr)
+            metrics["non_finite_from"] = first
+            since = ", ".join(f"{k} from tick {tick}" for k, tick in sorted(first.items(), key=lambda kv: kv[1])[:3])
+            print(f"warning: the run diverged: {', '.join(non_finite[:3]) or 'no weights'}"
+                  f"{' ...' if len(non_finite) > 3 else ''} hold NaN or infinite values"
+                  f"{f' (recorded: {since})' if since else ''}; metrics.json: non_finite; --load, basin and field "
+                  "refuse such weights", file=sys.stderr)
         if record_error:
             metrics["record_error"] = record_error
         if self.route is not None and any(lg.poses for lg in self.logs):

@@ -15,6 +15,7 @@
 from __future__ import annotations
 
 import fcntl
+import hashlib
 import json
 import json.scanner
 import os
@@ -258,6 +259,21 @@ def _read_json(path: Path):
 
 def _json_type(value) -> str:
     return {list: "a list", str: "a string", bool: "a boolean", type(None): "null"}.get(type(value), "a number")
+
+
+def warn_edited(run_dir: Path) -> None:
+    """A warning (stderr) when a run directory's ``network.yaml`` no longer matches the hash on its
+    first line (:data:`HEADER`): it was edited since the run, and what reads it reads the edit."""
+    try:
+        first, _, rest = read_input(run_dir / "network.yaml").decode("utf-8").partition("\n")
+    except (OSError, ValueError):
+        return                                   # unreadable: the loader says so, at its place
+    if not first.startswith(HEADER):
+        return
+    stated, actual = first[len(HEADER):].strip(), hashlib.sha256(rest.encode()).hexdigest()[:16]
+    if stated != actual:
+        print(f"warning: {run_dir / 'network.yaml'} was edited since the run (its first line says {stated}, its "
+              f"content hashes to {actual}): the edited network is used", file=sys.stderr)
 
 
 def copy_inputs(out: Path, engine) -> dict:

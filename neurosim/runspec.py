@@ -20,7 +20,7 @@ METRIC_KEYS = frozenset({
     "status", "network", "hash", "seed", "ticks", "wall_s", "ticks_per_s", "realtime_factor", "phases",
     "stop_reason", "overruns", "late_ticks", "tick_rate_requested_hz", "tick_rate_hz", "laps_trained",
     "laps_tested", "outside_ticks", "outside_ticks_eval", "left_arena", "e_t", "e_t_integral", "e_p",
-    "max_deviation", "max_deviation_widths", "perception_hz", "perception_hz_wall", "non_finite", "record_error", "loaded",
+    "max_deviation", "max_deviation_widths", "perception_hz", "perception_hz_wall", "non_finite", "non_finite_from", "record_error", "loaded",
     # the devices' own (Device.metrics)
     "bridge_problems", "commands", "commands_not_sent", "commands_sent", "connections", "disconnected_s",
     "recorded_device", "replayed_from", "stale_ticks", "zero_commands"})

@@ -329,6 +329,7 @@ groups:
 links:
   - {from: a, to: assoc, kind: one_to_all, learn: true, init: zeros}
   - {from: t, to: assoc, port: desired}
+record: [assoc]
 run: {steps: 50}
 """
 
@@ -338,7 +339,13 @@ def test_a_diverging_run_says_which_arrays_went_non_finite(cli, write, tmp_path)
     with np.errstate(all="ignore"):
         status, _, err = cli("run", write(DIVERGING), "--out", tmp_path / "run", "--quiet")
     assert status == 0 and "warning: the run diverged: link:a.out->assoc.input hold NaN or infinite values" in err
-    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["non_finite"] == ["link:a.out->assoc.input"]
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["non_finite"] == ["link:a.out->assoc.input"]
+    # the first recorded tick with a NaN or an infinity: the record says the same
+    tick = metrics["non_finite_from"]["assoc.out"]
+    rec = load_npz(tmp_path / "run" / "record.npz")["assoc.out"]
+    assert np.isfinite(rec[:tick]).all() and not np.isfinite(rec[tick]).all() and 0 < tick < 50
+    assert f"(recorded: assoc.out from tick {tick})" in err
     # a run that stays finite says nothing
     assert cli("run", write(DIVERGING.replace("1.0e6", "0.1")), "--out", tmp_path / "ok", "--quiet")[0] == 0
     assert "non_finite" not in json.loads((tmp_path / "ok" / "metrics.json").read_text())

@@ -36,7 +36,7 @@ from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import check_output, json_text, save_figure, write_text
 from neurosim.limits import check_bytes
 from neurosim.loader import load_network
-from neurosim.rundir import input_overrides, read_metrics
+from neurosim.rundir import input_overrides, read_metrics, warn_edited
 from neurosim.spec import NetworkSpec
 
 
@@ -339,6 +339,7 @@ def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Pa
             if not f.exists():
                 raise NetworkError(f"not a run directory: {f.name} is missing", Loc(str(target)))
         warn_incomplete(target)
+        warn_edited(target)
         out = Path(out) if out else target
         # the run's own copies of its world and robot files (a warning if the originals changed since)
         copies = [] if world else input_overrides(target)

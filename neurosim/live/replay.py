@@ -260,7 +260,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     """
     from neurosim.network import load_network
     from neurosim.run import Run
-    from neurosim.rundir import input_overrides
+    from neurosim.rundir import input_overrides, warn_edited
 
     run_dir = Path(run_dir)
     if not (run_dir / "network.yaml").exists():
@@ -276,6 +276,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     load = weights_of(run_dir, start)
     default = out is None
     out = replay_dir(run_dir) if default else Path(out)
+    warn_edited(run_dir)
     spec = load_network(run_dir / "network.yaml", input_overrides(run_dir))   # on the run's own world copies
     steps, laps = (start[1].steps, start[1].laps) if start else (None, None)
     run = Run(spec, out=out, steps=steps, laps=laps, load=load, quiet=quiet,

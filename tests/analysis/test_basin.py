@@ -158,3 +158,13 @@ def test_a_route_of_no_length_is_refused_in_the_world_file(run_dir, tmp_path, cl
     status, _, err = cli("basin", run_dir, "--world", world, *BASIN)
     assert status == 2 and f"{world}:29:3: error: 'route.points': world file (arena2d): a route has two " \
                            "equal consecutive points" in err, err
+
+
+def test_a_network_yaml_edited_since_the_run_is_analysed_with_a_warning(run_dir, tmp_path, cli):
+    run = shutil.copytree(run_dir, tmp_path / "run")
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 0 and "was edited since the run" not in err, err
+    text = (run / "network.yaml").read_text()
+    (run / "network.yaml").write_text(text.replace("seed: ", "seed: 1", 1))   # another seed, same hash line
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 0 and f"warning: {run / 'network.yaml'} was edited since the run (its first line says " in err, err
