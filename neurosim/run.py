@@ -333,8 +333,10 @@ class Run:
                     if self.realtime:
                         due += eng.dt
                         lag = due - time.perf_counter()
-                        if lag > 0:
-                            time.sleep(lag)
+                        if lag > 0:                     # in slices: a Ctrl-C acts within 0.1 s
+                            while lag > 0 and not self._stop:
+                                time.sleep(min(lag, 0.1))
+                                lag = due - time.perf_counter()
                         else:                           # late: count it and restart the schedule here
                             self.overruns += 1
                             due = time.perf_counter()

@@ -364,3 +364,21 @@ def test_a_group_that_writes_another_shape_than_it_declared_stops_the_run(cli, w
                            in err, err
     assert "failed at tick 1: saved weights, record and metrics" in err
     assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "failed"
+
+
+def test_a_realtime_run_with_a_long_dt_sleeps_in_slices_and_stops_within_one(load, tmp_path, monkeypatch):
+    import neurosim.run as run_module
+    from neurosim.run import Run
+
+    run = Run(load(NET, ["dt=1000"]), out=tmp_path / "run", quiet=True, realtime=True)
+    slices = []
+
+    def sleep(s):                          # a Ctrl-C comes during the first tick's sleep
+        slices.append(s)
+        run._stop = True
+        assert len(slices) < 50, "the tick's sleep goes on after a stop"
+
+    monkeypatch.setattr(run_module.time, "sleep", sleep)
+    with pytest.raises(KeyboardInterrupt):
+        run.execute()
+    assert len(slices) == 1 and slices[0] <= 0.1

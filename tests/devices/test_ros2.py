@@ -385,3 +385,35 @@ def test_a_malformed_url_is_a_mistake_in_the_file_not_a_server_down(capsys, url,
     err = capsys.readouterr().err
     assert f"'url': device 'robot' (ros2): value error, not a websocket address: {words}" in err, err
     assert main(["check", str(NET), "--set", "devices.robot.url=wss://robot.local:9090/bridge"]) == 0
+
+
+def test_a_client_that_stops_reading_does_not_stall_the_others_and_the_server_stops_promptly():
+    from websockets.sync.client import connect
+
+    sim = RobotSim(ROOT / "robots" / "worlds" / "room_small.yaml", port=0, rate=20, camera_rate=20).start()
+    stopped = False
+    try:
+        with connect(sim.url, close_timeout=1) as slow:
+            slow.socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4096)
+            slow.send(json.dumps({"op": "subscribe", "topic": "/camera/image_raw"}))   # and never reads
+            time.sleep(3)                                 # its buffers fill
+            with connect(sim.url) as fast:
+                fast.send(json.dumps({"op": "subscribe", "topic": "/odom"}))
+                n, end = 0, time.monotonic() + 1.0
+                while time.monotonic() < end:
+                    try:
+                        fast.recv(timeout=0.2)
+                        n += 1
+                    except TimeoutError:
+                        pass
+            assert n >= 10, f"{n} /odom messages in 1 s beside a client that does not read"
+            t0 = time.monotonic()
+            stopper = threading.Thread(target=sim.stop, daemon=True)
+            stopper.start()
+            stopper.join(timeout=4)
+            stopped = not stopper.is_alive()
+            assert stopped and time.monotonic() - t0 < 3, "stop() hangs on a client that does not read"
+            slow.socket.close()
+    finally:
+        if not stopped:
+            sim._stop.set()

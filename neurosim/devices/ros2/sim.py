@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import math
+import socket
 import sys
 import threading
 import time
@@ -37,10 +38,20 @@ PUBLISHED = (ODOM, IMU_TOPIC, CAMERA, RAW)
 
 
 class _Client:
+    """A connected client. The simulation thread only posts (:meth:`post`) to a short queue (a slow client
+    loses its oldest messages); the client's own writer thread (:meth:`write_loop`) sends them, so a
+    client that stops reading never holds up the simulation or the other clients."""
+
+    #: messages queued for a client at most
+    QUEUE = 8
+
     def __init__(self, ws):
         self.ws = ws
         self.topics: set[str] = set()
         self.lock = threading.Lock()
+        self.queue: deque[str] = deque(maxlen=self.QUEUE)
+        self.wake = threading.Condition()
+        self.closed = self.busy = False
 
     def send(self, text: str) -> None:
         try:
@@ -48,6 +59,36 @@ class _Client:
                 self.ws.send(text)
         except Exception:  # noqa: BLE001 - a client gone; its handler cleans up
             pass
+
+    def post(self, text: str) -> None:
+        """Queue ``text`` for the writer thread; never blocks."""
+        with self.wake:
+            self.queue.append(text)
+            self.wake.notify()
+
+    def write_loop(self) -> None:
+        while True:
+            with self.wake:
+                while not self.queue and not self.closed:
+                    self.wake.wait()
+                if self.closed:
+                    return
+                text, self.busy = self.queue.popleft(), True
+            self.send(text)
+            with self.wake:
+                self.busy = False
+
+    def close(self) -> None:
+        """Stop the writer; a writer stuck in a send (a client that stopped reading) has its socket
+        shut, which ends the send at once."""
+        with self.wake:
+            self.closed, stuck = True, self.busy
+            self.wake.notify()
+        if stuck:
+            try:
+                self.ws.socket.shutdown(socket.SHUT_RDWR)
+            except Exception:  # noqa: BLE001 - already gone
+                pass
 
 
 class RobotSim:
@@ -105,7 +146,8 @@ class RobotSim:
     def start(self) -> "RobotSim":
         from websockets.sync.server import serve
 
-        self._server = serve(self._serve_client, self.host, self._port, max_size=2 ** 20, compression=None)
+        self._server = serve(self._serve_client, self.host, self._port, max_size=2 ** 20, compression=None,
+                             close_timeout=1)
         for target, name in ((self._server.serve_forever, "robot-sim server"), (self._sim_loop, "robot-sim")):
             t = threading.Thread(target=target, name=name, daemon=True)
             t.start()
@@ -115,19 +157,19 @@ class RobotSim:
     def stop(self) -> None:
         """Stop serving at once (the clients see the connection drop) and stop the simulation."""
         self._stop.set()
+        with self._lock:
+            clients = list(self.clients)
+        for c in clients:
+            c.close()
         if self._server is not None:
             self._server.shutdown()
-        for c in list(self.clients):
-            try:
-                c.ws.close()
-            except Exception:  # noqa: BLE001
-                pass
         for t in self._threads:
             t.join(timeout=5)
         self.device.close()
 
     def _serve_client(self, ws) -> None:
         client = _Client(ws)
+        threading.Thread(target=client.write_loop, name="robot-sim writer", daemon=True).start()
         with self._lock:
             self.clients.add(client)
         try:
@@ -138,6 +180,7 @@ class RobotSim:
         finally:
             with self._lock:
                 self.clients.discard(client)
+            client.close()
 
     def _status(self, client: _Client, level: str, text: str) -> None:
         client.send(json.dumps({"op": "status", "level": level, "msg": text}))
@@ -188,7 +231,7 @@ class RobotSim:
         if clients:
             text = json.dumps({"op": "publish", "topic": topic, "msg": make()})
             for c in clients:
-                c.send(text)
+                c.post(text)
 
     def inject(self, text: str) -> None:
         """Send raw text to every client (tests: garbage from a broken bridge)."""
