@@ -58,6 +58,11 @@ MAX_TICKS = 10 ** 6
 MAX_DISTANCE = 1e12
 
 COUNT = _number(int, 0, "an integer >= 0")
+#: The most seeds ``sweep``/``experiment --seeds`` take: every task's network is loaded and hashed
+#: before anything runs (about 3 ms a task), so 10**5 seeds is already minutes of silent setup per
+#: grid point, and more would look like a hang.
+MAX_SEEDS = 100_000
+SEEDS = _number(int, 1, f"an integer in 1..{MAX_SEEDS}", high=MAX_SEEDS)
 POSITIVE = _number(int, 1, "an integer >= 1")
 TICKS = _number(int, 1, f"an integer in 1..{MAX_TICKS}", high=MAX_TICKS)
 LAPS = _number(float, 0, "a finite number >= 0")
@@ -100,6 +105,35 @@ def HOST(text: str) -> str:
     """An argparse type: a host name or address to listen on (an empty one would mean every interface)."""
     if not text.strip():
         raise argparse.ArgumentTypeError("expected a host name or address (0.0.0.0 for every interface), got ''")
+    host = text.strip()
+    import socket
+
+    # a host that does not resolve, or an address of another machine, would fail only when the
+    # server binds, and be blamed on --port: try it here, on a free port
+    try:
+        infos = socket.getaddrinfo(host, 0, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE)
+    except (OSError, UnicodeError) as exc:
+        raise argparse.ArgumentTypeError(f"cannot resolve {host!r}: {getattr(exc, 'strerror', None) or exc}") \
+            from None
+    error = None
+    for family, kind, proto, _, addr in infos:
+        try:
+            with socket.socket(family, kind, proto) as sock:
+                sock.bind(addr)
+            return host
+        except OSError as exc:
+            error = exc
+    raise argparse.ArgumentTypeError(f"cannot listen on {host!r}: {error.strerror if error else 'no address'}")
+
+
+def SCHEDULER(text: str) -> str:
+    """An argparse type: a Dask scheduler's address, ``tcp://HOST:PORT`` (an empty one would
+    silently mean a local cluster)."""
+    import re
+
+    m = re.fullmatch(r"tcp://(\[[0-9A-Fa-f:.]+\]|[^\s/:\[\]@]+):(\d{1,5})", text.strip())
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise argparse.ArgumentTypeError(f"expected tcp://HOST:PORT, got {text!r}")
     return text.strip()
 
 
@@ -424,7 +458,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "most this many times (default: run.basin, 0)")
     p.add_argument("--out", type=PATH, help="where basin.json/basin.png go (default: the run directory)")
     p.add_argument("--chunk", type=POSITIVE, help="evaluate the starts as Dask tasks of this many starts each")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "
+    p.add_argument("--scheduler", type=SCHEDULER, metavar="tcp://HOST:PORT", help="with --chunk: a running Dask scheduler "
                                                                   "(default: a local cluster)")
     p.add_argument("--jobs", type=POSITIVE, help="with --chunk: local worker processes (default: one per core)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -447,7 +481,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="network file (YAML)")
     p.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
                    help="a key --set accepts and its values, read as YAML (repeatable: the cartesian product)")
-    p.add_argument("--seeds", type=POSITIVE, default=1, help="seeds per grid point: the file's seed and the next ones")
+    p.add_argument("--seeds", type=SEEDS, default=1, help="seeds per grid point: the file's seed and the next ones")
     p.add_argument("--worlds", metavar="F1,F2,...", help="world files for the run's device (default: its own)")
     p.add_argument("--laps", type=LAPS, help="training laps (the first phase's)")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
@@ -455,7 +489,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--rank-by", help="metric that orders results.md and the figures (default: e_t)")
     p.add_argument("--descending", action="store_true", help="rank the largest first")
     p.add_argument("--shard", metavar="i/n", help="run only the i-th of n deterministic shares of the tasks")
-    p.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
+    p.add_argument("--scheduler", type=SCHEDULER, metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
     p.add_argument("--workers", type=POSITIVE, help="local worker processes (default: one per core)")
     p.add_argument("--shared", action="store_true",
                    help="workers write the run directories into --out themselves (a disk they all share)")
@@ -468,12 +502,12 @@ def build_parser() -> argparse.ArgumentParser:
     e = esub.add_parser("teachers", help="train with each teaching strategy, test, and analyse basins")
     e.add_argument("file", help="network file")
     e.add_argument("--world", type=PATH, help="replace the world file")
-    e.add_argument("--seeds", type=POSITIVE, default=10)
+    e.add_argument("--seeds", type=SEEDS, default=10)
     e.add_argument("--laps", type=LAPS, default=None, help="training laps")
     e.add_argument("--strategies", default="prescriptive,proscriptive,human_model")
     e.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     e.add_argument("--jobs", type=POSITIVE, default=None, help="local worker processes (default: one per core)")
-    e.add_argument("--scheduler", metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
+    e.add_argument("--scheduler", type=SCHEDULER, metavar="tcp://HOST:PORT", help="a running Dask scheduler (default: a local cluster)")
     e.add_argument("--out", type=PATH, required=True, help="output directory")
     e.add_argument("--quiet", action="store_true")
     e.add_argument("--basin-grid", type=POSITIVE, help="basin starts per side (default: the file's run.basin)")

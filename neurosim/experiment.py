@@ -136,6 +136,8 @@ def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
         if option is None:
             raise
         raise NetworkError(exc.message, Loc(option), key=exc.key) from None
+    from neurosim.sweep.results import check_owner
+    check_owner(out, "experiment teachers")                # before anything is written
     report = run_tasks(tasks, out, scheduler=scheduler, workers=jobs, quiet=quiet, desc="teachers")
     results = []
     for t in tasks:
@@ -144,7 +146,7 @@ def teachers_command(*, file, out, world=None, sets=(), seeds=10, laps=None,
                         "out": str(out / t.rel), "error": rec.get("error")})
     summary = summarise(results, strategies)
     world = world or "the network's default world"
-    data = {"file": tasks[0].file, "world": world, "seeds": seeds, "laps": laps,
+    data = {"command": "experiment teachers", "file": tasks[0].file, "world": world, "seeds": seeds, "laps": laps,
             "wall_s": report["wall_s"], "where": report["where"], "ran": report["ran"],
             "strategies": summary, "runs": results}
     write_text(out / "results.json", json_text(data))

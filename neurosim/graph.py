@@ -258,23 +258,32 @@ def layout(spec: NetworkSpec) -> dict[str, tuple[float, float]]:
     return {n: (b.x, b.y) for n, b in plan(spec).boxes.items()}
 
 
+def dot_quote(text) -> str:
+    """``text`` as a quoted DOT string: ``\\`` and ``"`` escaped, a line break as ``\\n`` (group and
+    network names may hold any of them)."""
+    text = str(text).replace("\\", "\\\\").replace('"', '\\"')
+    return '"' + text.replace("\r\n", "\\n").replace("\n", "\\n").replace("\r", "\\n") + '"'
+
+
 def to_dot(spec: NetworkSpec) -> str:
     """Graphviz text with the same layers (``rank=same`` per column) and edge styles."""
-    lines = [f'digraph "{spec.name}" {{', "  rankdir=LR;", '  node [shape=box, style="rounded,filled"];']
+    q = dot_quote
+    lines = [f'digraph {q(spec.name)} {{', "  rankdir=LR;", '  node [shape=box, style="rounded,filled"];']
     layer = layers(spec)
     for name, gs in spec.groups.items():
-        lines.append(f'  "{name}" [label="{name}\\n{gs.cls.type_name}", fillcolor="{FILLS[_role(spec, name)]}"];')
+        label = q(name)[:-1] + "\\n" + q(gs.cls.type_name)[1:]
+        lines.append(f'  {q(name)} [label={label}, fillcolor={q(FILLS[_role(spec, name)])}];')
     for c in range(max(layer.values(), default=-1) + 1):
-        lines.append("  { rank=same; " + " ".join(f'"{n}";' for n in spec.groups if layer[n] == c) + " }")
+        lines.append("  { rank=same; " + " ".join(f'{q(n)};' for n in spec.groups if layer[n] == c) + " }")
     for st in edge_styles(spec):
         label = " ".join(s for s in (st.output_label, st.port_label, st.lane_label) if s)
         label += " (learn)" if st.learnable else ""
-        attrs = [f'label="{label}"', f'color="{st.colour}"', f"penwidth={st.width}"]
+        attrs = [f'label={q(label)}', f'color={q(st.colour)}', f"penwidth={st.width}"]
         if st.dashed:
             attrs.append("style=dashed")
         if st.feedback:
             attrs.append("constraint=false")
-        lines.append(f'  "{st.src}" -> "{st.dst}" [{", ".join(attrs)}];')
+        lines.append(f'  {q(st.src)} -> {q(st.dst)} [{", ".join(attrs)}];')
     lines.append("}")
     return "\n".join(lines) + "\n"
 

@@ -192,6 +192,10 @@ def _check_prefix(prefix, where: Loc) -> str:
     if not isinstance(prefix, str) or not prefix or "." in prefix:
         raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {shown(prefix)})",
                            where, key="prefix")
+    if not prefix.strip() or prefix != prefix.strip() or any(not c.isprintable() for c in prefix):
+        # blank, padded or with a line break: group names that look alike, or break the output
+        raise NetworkError(f"an include's prefix must not be blank, start or end with a space, or hold "
+                           f"control characters (got {prefix!r})", where, key="prefix")
     return prefix
 
 

@@ -407,3 +407,51 @@ def test_sigint_stops_cleanly_and_saves(write, tmp_path):
     assert rec["b.out"].shape == (len(rec["t"]), 1, 3) and metrics["ticks"] - len(rec["t"]) in (0, 1)
     assert np.allclose(rec["t"], np.arange(1, len(rec["t"]) + 1))
     assert not [p for p in os.listdir(out) if "tmp" in p]
+
+
+from tests.conftest import ROOT  # noqa: E402
+
+
+def _exit_status(args) -> int:
+    try:
+        return main([str(a) for a in args])
+    except SystemExit as exc:               # argparse's own errors
+        return exc.code
+
+
+@pytest.mark.parametrize("command", [["sweep"], ["experiment", "teachers"]])
+def test_seeds_are_bounded(command, tmp_path, capsys):
+    # 10**7 seeds would build and hash that many networks before anything starts: silent for hours
+    args = [*command, ROOT / "scripts" / "perac_2d.yaml", "--out", tmp_path / "o", "--seeds", "10000000"]
+    assert _exit_status(args) == 2
+    assert "argument --seeds: expected an integer in 1..100000, got '10000000'" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("value", ["", " ", "tcp://127.0.0.1", "127.0.0.1:8786", "tcp://:8786", "tcp://h:0",
+                                   "tcp://h:99999", "http://h:8786", "tcp://a b:1"])
+@pytest.mark.parametrize("command", [["sweep"], ["experiment", "teachers"]])
+def test_a_blank_or_malformed_scheduler_is_refused(command, value, tmp_path, capsys):
+    args = [*command, ROOT / "scripts" / "perac_2d.yaml", "--out", tmp_path / "o", "--scheduler", value]
+    assert _exit_status(args) == 2
+    assert f"argument --scheduler: expected tcp://HOST:PORT, got {value!r}" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_well_formed_scheduler_is_accepted():
+    from neurosim.cli import SCHEDULER
+
+    for value in ("tcp://127.0.0.1:8786", "tcp://node-3.cluster:1", "tcp://[::1]:8786"):
+        assert SCHEDULER(value) == value
+
+
+@pytest.mark.parametrize("host, message", [("999.1.1.1", "cannot resolve '999.1.1.1'"),
+                                           ("nonexistent.invalid", "cannot resolve 'nonexistent.invalid'"),
+                                           ("8.8.8.8", "cannot listen on '8.8.8.8'")])
+@pytest.mark.parametrize("command", [["run", NET, "--serve", "--port", "0", "--steps", "3", "--quiet"],
+                                     ["robot-sim", ROOT / "robots" / "worlds" / "room_small.yaml", "--port", "0"]])
+def test_a_host_that_cannot_be_listened_on_is_blamed_on_host(command, host, message, write, capsys):
+    args = [write(NET) if a is NET else a for a in command] + ["--host", host]
+    assert _exit_status(args) == 2
+    err = capsys.readouterr().err
+    assert f"argument --host: {message}" in err and "--port" not in err.splitlines()[-1], err

@@ -63,3 +63,32 @@ def test_a_basin_in_the_file_that_would_never_end_is_refused(capsys):
     for value in ("{steps: 99999999999}", "{extend: 1000000}", "{grid: 100000}"):
         assert main(["check", str(NET), "--set", f"run.basin={value}"]) == 2
         assert "input should be less than or equal to" in capsys.readouterr().err
+
+
+def test_teachers_refuses_an_out_holding_a_sweeps_results(tmp_path, capsys):
+    from neurosim.cli import main as cli_main
+
+    out = tmp_path / "sw"
+    out.mkdir()
+    data = {"file": "x", "grid": {}, "points": [], "tasks": []}           # an older sweep's, no "command"
+    (out / "results.json").write_text(json.dumps(data))
+    assert cli_main(["experiment", "teachers", str(NET), "--seeds", "1", "--strategies", "none", "--laps", "0.1",
+                     "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out: error: {out / 'results.json'} holds `neurosim sweep`'s results" in err
+    assert json.loads((out / "results.json").read_text()) == data and sorted(p.name for p in out.iterdir()) == \
+        ["results.json"]
+
+
+def test_teachers_rerun_with_other_laps_or_basin_is_refused(tmp_path, capsys):
+    out = tmp_path / "exp"
+    args = ["experiment", "teachers", str(NET), "--seeds", "1", "--strategies", "none", "--jobs", "1", "--quiet",
+            "--basin-grid", "1", "--basin-headings", "1", "--basin-steps", "10", "--out", str(out)]
+    assert main(args + ["--laps", "0.1"]) == 0
+    before = (out / "results.md").read_text()
+    capsys.readouterr()
+    assert main(args + ["--laps", "4"]) == 2
+    assert "seed_0 holds a run made with other settings (laps 0.1, not 4.0)" in capsys.readouterr().err
+    assert main(args + ["--laps", "0.1", "--basin-steps", "20"]) == 2
+    assert "basin 1×1×10×" in capsys.readouterr().err
+    assert (out / "results.md").read_text() == before

@@ -138,3 +138,29 @@ def test_the_first_port_is_labelled_beside_ports_of_the_same_role(tmp_path):
                         base_dir=tmp_path)
     labels = sorted(st.port_label for st in edge_styles(spec))
     assert labels == ["a", "b"]
+
+
+def test_dot_quotes_names_with_quotes_backslashes_and_line_breaks(tmp_path):
+    from neurosim.graph import dot_quote, to_dot
+
+    assert dot_quote('x"y') == r'"x\"y"' and dot_quote("a\\b") == r'"a\\b"' and dot_quote("a\nb") == r'"a\nb"'
+    assert dot_quote("a\\") == r'"a\\"' and dot_quote("a\nb") != dot_quote("a\\nb")
+    net = tmp_path / "names.yaml"
+    net.write_text("""name: 'n"a<me>&'
+groups:
+  'x"y': {type: constant, value: 1.0}
+  'back\\slash': {type: neurons, size: 1}
+  "new\\nline": {type: neurons, size: 1}
+links:
+  - {from: 'x"y', to: 'back\\slash'}
+  - {from: 'back\\slash', to: "new\\nline"}
+""")
+    text = to_dot(load_network(net))
+    assert text.startswith('digraph "n\\"a<me>&" {\n')
+    assert '  "x\\"y" [label="x\\"y\\nconstant"' in text and '"back\\\\slash" -> "new\\nline"' in text
+    # every line is one statement: each quoted string closes on its line (an odd count of
+    # unescaped quotes would leave one open)
+    import re
+    for line in text.splitlines():
+        assert len(re.findall(r'(?<!\\)(?:\\\\)*"', line)) % 2 == 0, line
+    assert len(text.splitlines()) == 3 + 3 + 3 + 2 + 1

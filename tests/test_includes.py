@@ -337,3 +337,17 @@ def test_include_prefix_must_be_a_name(write, error, prefix):
       x: {{type: constant, value: 1.0}}
     """)
     assert e.key == "prefix" and e.loc.line == 1 and "non-empty string without '.'" in e.message
+
+
+@pytest.mark.parametrize("prefix", ["'  '", "' p'", "'p '", '"a\\nb"', '"\\t"'])
+def test_a_blank_padded_or_control_character_prefix_is_refused_at_its_key(write, error, prefix):
+    write("""
+    groups: {c: {type: constant, value: 1.0}}
+    """, "frag.yaml")
+    err = error(f"""
+    groups: {{a: {{type: constant, value: 1.0}}}}
+    include:
+      - {{file: frag.yaml, prefix: {prefix}}}
+    """)
+    assert err.key == "prefix" and (err.loc.line, err.loc.col) == (3, 23), (err.loc, err)
+    assert "must not be blank, start or end with a space, or hold control characters" in err.message

@@ -16,6 +16,7 @@ import subprocess
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -390,3 +391,54 @@ def test_a_task_json_with_a_key_given_twice_is_not_read(tmp_path):
     assert read_record(tmp_path) is None              # unreadable, as a cut or non-JSON file: run again
     (tmp_path / "task.json").write_text('{"ok": true, "digest": "x"}')
     assert read_record(tmp_path) == {"ok": True, "digest": "x"}
+
+
+def test_a_run_made_with_other_laps_or_basin_settings_is_not_complete(tmp_path):
+    """A task's laps and basin settings are part of what it is: a successful run made with other
+    ones is refused (it would be reported with settings it was not made with), a failed one rerun."""
+    from neurosim.errors import NetworkError
+    from neurosim.sweep.rundir import state
+    from neurosim.sweep.tasks import Task
+
+    made = Task(rel="run/seed_1", file=str(NET), sets=(), seed=1, laps=0.2, point=(), world=None,
+                digest="abc", basin=(2, 1, 50, 0))
+    folder = tmp_path / made.rel
+    folder.mkdir(parents=True)
+    for name, data in {**WHOLE, "basin.json": b"{}"}.items():
+        (folder / name).write_bytes(data)
+    (folder / "task.json").write_text(json.dumps({**made.describe(), "ok": True}))
+    assert state(tmp_path, made) == "done"
+    for other, what in ((replace(made, laps=4.0), "laps 0.2, not 4.0"),
+                        (replace(made, laps=None), "laps 0.2, not the network file's"),
+                        (replace(made, basin=(5, 1, 100, 0)), "basin 2×1×50×0, not 5×1×100×0")):
+        with pytest.raises(NetworkError, match="holds a run made with other settings") as info:
+            state(tmp_path, other)
+        assert what in str(info.value) and "or choose another --out" in str(info.value)
+        assert other.key != made.key                     # another task on the cluster, too
+    (folder / "task.json").write_text(json.dumps({**made.describe(), "ok": False}))
+    assert state(tmp_path, replace(made, laps=4.0)) == "failed"       # nothing to lose: run again
+
+
+def test_a_sweep_rerun_with_other_laps_exits_2_and_keeps_the_summary(tmp_path, capsys):
+    out = tmp_path / "s"
+    args = ["sweep", str(NET), "--seeds", "1", "--set", SHORT[0], "--quiet", "--workers", "1", "--out", str(out)]
+    assert main(args + ["--laps", "0.2"]) == 0
+    before = (out / "results.json").read_text()
+    capsys.readouterr()
+    assert main(args + ["--laps", "3"]) == 2
+    assert f"--out: error: {out / 'run' / 'seed_1'} holds a run made with other settings (laps 0.2, not 3.0)" \
+        in capsys.readouterr().err
+    assert (out / "results.json").read_text() == before
+
+
+@pytest.mark.parametrize("other", ["experiment teachers", "old teachers", "not a summary"])
+def test_a_sweep_refuses_an_out_holding_another_commands_results(tmp_path, capsys, other):
+    out = tmp_path / "s"
+    out.mkdir()
+    data = {"experiment teachers": {"command": "experiment teachers", "strategies": {}, "runs": []},
+            "old teachers": {"file": "x", "strategies": {}, "runs": []}, "not a summary": [1]}[other]
+    (out / "results.json").write_text(json.dumps(data))
+    assert main(["sweep", str(NET), "--seeds", "1", "--set", SHORT[0], "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"--out: error: {out / 'results.json'} holds " in err and "choose another --out" in err
+    assert json.loads((out / "results.json").read_text()) == data and sorted(os.listdir(out)) == ["results.json"]

@@ -83,11 +83,12 @@ def sweep(file, grid: list[tuple[str, list]], out, seeds: int = 1, worlds: list[
     tasks = expand(file, grid, seeds, worlds, sets, laps)          # every mistake is raised here
     if rank_by:
         _check_metric(rank_by, tasks)
+    results.check_owner(out, "sweep")                                # before anything is written
     mine = shard(tasks, *shard_of) if shard_of else tasks
     report = run_tasks(mine, out, scheduler, workers, shared, quiet)
     records = {t.rel: read_record(out / t.rel) for t in tasks if (out / t.rel).is_dir()}
     records = {k: v for k, v in records.items() if v is not None}
-    data = {"file": str(Path(file).resolve()), "grid": dict(grid), "seeds": sorted({t.seed for t in tasks}),
+    data = {"command": "sweep", "file": str(Path(file).resolve()), "grid": dict(grid), "seeds": sorted({t.seed for t in tasks}),
             "worlds": list(worlds), "laps": laps, "sets": list(sets), **results.summarise(tasks, records),
             "timing": {**report, "shard": list(shard_of) if shard_of else None,
                        "task_wall_s": {r: rec["metrics"].get("wall_s") for r, rec in records.items()

@@ -134,3 +134,40 @@ def write(out: Path, data: dict, metric: str, descending: bool) -> list[Path]:
             key_figure(data, key, metric, path)
             written.append(path)
     return written
+
+
+#: the commands that write a summary into an --out, as results.json's "command" names them
+COMMANDS = ("sweep", "experiment teachers")
+
+
+def owner(data: dict) -> str | None:
+    """Which command wrote a results.json (older ones, without "command", by their keys)."""
+    if data.get("command") in COMMANDS:
+        return data["command"]
+    if "points" in data and "grid" in data:
+        return "sweep"
+    if "strategies" in data and "runs" in data:
+        return "experiment teachers"
+    return None
+
+
+def check_owner(out: Path, command: str) -> None:
+    """Refuse an --out whose results.json another command wrote (or that is not a summary at all):
+    writing this command's summary there would destroy that one."""
+    from neurosim.errors import Loc, NetworkError
+    from neurosim.fileio import read_input
+    from neurosim.rundir import loads
+
+    path = Path(out) / "results.json"
+    if not path.exists():
+        return
+    try:
+        data = loads(read_input(path))
+    except (OSError, ValueError, RecursionError):
+        data = None
+    found = owner(data) if isinstance(data, dict) else None
+    if found != command:
+        whose = f"`neurosim {found}`'s results" if found else "a file that is not a `neurosim " \
+                f"{command}` summary"
+        raise NetworkError(f"{path} holds {whose}; `neurosim {command}` would overwrite it: "
+                           "choose another --out", Loc("--out"))

@@ -119,14 +119,42 @@ def state(out: Path, task: Task) -> str:
     if rec.get("digest") != task.digest:
         raise NetworkError(f"{folder} holds a run of another network (hash {rec.get('digest')}, this sweep's "
                            f"is {task.digest}): remove it or choose another --out", Loc("--out"))
-    if rec.get("ok") and damage(folder, task) is None:
-        return "done"
+    if rec.get("ok"):
+        _check_settings(folder, rec, task)
+        if damage(folder, task) is None:
+            return "done"
     _, others = run_entries(folder)
     if others:
         raise NetworkError(f"{folder} holds a failed or damaged run of this task and files that are not a "
                            f"run's ({', '.join(str(p.relative_to(folder)) for p in others[:4])}): move them so "
                            "that the task can be run again, or choose another --out", Loc("--out"))
     return "damaged" if rec.get("ok") else "failed"
+
+
+#: what, beside the network's hash (which covers the --set, grid and world assignments), makes a
+#: task's result: a run made with other values of these is another task's
+SETTINGS = ("laps", "basin", "seed")
+
+
+def _show(value) -> str:
+    if isinstance(value, (list, tuple)):
+        return "×".join(map(str, value)) if value else "none"
+    if isinstance(value, dict):
+        return ", ".join(f"{k}={v}" for k, v in value.items()) or "none"
+    return "the network file's" if value is None else str(value)
+
+
+def _check_settings(folder: Path, rec: dict, task: Task) -> None:
+    """Refuse a successful run made with other settings than ``task``'s (other --laps, --basin-*,
+    ...): counting it complete would label its results with settings it was not made with, and
+    running it again in place would destroy results another command made (an older task.json that
+    does not record a setting is taken as made with it)."""
+    want = task.describe()
+    diff = [(k, rec[k], want[k]) for k in SETTINGS if k in rec and rec[k] != want[k]]
+    if diff:
+        what = "; ".join(f"{k} {_show(old)}, not {_show(new)}" for k, old, new in diff)
+        raise NetworkError(f"{folder} holds a run made with other settings ({what}): remove it or choose "
+                           "another --out", Loc("--out"))
 
 
 def commit(out: Path, task: Task, files: dict[str, bytes]) -> bool:

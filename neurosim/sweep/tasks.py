@@ -61,7 +61,8 @@ class Task:
     @property
     def key(self) -> str:
         """The task's name on the Dask cluster: the same task always has the same key."""
-        return f"neurosim-{self.digest}-{self.rel}"
+        ident = hashlib.sha1(json.dumps([self.laps, self.basin], sort_keys=True).encode()).hexdigest()[:8]
+        return f"neurosim-{self.digest}-{ident}-{self.rel}"
 
     def describe(self) -> dict:
         """What task.json records about the task (plain JSON values)."""
