@@ -77,12 +77,17 @@ def check_inside(data, size, places, area: str = "room") -> None:
     sx, sy = size
     for path, (x, y) in places:
         if not (0 <= x <= sx and 0 <= y <= sy):
-            node = data
-            for k in path[:-1]:
-                node = node[k]
-            name = ".".join(str(k) for k in path)
+            name, loc = place_of(data, path)
             raise NetworkError(f"{name} [{x:g}, {y:g}] is outside the {area} [0, {sx:g}] x [0, {sy:g}]",
-                               loc_of(node, path[-1], data.loc), key=name)
+                               loc, key=name)
+
+
+def place_of(data, path: tuple) -> tuple[str, Loc]:
+    """The dotted name of the key path ``path`` in the world file ``data`` (``"route.points.1"``) and its place."""
+    node = data
+    for k in path[:-1]:
+        node = node[k]
+    return ".".join(str(k) for k in path), loc_of(node, path[-1], data.loc)
 
 
 def route_places(world: Params) -> list[tuple[tuple, Point]]:

@@ -11,7 +11,7 @@ from typing import Annotated, Literal, Optional, Union, get_args, get_origin
 
 from pydantic import field_validator, model_validator
 
-from neurosim.devices.worldfile import START, Point, Pose, RouteSpec, check_inside, resolve, route_places, world_data
+from neurosim.devices.worldfile import START, Point, Pose, RouteSpec, check_inside, place_of, resolve, route_places, world_data
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import closest, load_file, loc_of
@@ -228,13 +228,10 @@ def _check_start_clear(data, world: World) -> None:
     x, y = (world.start if world.start is not None else world.route.points[0])[:2]
     for i, obj in enumerate(world.objects):
         if _on_footprint(obj, x, y):
-            node = data
-            for k in path[:-1]:
-                node = node[k]
-            name = ".".join(str(k) for k in path)
+            name, loc = place_of(data, path)
             raise NetworkError(f"{name} [{x:g}, {y:g}] is inside objects.{i} (a {obj.shape} at "
                                f"[{obj.position[0]:g}, {obj.position[1]:g}]): the robot would start in it",
-                               loc_of(node, path[-1], data.loc), key=name)
+                               loc, key=name)
 
 
 def find_world_file(base_dir, file: str, device: str) -> Path:
