@@ -289,6 +289,8 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     _check_names(raw_devices, "device")
     for dname, d in raw_devices.items():
         dloc = loc_of(raw_devices, dname, top)
+        if "." in str(dname) or not str(dname):     # `--set devices.NAME.key=...` could not name it
+            raise NetworkError("a device name must be non-empty and contain no '.'", dloc, key=str(dname))
         d = require_mapping(d, f"device {dname!r}", dloc)
         dtype = d.get("type")
         if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:

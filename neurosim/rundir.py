@@ -7,8 +7,9 @@
   files that run wrote (:func:`run_entries`) and nothing else; a directory that holds anything
   else is always refused: nothing of the user's is ever deleted.
 * **Self-contained.** The files each device read (its world, its robot) are copied into
-  ``inputs/<device>/`` with their SHA-256 in ``inputs.json``; ``neurosim basin RUN_DIR`` runs on
-  the copies and warns when an original has changed since (:func:`input_overrides`).
+  ``inputs/<device>/``, a signal's or a link's file into ``inputs/<key>/``, with their SHA-256 in
+  ``inputs.json``; ``neurosim basin RUN_DIR`` (and field, replay) runs on the copies and warns
+  when an original has changed since (:func:`input_overrides`).
 * **Complete or absent.** Every file is written atomically (neurosim/fileio.py) and
   ``metrics.json`` is written last: a directory with ``metrics.json`` is a complete run.
 """
@@ -276,56 +277,88 @@ def warn_edited(run_dir: Path) -> None:
               f"content hashes to {actual}): the edited network is used", file=sys.stderr)
 
 
-def copy_inputs(out: Path, engine) -> dict:
-    """Copy each device's files into ``out/inputs/<device>/`` and write ``inputs.json`` (hashes, originals),
-    when there are any.
+def file_slots(data: dict) -> dict[str, dict]:
+    """The mappings of a resolved network whose ``file`` names a file it reads besides its devices',
+    by the ``--set`` key of that file: a signal's ``groups.NAME.file`` (also
+    ``run.phases.I.set.NAME.file``) and a link's ``links.I.init.file``."""
+    slots = {}
+    for name, g in (data.get("groups") or {}).items():
+        slots[f"groups.{name}.file"] = g
+    for i, link in enumerate(data.get("links") or []):
+        slots[f"links.{i}.init.file"] = link.get("init") if isinstance(link, dict) else None
+    for i, ph in enumerate((data.get("run") or {}).get("phases") or []):
+        for name, changes in ((ph.get("set") or {}) if isinstance(ph, dict) else {}).items():
+            slots[f"run.phases.{i}.set.{name}.file"] = changes
+    return {key: d for key, d in slots.items() if isinstance(d, dict) and isinstance(d.get("file"), str)}
 
-    The world goes to ``inputs/<device>/worlds/<name>`` and the other files beside ``worlds/``.
-    The copies are the originals' bytes (a copied world still names its robot file as the original
-    did: in a subfolder, absolute); :func:`input_overrides` points the device at each copy.
+
+def data_files(data: dict) -> dict[str, str]:
+    """``{--set key: path}`` of the files of :func:`file_slots` that exist (the loader names them
+    absolutely)."""
+    return {key: d["file"] for key, d in file_slots(data).items() if Path(d["file"]).is_file()}
+
+
+def copy_inputs(out: Path, engine) -> dict:
+    """Copy the files the network reads into ``out/inputs/`` and write ``inputs.json`` (hashes,
+    originals), when there are any.
+
+    Each device's files go to ``inputs/<device>/``: the world to ``worlds/<name>``, the others
+    beside ``worlds/``; the copies are the originals' bytes (a copied world still names its robot
+    file as the original did: in a subfolder, absolute). A signal's or a link's file
+    (:func:`data_files`) goes to ``inputs/<key>/<name>``, listed under its key (a device name has no
+    '.'). :func:`input_overrides` points the network at each copy.
     """
     record = {}
+
+    def copy(src, rel: Path, role: str) -> dict:
+        src = Path(src).resolve()
+        write_bytes(out / rel / src.name, src.read_bytes())
+        return {"role": role, "copy": str(rel / src.name), "original": str(src), "sha256": sha256(out / rel / src.name)}
+
     for dev, d in engine.devices.items():
-        files = []
-        for role, src in d.files().items():
-            src = Path(src).resolve()
-            rel = Path("inputs") / dev / ("worlds" if role == "world" else "") / src.name
-            data = src.read_bytes()
-            write_bytes(out / rel, data)
-            files.append({"role": role, "copy": str(rel), "original": str(src), "sha256": sha256(out / rel)})
+        files = [copy(src, Path("inputs") / dev / ("worlds" if role == "world" else ""), role)
+                 for role, src in d.files().items()]
         if files:
             record[dev] = files
+    for key, src in data_files(engine.spec.data).items():
+        record[key] = [copy(src, Path("inputs") / key, "data")]
     if record:
         write_text(out / INPUTS, json.dumps(record, indent=2))
     return record
 
 
-def input_overrides(run_dir: Path) -> list[str]:
-    """``--set`` assignments that point a run directory's devices at its own copies of their files.
+def input_overrides(run_dir: Path, devices: bool = True) -> list[str]:
+    """``--set`` assignments that point a run directory's network at its own copies of its files
+    (with ``devices=False``, of its signals' and links' files only: another world is given).
 
     Warns (stderr) when an original file has changed or gone since the run; refuses a copy whose
     content no longer matches its recorded hash. A run directory from before inputs.json: no change.
     """
     path = run_dir / INPUTS
     sets = []
-    devices = _devices(run_dir)
-    for dev, files in read_inputs(run_dir).items():
-        if devices is not None and dev not in devices:
-            raise NetworkError(f"the run's network.yaml has no device named {dev!r}", Loc(str(path)), key=dev)
+    names = _devices(run_dir)
+    for owner, files in read_inputs(run_dir).items():
+        data = "." in owner                   # a signal's or a link's file, by its key (copy_inputs)
+        if not (data or devices):
+            continue
+        if not data and names is not None and owner not in names:
+            raise NetworkError(f"the run's network.yaml has no device named {owner!r}", Loc(str(path)), key=owner)
         for f in files:
             copy = run_dir / f["copy"]
             if not copy.is_file() or sha256(copy) != f["sha256"]:
                 raise NetworkError(f"the run's copy {f['copy']} is missing or was modified (sha256 differs "
-                                   "from inputs.json)", Loc(str(path)), key=dev)
+                                   "from inputs.json)", Loc(str(path)), key=owner)
             orig = Path(f["original"])
+            what = f"the file of {owner}" if data else f"the {f['role']} file of device {owner!r}"
             if not orig.is_file():
-                print(f"warning: {orig} (the {f['role']} file of device {dev!r}) is gone; using the run's copy "
-                      f"{copy}", file=sys.stderr)
+                print(f"warning: {orig} ({what}) is gone; using the run's copy {copy}", file=sys.stderr)
             elif sha256(orig) != f["sha256"]:
-                print(f"warning: {orig} (the {f['role']} file of device {dev!r}) has changed since the run; "
-                      f"using the run's copy {copy}", file=sys.stderr)
-            if f["role"] in FILE_PARAMS:
-                sets.append(f"devices.{dev}.{FILE_PARAMS[f['role']]}={json.dumps(str(copy.resolve()))}")
+                print(f"warning: {orig} ({what}) has changed since the run; using the run's copy {copy}",
+                      file=sys.stderr)
+            if data:
+                sets.append(f"{owner}={json.dumps(str(copy.resolve()))}")
+            elif f["role"] in FILE_PARAMS:
+                sets.append(f"devices.{owner}.{FILE_PARAMS[f['role']]}={json.dumps(str(copy.resolve()))}")
     return sets
 
 

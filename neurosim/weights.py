@@ -1,14 +1,15 @@
 """Weights files (``weights.npz``): reading them safely and saying what they were trained on.
 
 A weights file holds :meth:`Engine.state_dict` (numeric arrays) and ``meta:`` strings: the
-network's name and hash, for each device the SHA-256 of the files it read (its world, its robot)
-and a hash of its layout (its summary: size, landmarks, objects, route). :func:`read` refuses, with a NetworkError naming the file, anything that is
+network's name and hash, for each device the SHA-256 of the files it read (its world, its robot),
+the SHA-256 of each signal's and link's file (``meta:file:<key>``) and a hash of its layout (its summary: size, landmarks, objects, route). :func:`read` refuses, with a NetworkError naming the file, anything that is
 not such an archive (truncated, a bad CRC, a ``.npy``, pickled objects, strings or NaN where
 numbers belong); :func:`mismatches` lists what differs from the network it is loaded into, for a
 warning (the shapes are checked by :meth:`Engine.load_state_dict`).
 """
 from __future__ import annotations
 
+import copy
 import hashlib
 import io
 import json
@@ -20,15 +21,18 @@ import numpy as np
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import read_data, sha256
 from neurosim.limits import check_bytes
-from neurosim.rundir import FILE_PARAMS
+from neurosim.rundir import FILE_PARAMS, data_files, file_slots
 
 
 def network_hash(spec) -> str:
-    """Hash of the resolved network without what a run may change freely (its seed, its devices'
-    files, their :attr:`~neurosim.device.Device.execution_params`)."""
+    """Hash of the resolved network without what a run may change freely (its seed, where its
+    devices', signals' and links' files are: their contents are hashed apart, see
+    :func:`provenance`; its devices' :attr:`~neurosim.device.Device.execution_params`)."""
     from neurosim.registry import DEVICE_TYPES, load_builtins
     load_builtins()
-    data = {k: v for k, v in spec.data.items() if k != "seed"}
+    data = copy.deepcopy({k: v for k, v in spec.data.items() if k != "seed"})
+    for slot in file_slots(data).values():
+        slot["file"] = "<file>"
 
     def free(d) -> set:
         cls = DEVICE_TYPES.get((d or {}).get("type"))
@@ -46,6 +50,8 @@ def device_files(engine) -> dict[str, dict[str, Path]]:
 def provenance(engine) -> dict[str, np.ndarray]:
     """The ``meta:`` entries saved with the weights: network name and hash, each device's files and hashes."""
     meta = {"meta:network": np.array(engine.spec.name), "meta:network_hash": np.array(network_hash(engine.spec))}
+    for key, path in data_files(engine.spec.data).items():
+        meta[f"meta:file:{key}"] = np.array(sha256(path))
     for dev, files in device_files(engine).items():
         for name, path in files.items():
             meta[f"meta:device:{dev}:{name}"] = np.array(sha256(path))
@@ -98,6 +104,11 @@ def mismatches(state: dict[str, np.ndarray], engine) -> list[str]:
     if saved is not None and str(saved) != network_hash(engine.spec):
         out.append(f"they were trained with another network file ({state.get('meta:network', '?')}, "
                    f"hash {saved}; this one {network_hash(engine.spec)})")
+    for key, path in data_files(engine.spec.data).items():
+        saved = state.get(f"meta:file:{key}")
+        if saved is not None and str(saved) != sha256(path):
+            out.append(f"they were trained with another {key} (sha256 {str(saved)[:12]}; {path} has "
+                       f"{sha256(path)[:12]})")
     for dev, files in device_files(engine).items():
         layout = state.get(f"meta:device:{dev}:layout")
         same_layout = layout is not None and str(layout) == layout_hash(engine.devices[dev])

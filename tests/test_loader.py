@@ -591,6 +591,17 @@ def test_group_names_that_meet_after_str_are_not_merged(error):
     assert e.key == "1" and e.loc.line == 2 and "read as a number" in e.message
 
 
+@pytest.mark.parametrize("name", ["a.b", ""])
+def test_a_device_name_has_no_dot(error, name):
+    e = error(f"""
+    devices:
+      "{name}": {{type: arena2d, file: ../robots/worlds/arena_square.yaml}}
+    groups:
+      a: {{type: constant, value: 1.0}}
+    """)
+    assert e.key == name and e.loc.line == 2 and "a device name must be non-empty and contain no '.'" in e.message
+
+
 def test_a_long_bad_value_is_not_echoed_whole(error):
     e = error("groups:\n  a: {type: neurons, size: " + "[" * 100 + "]" * 100 + "}\n")
     assert e.key == "size" and "(got [[[[" in e.message and len(e.message) < 200 and e.message.endswith("...)")

@@ -1,13 +1,16 @@
 """A run directory reads the files of its network's signals and link inits from wherever it is loaded:
-``basin``, ``field``, ``replay`` and ``check`` on it (its network.yaml names them absolutely)."""
+``basin``, ``field``, ``replay`` and ``check`` on it (its network.yaml names them absolutely), and
+keeps a copy of each that ``basin``, ``field`` and ``replay`` read (inputs.json)."""
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from neurosim.cli import main
+from neurosim.fileio import sha256
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLD = ROOT / "robots" / "worlds" / "arena_loop.yaml"
@@ -42,3 +45,44 @@ def test_analyses_and_replay_of_a_run_read_its_network_s_files(tmp_path, capsys,
     assert "warning" not in capsys.readouterr().err               # the weights' network hash matches
     assert main(["replay", str(run), "--quiet"]) == 0              # the same record
     assert "identical to the live session's" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("kind", sorted(EXTRA))
+def test_a_run_keeps_a_copy_of_its_network_s_files_and_reads_it_when_they_change(tmp_path, capsys, kind):
+    net = _network(tmp_path / "project", kind)
+    run = tmp_path / "run"
+    assert main(["run", str(net), "--serve", "--port", "0", "--steps", "20", "--quiet", "--out", str(run)]) == 0
+    key, name = {"signal": ("groups.extra.file", "extra.csv"), "init": ("links.0.init.file", "w.npy")}[kind]
+    entry, = json.loads((run / "inputs.json").read_text())[key]
+    original = tmp_path / "project" / "data" / name
+    assert entry["copy"] == f"inputs/{key}/{name}" and entry["original"] == str(original)
+    assert (run / entry["copy"]).read_bytes() == original.read_bytes() and entry["sha256"] == sha256(original)
+    # the original changes (another number of rows or weights of another shape would not even load)
+    if kind == "signal":
+        original.write_text("9.0\n")
+    else:
+        np.save(original, np.zeros((3, 3)))
+    capsys.readouterr()
+    assert main(["basin", str(run), "--grid", "2", "--headings", "1", "--steps", "3"]) == 0
+    assert main(["replay", str(run), "--quiet"]) == 0
+    out, err = capsys.readouterr()
+    assert "identical to the live session's" in out
+    assert f"warning: {original} (the file of {key}) has changed since the run; using the run's copy" in err
+    original.unlink()
+    assert main(["field", str(run), "--ticks", "2"]) == 0
+    assert f"warning: {original} (the file of {key}) is gone" in capsys.readouterr().err
+    (run / entry["copy"]).write_bytes(b"0.0\n")                      # the run's own copy modified: refused
+    assert main(["basin", str(run), "--grid", "2", "--headings", "1", "--steps", "3"]) == 2
+    assert "is missing or was modified" in capsys.readouterr().err
+
+
+def test_data_files_are_named_by_the_set_key_that_names_them(tmp_path):
+    from neurosim.rundir import data_files
+    f = tmp_path / "s.csv"
+    f.write_text("1\n")
+    data = {"groups": {"a": {"type": "signal", "file": str(f)}, "b": {"type": "signal", "file": str(tmp_path / "no")},
+                       "c": {"type": "neurons"}},
+            "links": [{"from": "a", "to": "c"}, {"from": "a", "to": "c", "init": {"file": str(f)}}],
+            "run": {"phases": [{"name": "x"}, {"name": "y", "set": {"a": {"file": str(f)}, "c": {"size": 2}}}]}}
+    assert data_files(data) == {"groups.a.file": str(f), "links.1.init.file": str(f),
+                                "run.phases.1.set.a.file": str(f)}

@@ -341,8 +341,9 @@ def learned_target(target, load=None, out=None, world=None, sets=()) -> tuple[Pa
         warn_incomplete(target)
         warn_edited(target)
         out = Path(out) if out else target
-        # the run's own copies of its world and robot files (a warning if the originals changed since)
-        copies = [] if world else input_overrides(target)
+        # the run's own copies of its files (a warning if the originals changed since); of its
+        # signals' and links' files only when another world is given
+        copies = input_overrides(target, devices=not world)
     elif not target.exists():
         raise NetworkError(f"no such run directory or network file: {target}", Loc("command line"))
     else:
