@@ -177,14 +177,22 @@ def _expand_includes(data: dict, path: Path, stack: tuple) -> None:
 
 
 def _check_names(names: dict, what: str) -> None:
-    """The keys of ``groups:`` or ``devices:`` are strings: YAML reads ``5:`` as a number and ``yes:``
-    as a boolean, which would meet a ``"5"`` elsewhere only after a str()."""
+    """The keys of ``groups:`` or ``devices:`` are strings (YAML reads ``5:`` as a number and ``yes:``
+    as a boolean, which would meet a ``"5"`` elsewhere only after a str()), non-empty, without '.'
+    (``group.output``, ``--set groups.NAME.key``) or '\\', with '/' only between two parts (an
+    included group is ``prefix/name``; a sweep's run directories are named after them), without
+    control characters or padding (they are printed, one per line)."""
     for name in names:
         if not isinstance(name, str):
             hint = ("YAML reads yes, no, on, off as booleans: quote it" if isinstance(name, bool)
                     else f"quote it: \"{name}\"")
             raise NetworkError(f"{what} name {name!r} is read as {kind_of(name)}: a {what} name must be a "
                                f"string ({hint})", loc_of(names, name), key=str(name))
+        if (not name.strip() or "." in name or "\\" in name or "" in name.split("/") or name != name.strip()
+                or not name.isprintable()):
+            raise NetworkError(f"a {what} name must be non-empty and contain no '.', '\\', control character, "
+                               "leading or trailing space, or '/' at either end or twice in a row",
+                               loc_of(names, name), key=name)
 
 
 def _check_prefix(prefix, where: Loc) -> str:
@@ -289,8 +297,6 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     _check_names(raw_devices, "device")
     for dname, d in raw_devices.items():
         dloc = loc_of(raw_devices, dname, top)
-        if "." in str(dname) or not str(dname):     # `--set devices.NAME.key=...` could not name it
-            raise NetworkError("a device name must be non-empty and contain no '.'", dloc, key=str(dname))
         d = require_mapping(d, f"device {dname!r}", dloc)
         dtype = d.get("type")
         if not isinstance(dtype, str) or dtype not in registry.DEVICE_TYPES:
@@ -314,8 +320,6 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
     for gname, g in raw_groups.items():
         gloc = loc_of(raw_groups, gname, top)
         gname = str(gname)
-        if "." in gname or not gname:
-            raise NetworkError("a group name must be non-empty and contain no '.'", gloc, key=gname)
         g = require_mapping(g, f"group {gname!r}", gloc)
         gtype = g.get("type")
         if gtype is None:

@@ -582,6 +582,19 @@ def test_a_group_name_is_a_string(error, key, line, words):
     assert e.key == key and e.loc.line == line and all(w in e.message for w in words), str(e)
 
 
+@pytest.mark.parametrize("name", ["x.y", "../x", "/tmp/x", "x/", "a//b", "a\\\\b", "a\\tb", "a ", ""])
+def test_a_group_name_that_would_name_a_path_or_break_a_line_is_refused(error, name):
+    """A sweep over ``groups./tmp/x.size`` wrote its runs to /tmp/x.size=1/, outside its --out."""
+    e = error(f'groups:\n  "{name}": {{type: neurons, size: 1}}\n')
+    assert e.loc.line == 2 and "a group name must be non-empty and contain no '.', '\\'" in e.message, e.message
+
+
+def test_a_group_name_may_hold_a_slash_between_parts_as_included_groups_do(tmp_path):
+    net = tmp_path / "n.yaml"
+    net.write_text('groups:\n  "a/b": {type: neurons, size: 1}\n  "c+": {type: neurons, size: 1}\n')
+    assert set(load_network(net).groups) == {"a/b", "c+"}
+
+
 def test_group_names_that_meet_after_str_are_not_merged(error):
     e = error("""
     groups:
@@ -591,14 +604,15 @@ def test_group_names_that_meet_after_str_are_not_merged(error):
     assert e.key == "1" and e.loc.line == 2 and "read as a number" in e.message
 
 
-@pytest.mark.parametrize("name", ["a.b", ""])
-def test_a_device_name_has_no_dot(error, name):
+@pytest.mark.parametrize("name", ["a.b", "", "/tmp/x", "a\\\\b", "a\\nb", " a"])
+def test_a_device_name_has_no_dot_slash_or_control_character(error, name):
     e = error(f"""
     devices:
       "{name}": {{type: arena2d, file: ../robots/worlds/arena_square.yaml}}
     groups:
       a: {{type: constant, value: 1.0}}
     """)
+    name = name.replace("\\\\", "\\").replace("\\n", "\n")      # as YAML reads the quoted name
     assert e.key == name and e.loc.line == 2 and "a device name must be non-empty and contain no '.'" in e.message
 
 

@@ -22,6 +22,7 @@ from pathlib import Path
 import pytest
 
 from neurosim.cli import main
+from neurosim.errors import NetworkError
 from neurosim.sweep import expand, shard, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -442,3 +443,26 @@ def test_a_sweep_refuses_an_out_holding_another_commands_results(tmp_path, capsy
     err = capsys.readouterr().err
     assert f"--out: error: {out / 'results.json'} holds " in err and "choose another --out" in err
     assert json.loads((out / "results.json").read_text()) == data and sorted(os.listdir(out)) == ["results.json"]
+
+
+@pytest.mark.parametrize("rel", ["/tmp/x/seed_1", "a/../../x"])
+def test_a_run_directory_outside_out_is_refused(rel):
+    with pytest.raises(NetworkError, match="would lie outside --out"):
+        expand(NET, seeds=1, name=lambda point, world, seed: rel)
+
+
+def test_a_resumed_sweep_with_another_grid_leaves_no_figure_of_the_old_one(tmp_path):
+    from neurosim.sweep.results import write
+    task = {"world": None, "status": "ok", "metrics": {"e_t": 1.0}}
+
+    def data(key):
+        point = {"world": None, "seeds": [1], "failed": [], "missing": [], "metrics": {"e_t": {"mean": 1.0, "std": 0}}}
+        return {"file": "net.yaml", "grid": {key: [1, 2]}, "points": [{**point, "point": {key: v}} for v in (1, 2)],
+                "tasks": [{**task, "point": {key: v}} for v in (1, 2)]}
+    write(tmp_path, data("groups.pa.rate"), "e_t", False)
+    (tmp_path / "fig_mine.png").write_bytes(b"the user's")
+    assert (tmp_path / "fig_pa.rate.png").exists()
+    write(tmp_path, data("groups.vigilance.tP_plus"), "e_t", False)
+    assert (tmp_path / "fig_vigilance.tP_plus.png").exists() and not (tmp_path / "fig_pa.rate.png").exists()
+    write(tmp_path, data("groups.vigilance.tP_plus"), "places", False)      # a metric no run reports
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fig_mine.png", "results.json", "results.md"]

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from neurosim.fileio import json_text
+from neurosim.fileio import json_text, read_input, save_figure, write_text
 from neurosim.sweep.rundir import TIMING
 
 
@@ -117,23 +117,44 @@ def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
     with warnings.catch_warnings():          # many values still crowd it: the figure is kept, unwarned
         warnings.simplefilter("ignore", UserWarning)
         fig.tight_layout()
-    fig.savefig(path, dpi=100)
+    save_figure(fig, path, dpi=100)
     plt.close(fig)
 
 
+def figure_path(out: Path, key: str) -> Path:
+    return out / f"fig_{key.removeprefix('groups.')}.png"
+
+
 def write(out: Path, data: dict, metric: str, descending: bool) -> list[Path]:
-    """results.json, results.md and ``fig_<key>.png`` per swept key; the paths written."""
+    """results.json, results.md and ``fig_<key>.png`` per swept key, atomically; the paths written.
+
+    The figures of the results.json this replaces that are not written again (a resumed sweep
+    with another ``--grid``, or a metric no run reports) are deleted: no figure is left that
+    this summary does not describe."""
     names = list(dict.fromkeys(k for p in data["points"] for k in p["metrics"]))
     columns = [metric] + [k for k in ("e_t", "e_p", "places", "basin_fraction") if k in names and k != metric]
-    (out / "results.json").write_text(json_text(data))
-    (out / "results.md").write_text(markdown(data, metric, descending, columns))
+    before = _grid_keys(out / "results.json")
+    write_text(out / "results.json", json_text(data))
+    write_text(out / "results.md", markdown(data, metric, descending, columns))
     written = [out / "results.json", out / "results.md"]
     if metric in names:
         for key in data["grid"]:
-            path = out / f"fig_{key.removeprefix('groups.')}.png"
-            key_figure(data, key, metric, path)
-            written.append(path)
+            key_figure(data, key, metric, figure_path(out, key))
+            written.append(figure_path(out, key))
+    for key in before:
+        if figure_path(out, key) not in written:
+            figure_path(out, key).unlink(missing_ok=True)
     return written
+
+
+def _grid_keys(path: Path) -> list[str]:
+    """The swept keys of an earlier sweep's results.json (none when there is none or it cannot be read)."""
+    from neurosim.rundir import loads
+    try:
+        grid = loads(read_input(path)).get("grid") if path.exists() else None
+    except (OSError, ValueError, RecursionError, AttributeError):
+        return []
+    return [k for k in grid if isinstance(k, str)] if isinstance(grid, dict) else []
 
 
 #: the commands that write a summary into an --out, as results.json's "command" names them
@@ -155,7 +176,6 @@ def check_owner(out: Path, command: str) -> None:
     """Refuse an --out whose results.json another command wrote (or that is not a summary at all):
     writing this command's summary there would destroy that one."""
     from neurosim.errors import Loc, NetworkError
-    from neurosim.fileio import read_input
     from neurosim.rundir import loads
 
     path = Path(out) / "results.json"

@@ -14,7 +14,7 @@ import json
 import re
 from dataclasses import dataclass, field
 from itertools import product
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any, Callable
 
 from neurosim.errors import Loc, NetworkError
@@ -150,6 +150,8 @@ def expand(file, grid: list[tuple[str, list]] = (), seeds: int = 1, worlds: list
             for k in range(seeds):
                 seed = base.seed + k
                 rel = name(point, world, seed)
+                if PurePosixPath(rel).is_absolute() or ".." in PurePosixPath(rel).parts:
+                    raise NetworkError(f"the run directory {rel!r} would lie outside --out", Loc("--grid"))
                 if rel in rels:
                     raise NetworkError(f"two tasks would share the run directory {rel}", Loc("--grid"))
                 rels.add(rel)
