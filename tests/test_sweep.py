@@ -464,5 +464,7 @@ def test_a_resumed_sweep_with_another_grid_leaves_no_figure_of_the_old_one(tmp_p
     assert (tmp_path / "fig_pa.rate.png").exists()
     write(tmp_path, data("groups.vigilance.tP_plus"), "e_t", False)
     assert (tmp_path / "fig_vigilance.tP_plus.png").exists() and not (tmp_path / "fig_pa.rate.png").exists()
+    write(tmp_path, data("groups.inc/pa.rate"), "e_t", False)             # an included group's key
+    assert (tmp_path / "fig_inc_pa.rate.png").exists() and not (tmp_path / "fig_vigilance.tP_plus.png").exists()
     write(tmp_path, data("groups.vigilance.tP_plus"), "places", False)      # a metric no run reports
     assert sorted(p.name for p in tmp_path.iterdir()) == ["fig_mine.png", "results.json", "results.md"]

@@ -122,7 +122,8 @@ def key_figure(data: dict, key: str, metric: str, path: Path) -> None:
 
 
 def figure_path(out: Path, key: str) -> Path:
-    return out / f"fig_{key.removeprefix('groups.')}.png"
+    """``fig_<key>.png`` (an included group's ``prefix/name`` as ``prefix_name``)."""
+    return out / f"fig_{key.removeprefix('groups.').replace('/', '_')}.png"
 
 
 def write(out: Path, data: dict, metric: str, descending: bool) -> list[Path]:
