@@ -209,7 +209,7 @@ def cmd_run(args) -> int:
         print(f"\ninterrupted at tick {run.engine.t}: saved weights, record and metrics in {run.out}",
               file=sys.stderr)
         return 128 + (run.signum or signal.SIGINT)
-    except DeviceStopped as exc:
+    except DeviceStopped as exc:                # a device ended the run, or the network diverged
         print(f"{exc.message}; saved weights, record and metrics in {run.out}", file=sys.stderr)
         return 3
     except Exception:

@@ -44,6 +44,17 @@ class DeviceStopped(NetworkError):
         self.tick = tick
 
 
+class Diverged(DeviceStopped):
+    """The network's weights, state or outputs went NaN or infinite: the run stopped at the check that
+    found it and saved what it gathered (status ``diverged``; the command line exits with status 3)."""
+
+    def __init__(self, names: list[str], tick: int):
+        shown = ", ".join(names[:3]) + (" ..." if len(names) > 3 else "")
+        NetworkError.__init__(self, f"the run diverged by tick {tick}: {shown} hold NaN or infinite values; "
+                              "stopped there", Loc("run"))
+        self.tick, self.names = tick, names
+
+
 class ShapeError(ValueError):
     """Raised by a group or link when the shapes it is given do not fit; the loader adds the place."""
 

@@ -351,6 +351,19 @@ def test_a_diverging_run_says_which_arrays_went_non_finite(cli, write, tmp_path)
     assert "non_finite" not in json.loads((tmp_path / "ok" / "metrics.json").read_text())
 
 
+def test_a_diverging_run_stops_at_the_next_check_and_saves_what_it_gathered(cli, write, tmp_path):
+    from neurosim.run import FINITE_EVERY
+    with np.errstate(all="ignore"):
+        status, _, err = cli("run", write(DIVERGING.replace("steps: 50", "steps: 100000")), "--out",
+                             tmp_path / "run", "--quiet")
+    assert status == 3 and "the run diverged by tick 100: link:a.out->assoc.input, assoc.out hold NaN" in err
+    assert f"stopped there; saved weights, record and metrics in {tmp_path / 'run'}" in err
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["status"] == "diverged" and metrics["ticks"] == FINITE_EVERY == 100
+    assert metrics["stop_reason"] == "diverged: link:a.out->assoc.input, assoc.out"
+    assert load_npz(tmp_path / "run" / "record.npz")["assoc.out"].shape == (100, 1, 3)
+
+
 def test_a_group_that_writes_another_shape_than_it_declared_stops_the_run(cli, write, tmp_path, monkeypatch):
     # the engine's own types write what they declare; a (plugin's) type that does not is named after tick 1
     from neurosim.groups.core import Constant
