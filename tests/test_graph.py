@@ -145,19 +145,20 @@ def test_dot_quotes_names_with_quotes_backslashes_and_line_breaks(tmp_path):
 
     assert dot_quote('x"y') == r'"x\"y"' and dot_quote("a\\b") == r'"a\\b"' and dot_quote("a\nb") == r'"a\nb"'
     assert dot_quote("a\\") == r'"a\\"' and dot_quote("a\nb") != dot_quote("a\\nb")
+    # the loader refuses group names with a backslash or a line break; quotes and <>& stay
     net = tmp_path / "names.yaml"
     net.write_text("""name: 'n"a<me>&'
 groups:
   'x"y': {type: constant, value: 1.0}
-  'back\\slash': {type: neurons, size: 1}
-  "new\\nline": {type: neurons, size: 1}
+  'a<b>&': {type: neurons, size: 1}
+  '"q"': {type: neurons, size: 1}
 links:
-  - {from: 'x"y', to: 'back\\slash'}
-  - {from: 'back\\slash', to: "new\\nline"}
+  - {from: 'x"y', to: 'a<b>&'}
+  - {from: 'a<b>&', to: '"q"'}
 """)
     text = to_dot(load_network(net))
     assert text.startswith('digraph "n\\"a<me>&" {\n')
-    assert '  "x\\"y" [label="x\\"y\\nconstant"' in text and '"back\\\\slash" -> "new\\nline"' in text
+    assert '  "x\\"y" [label="x\\"y\\nconstant"' in text and '"a<b>&" -> "\\"q\\""' in text
     # every line is one statement: each quoted string closes on its line (an odd count of
     # unescaped quotes would leave one open)
     import re
