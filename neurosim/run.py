@@ -297,17 +297,7 @@ class Run:
                 self.logs.append(log)
                 lap0 = log.lap0 = self._laps()
                 quiet = 0                               # ticks in a row with ph.quiet off
-                while True:
-                    done = ((ph.steps is not None and log.ticks >= ph.steps)
-                            or (ph.laps is not None and self._laps() - lap0 >= ph.laps))
-                    if done and (ph.quiet is None or quiet >= ph.quiet_ticks):
-                        break
-                    if ph.max_steps is not None and log.ticks >= ph.max_steps:
-                        break
-                    if ph.steps is None and ph.laps is None and ph.max_steps is None:
-                        break
-                    if self.max_total is not None and eng.t >= self.max_total:
-                        break
+                while not self._phase_over(ph, log, lap0, quiet):
                     if self.before_tick is not None:
                         self.before_tick(self)
                     if self._stop:
@@ -323,30 +313,12 @@ class Run:
                     if ph.quiet is not None:
                         on = float(np.asarray(eng.output(ph.quiet)).reshape(-1)[0]) > 0.5
                         quiet = 0 if on else quiet + 1
-                    if has_pose:
-                        log.poses.append(np.array(self.device.pose(), copy=True))
-                    for key, buf in self.record.items():
-                        buf.append(np.array(eng.output(key), copy=True))
-                    if self.report_vals:
-                        now = self._report_now()
-                        for name, v in now.items():
-                            self.report_vals[name].append((ph.name, v))
-                    if self.centres_ref and has_pose:
-                        self.centre_hits.append(int(np.argmax(eng.output(self.centres_ref)[0]))
-                                                if np.any(eng.output(self.centres_ref)[0]) else -1)
+                    self._gather(log, has_pose)
                     if eng.t % FINITE_EVERY == 0 and (bad := self._non_finite()):
                         self.stop_reason = f"diverged: {', '.join(bad)}"
                         raise Diverged(bad, eng.t)
                     if self.realtime:
-                        due += eng.dt
-                        lag = due - time.perf_counter()
-                        if lag > 0:                     # in slices: a Ctrl-C acts within 0.1 s
-                            while lag > 0 and not self._stop:
-                                time.sleep(min(lag, 0.1))
-                                lag = due - time.perf_counter()
-                        else:                           # late: count it and restart the schedule here
-                            self.overruns += 1
-                            due = time.perf_counter()
+                        due = self._wait_until(due + eng.dt)
                     bar.update(1)
                     if eng.t % 50 == 0 and not self.quiet:
                         bar.set_postfix(self._postfix(ph, lap0), refresh=False)
@@ -383,6 +355,43 @@ class Run:
                 lock.release()
                 self.engine.close()
         return self.metrics_cache
+
+    def _phase_over(self, ph, log: PhaseLog, lap0: float, quiet: int) -> bool:
+        """Whether phase ``ph`` ends before another tick: its steps or laps are done (and the
+        teacher has been quiet long enough, with ``quiet:``), or a bound is reached."""
+        done = ((ph.steps is not None and log.ticks >= ph.steps)
+                or (ph.laps is not None and self._laps() - lap0 >= ph.laps))
+        return ((done and (ph.quiet is None or quiet >= ph.quiet_ticks))
+                or (ph.max_steps is not None and log.ticks >= ph.max_steps)
+                or (ph.steps is None and ph.laps is None and ph.max_steps is None)
+                or (self.max_total is not None and self.engine.t >= self.max_total))
+
+    def _gather(self, log: PhaseLog, has_pose: bool) -> None:
+        """What a tick adds to the run: the pose, the recorded outputs, the report's values, the
+        winning centre."""
+        eng = self.engine
+        if has_pose:
+            log.poses.append(np.array(self.device.pose(), copy=True))
+        for key, buf in self.record.items():
+            buf.append(np.array(eng.output(key), copy=True))
+        if self.report_vals:
+            for name, v in self._report_now().items():
+                self.report_vals[name].append((log.name, v))
+        if self.centres_ref and has_pose:
+            self.centre_hits.append(int(np.argmax(eng.output(self.centres_ref)[0]))
+                                    if np.any(eng.output(self.centres_ref)[0]) else -1)
+
+    def _wait_until(self, due: float) -> float:
+        """Sleep until ``due`` (perf_counter seconds), in slices so that a Ctrl-C acts within 0.1 s;
+        the next tick's schedule: ``due``, or now when late (an overrun, counted)."""
+        lag = due - time.perf_counter()
+        if lag <= 0:
+            self.overruns += 1
+            return time.perf_counter()
+        while lag > 0 and not self._stop:
+            time.sleep(min(lag, 0.1))
+            lag = due - time.perf_counter()
+        return due
 
     def _non_finite(self) -> list[str]:
         """The link weights (``link:<name>``, as :meth:`Engine.state_dict` names them) and group
