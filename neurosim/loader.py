@@ -255,6 +255,26 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         (default: the current directory). Ignored for a file, whose own directory is used.
     """
     registry.load_builtins()
+    path, data = _read(source, base_dir)
+    _expand_includes(data, path, (path.resolve(),))
+    for ov in overrides:
+        apply_override(data, ov)
+    _import_plugins(data.get("plugins"), loc_of(data, "plugins", data.loc))
+    name, dt, seed = _header(data, path)
+    devices = _devices(data, path)
+    groups = _groups(data, path, devices)
+    links = _links(data, path, groups)
+    _check_cycles(groups, links)
+    record = _record(data, groups)
+    _absolute_phase_files(data, path, groups)
+    run = check_run(data, groups, devices)
+    return NetworkSpec(path=path, name=name, description=str(data.get("description", "")), dt=dt, seed=seed,
+                       devices=devices, groups=groups, links=links, record=record, run=run,
+                       data=copy.deepcopy(plain(data)))
+
+
+def _read(source, base_dir) -> tuple[Path, LocDict]:
+    """The network's path and its top-level mapping, templates dropped (unknown keys refused)."""
     if isinstance(source, Mapping):
         path = Path(base_dir or ".") / MAPPING
         data = load_text(dump(plain(dict(source)), sort_keys=False), MAPPING)
@@ -265,17 +285,16 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         hint = PROMETHE_HINT if looks_like_promethe(data if isinstance(data, str) else "", str(path)) else ""
         raise NetworkError("a network file must be a mapping with 'groups' and 'links'" + hint,
                            loc_of(data, default=Loc(str(path), 1, 1)))
-    top = data.loc
     for key in data:
         if key not in TOP_KEYS and not _is_template(key):
             raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)} "
                                "(and x-... keys for anchors)", data.where(key), key=str(key))
-    data = _without_templates(data)
-    _expand_includes(data, path, (path.resolve(),))
-    for ov in overrides:
-        apply_override(data, ov)
-    _import_plugins(data.get("plugins"), loc_of(data, "plugins", top))
+    return path, _without_templates(data)
 
+
+def _header(data: dict, path: Path) -> tuple[str, float, int]:
+    """The network's ``name`` (it names its run directory), ``dt`` and ``seed``, checked."""
+    top = data.loc
     name = data.get("name", "network" if path.name == MAPPING else path.stem)
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
@@ -290,8 +309,12 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         raise NetworkError(f"dt must be a positive number (got {shown(dt)})", loc_of(data, "dt", top), key="dt")
     if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
         raise NetworkError(f"seed must be a non-negative integer (got {shown(seed)})", loc_of(data, "seed", top), key="seed")
+    return str(name), float(dt), int(seed)
 
-    # devices ---------------------------------------------------------------------------------
+
+def _devices(data: dict, path: Path) -> dict[str, tuple[type, Any, Loc]]:
+    """``devices:``: each device's class, validated parameters and place (its file named absolutely)."""
+    top = data.loc
     devices: dict[str, tuple[type, Any, Loc]] = {}
     raw_devices = require_mapping(data.get("devices"), "devices", loc_of(data, "devices", top))
     _check_names(raw_devices, "device")
@@ -310,8 +333,12 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
             # a device's file is relative to the network file; the resolved copy names it absolutely
             d["file"] = str((path.parent / params.file).resolve())
         devices[str(dname)] = (cls, params, dloc)
+    return devices
 
-    # groups ----------------------------------------------------------------------------------
+
+def _groups(data: dict, path: Path, devices: dict) -> dict[str, GroupSpec]:
+    """``groups:``: each group's type and validated parameters (a signal's file named absolutely)."""
+    top = data.loc
     groups: dict[str, GroupSpec] = {}
     raw_groups = require_mapping(data.get("groups"), "groups", loc_of(data, "groups", top))
     if not raw_groups:
@@ -338,8 +365,13 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
             _absolute_file(g, path.parent)             # a signal's file
         groups[gname] = GroupSpec(gname, cls, params, gloc)
     _check_periods(groups, raw_groups)
+    return groups
 
-    # links -----------------------------------------------------------------------------------
+
+def _links(data: dict, path: Path, groups: dict[str, GroupSpec]) -> list[LinkSpec]:
+    """``links:``: each link's kind, parameters, source and destination port; a port given more
+    links than it takes, or a required port given none, is refused."""
+    top = data.loc
     links: list[LinkSpec] = []
     raw_links = require_list(data.get("links"), "links", loc_of(data, "links", top))
     fan_in: dict[tuple[str, str], LinkSpec] = {}
@@ -379,35 +411,38 @@ def load_network(source: str | Path | Mapping, overrides: list[str] | tuple = ()
         for port, decl in gs.cls.ports.items():
             if decl.required and (gname, port) not in fan_in:
                 raise NetworkError(f"required port {gname}.{port} ({decl.role}) is not connected", gs.loc, key=gname)
+    return links
 
-    # cycles with no delay ----------------------------------------------------------------------
+
+def _check_cycles(groups: dict[str, GroupSpec], links: list[LinkSpec]) -> None:
+    """Refuse a cycle of links with no delay (the updates of a tick could not be ordered)."""
     graph = update_graph(groups, links)
     try:
         cycle = nx.find_cycle(graph)
     except nx.NetworkXNoCycle:
-        cycle = None
-    if cycle:
-        names = " -> ".join([cycle[0][0], *(e[1] for e in cycle)])
-        first = graph.edges[cycle[0][0], cycle[0][1]]["link"]
-        raise NetworkError(f"cycle with no delay: {names} (give one of its links 'delay: 1')", first.loc, key="links")
+        return
+    names = " -> ".join([cycle[0][0], *(e[1] for e in cycle)])
+    first = graph.edges[cycle[0][0], cycle[0][1]]["link"]
+    raise NetworkError(f"cycle with no delay: {names} (give one of its links 'delay: 1')", first.loc, key="links")
 
-    # record ----------------------------------------------------------------------------------
+
+def _record(data: dict, groups: dict[str, GroupSpec]) -> list[tuple[str, str, Loc]]:
+    """``record:``: the (group, output, place) of each entry."""
+    top = data.loc
     record = []
     raw_rec = require_list(data.get("record"), "record", loc_of(data, "record", top))
     for i, r in enumerate(raw_rec):
         rloc = raw_rec.where(i) if isinstance(raw_rec, LocList) else top
         g, o = split_ref(r, "a record entry", rloc, groups, "record")
         record.append((g, o, rloc))
+    return record
 
+
+def _absolute_phase_files(data: dict, path: Path, groups: dict[str, GroupSpec]) -> None:
+    """Name absolutely the signal files a phase's ``set:`` gives (``{signal: {file: ...}}``)."""
     phases = data["run"].get("phases") if isinstance(data.get("run"), dict) else None
     for ph in phases if isinstance(phases, list) else ():
         sets = ph.get("set") if isinstance(ph, dict) else None
         for gname, changes in sets.items() if isinstance(sets, dict) else ():
             if gname in groups and "file" in groups[gname].cls.Params.model_fields and isinstance(changes, dict):
-                _absolute_file(changes, path.parent)   # a phase's set: {signal: {file: ...}}
-    run = check_run(data, groups, devices)
-
-    resolved = plain(data)
-    return NetworkSpec(path=path, name=str(name), description=str(data.get("description", "")), dt=float(dt),
-                       seed=int(seed), devices=devices, groups=groups, links=links, record=record, run=run,
-                       data=copy.deepcopy(resolved))
+                _absolute_file(changes, path.parent)
