@@ -55,17 +55,29 @@ class Route:
         self._last = (xy.copy(), dist, s)
         return dist.copy(), s.copy()
 
+    #: (point, segment) pairs projected at once: a finely sampled route (10^4 points) under the
+    #: positions a lap counter holds (a basin's 400 starts x 4,096 ticks) took terabytes in one go.
+    PAIRS = 1 << 18
+
     def _project(self, xy):
         flat = xy.reshape(-1, 2)
+        n = max(self.PAIRS // len(self.a), 1)
+        if len(flat) > n:
+            parts = [self._project_flat(flat[i:i + n]) for i in range(0, len(flat), n)]
+            dist, s = (np.concatenate(v) for v in zip(*parts))
+        else:
+            dist, s = self._project_flat(flat)
+        return dist.reshape(xy.shape[:-1]), s.reshape(xy.shape[:-1])
+
+    def _project_flat(self, flat):
+        """Distance and arc length of the closest route point, for points ``(N, 2)``."""
         rel = flat[:, None, :] - self.a[None]                      # (N, S, 2)
         t = np.clip(np.einsum("nsk,sk->ns", rel, self.dir), 0.0, self.seg_len[None])
         closest = self.a[None] + t[..., None] * self.dir[None]
         d = np.hypot(*(flat[:, None, :] - closest).transpose(2, 0, 1))
         best = np.argmin(d, axis=1)
         idx = np.arange(len(flat))
-        dist = d[idx, best]
-        s = self.s0[best] + t[idx, best]
-        return dist.reshape(xy.shape[:-1]), s.reshape(xy.shape[:-1])
+        return d[idx, best], self.s0[best] + t[idx, best]
 
     def distance(self, xy) -> np.ndarray:
         """Point-to-segment distance from each point ``(..., 2)`` to the route."""

@@ -47,3 +47,20 @@ def test_lap_counter_by_hand_and_in_blocks():
     np.testing.assert_allclose(held.laps(), [10.5, -4.5])
     assert np.array_equal(held.laps(), ticks.laps()) and np.array_equal(blocks.laps(), ticks.laps())
     assert np.array_equal(updates.laps(), ticks.laps())
+
+
+def test_a_fine_route_under_many_positions_is_projected_in_bounded_memory():
+    """A 2,000-point route under 5,000 positions (a basin's lap counter projects 4,096 ticks x its
+    starts at once) took (N, S, 2) arrays of 160 MB each (a route of 20,000 points under a basin:
+    terabytes, a MemoryError traceback); in blocks, the same results bit for bit."""
+    import tracemalloc
+    a = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    route = Route(np.c_[200 + 100 * np.cos(a), 200 + 100 * np.sin(a)])
+    xy = np.random.default_rng(0).uniform(0, 400, (5000, 2))
+    tracemalloc.start()
+    dist, s = route.project(xy)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 32 * 2 ** 20, peak
+    one = [route._project_flat(p[None]) for p in xy[::499]]                 # one point at a time
+    assert np.array_equal(dist[::499], [d[0] for d, _ in one]) and np.array_equal(s[::499], [v[0] for _, v in one])
