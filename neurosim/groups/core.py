@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 from pathlib import Path
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import model_validator
@@ -21,7 +21,8 @@ class Constant(Group):
     """A constant output: ``value`` (a number, broadcast to ``size``, or a list)."""
 
     class Params(GroupParams):
-        value: float | list[float] = Field(0.0, description="the value (a number or a list)")
+        value: float | Annotated[list[float], Field(min_length=1)] = Field(
+            0.0, description="the value (a number or a non-empty list)")
         size: int = Field(1, ge=1, le=MAX_COUNT, description="number of neurons when value is a number")
 
     outputs = ("out",)
@@ -258,6 +259,8 @@ class Signal(Group):
             data = data[:, None]
         if len(data) == 0:
             raise ShapeError(f"signal file {str(path)!r} has no rows")
+        if data[0].size == 0:
+            raise ShapeError(f"signal file {str(path)!r} has rows of no values (shape {data.shape})")
         data = data[:, None]            # (T, 1, *shape): row n is a batch-1 output, as a view
         data.flags.writeable = False    # so an output written in place raises, not corrupts the file
         return data

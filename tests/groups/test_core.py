@@ -27,6 +27,14 @@ def test_constant_number_and_list():
     np.testing.assert_array_equal(out[0], [[1.0, -2.0], [1.0, -2.0]])
 
 
+def test_constant_of_no_value_is_refused_at_its_key(tmp_path):
+    """value: [] was an output of no neuron: a report or a phase's quiet: on it was an IndexError
+    traceback at the first tick (and `neurons` refuses size 0 already)."""
+    with pytest.raises(NetworkError) as info:
+        run_yaml(tmp_path, "groups:\n  a: {type: constant, value: []}\n")
+    assert (info.value.key, info.value.loc.line) == ("value", 2) and "at least 1 item" in info.value.message
+
+
 # -- neurons --------------------------------------------------------------------------------------
 @pytest.mark.parametrize("params, x, expected", [
     ({"transfer": "linear", "bias": 0.5}, [1.0, -2.0], [1.5, -1.5]),
@@ -229,6 +237,7 @@ def test_signal_errors(tmp_path):
     ("bad.csv", "a,b\n1,2\n3;4\n", r"line 3 is not comma-separated numbers: '3;4'"),
     ("empty.csv", "", "no rows of numbers"),                                                 # numpy warned
     ("comments.csv", "# nothing\n\n", "no rows of numbers"),
+    ("nocols.npy", np.zeros((5, 0)), r"has rows of no values \(shape \(5, 0\)\)"),              # an IndexError
 ])
 def test_signal_file_errors_say_what_is_wrong_without_a_warning(tmp_path, name, content, match):
     if isinstance(content, str):
