@@ -245,17 +245,15 @@ def _add_serve_args(p: argparse.ArgumentParser) -> None:
 
 def cmd_check(args) -> int:
     from neurosim.docs import describe_network
-    from neurosim.engine import Engine
-    from neurosim.run import check_phases, check_snapshot
+    from neurosim.run import Run
 
     spec = load(args)
-    eng = Engine(spec)
+    run = Run(spec, quiet=True)      # what `run` checks before its first tick: phases, snapshot, laps
     try:
-        check_phases(eng, spec.run.phases)
-        check_snapshot(eng, spec)
-        print(describe_network(spec, eng))
+        run.check_record_size()
+        print(describe_network(spec, run.engine))
     finally:
-        eng.close()
+        run.engine.close()
     return 0
 
 

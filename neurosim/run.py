@@ -71,10 +71,10 @@ def check_snapshot(engine: Engine, spec: NetworkSpec) -> None:
     shape = engine.output(snap.image).shape[1:]
     if not (len(shape) == 2 or (len(shape) == 3 and shape[2] in (3, 4))):
         raise NetworkError(f"{snap.image} is not an image: its values are {shape}, not (H, W) or (H, W, 3)",
-                           Loc(str(spec.path)), key="run.snapshot.image")
+                           spec.run.where("run.snapshot.image", Loc(str(spec.path))), key="run.snapshot.image")
     if snap.points and engine.output(snap.points)[0].size % 2:
         raise NetworkError(f"{snap.points} does not hold (row, column) pairs: it has an odd number of values",
-                           Loc(str(spec.path)), key="run.snapshot.points")
+                           spec.run.where("run.snapshot.points", Loc(str(spec.path))), key="run.snapshot.points")
 
 
 def default_run_dir(spec: NetworkSpec) -> Path:
@@ -204,11 +204,14 @@ class Run:
             return
         for i, ph in enumerate(self.phases):
             if ph.laps is not None and ph.max_steps is None:
-                key = "--laps" if from_option and i == 0 else f"run.phases.{i}.laps"
+                option = from_option and i == 0
+                where = Loc(str(self.spec.path))
                 raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but the network has no device with "
-                                   "a route to count them: give steps (or max_steps)", Loc(str(self.spec.path)), key=key)
+                                   "a route to count them: give steps (or max_steps)",
+                                   where if option else self.spec.run.where(f"run.phases.{i}", where),
+                                   key="--laps" if option else f"run.phases.{i}.laps")
 
-    def _check_record_size(self) -> None:
+    def check_record_size(self) -> None:
         """Refuse a ``record:`` that would pass the memory limit over the ticks the phases will run
         (those of ``steps`` or ``max_steps``; a phase of laps alone is not counted), before the run
         directory is made."""
@@ -265,7 +268,7 @@ class Run:
         once); during the save they are deferred. The devices are closed at the end.
         """
         if self.before_tick is None:          # a live session or a replay records what it is shown
-            self._check_record_size()
+            self.check_record_size()
         previous = self._catch_signals()
         try:
             lock = RunDir(self.out, self.force).acquire()

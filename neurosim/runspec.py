@@ -9,7 +9,7 @@ from typing import Any, Literal
 
 from pydantic import PrivateAttr
 
-from neurosim.errors import NetworkError
+from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params, validate
 from neurosim.yamlio import LocDict, closest, loc_of, require_mapping
 
@@ -113,6 +113,12 @@ class RunParams(Params):
     snapshot: SnapshotParams | None = Field(None, description="the last value of an image output (and points "
                                                               "on it) written to panorama.png")
     basin: BasinParams = Field(default_factory=BasinParams, description="grid of starts of the basin analysis")
+    #: where some keys are written: {"run.snapshot.image": Loc, "run.phases.0": Loc} (filled by :func:`check_run`)
+    _locs: dict = PrivateAttr(default_factory=dict)
+
+    def where(self, key: str, default: Loc) -> Loc:
+        """The place of ``key`` (``run.snapshot.image``, ``run.phases.0``) in the network file, else ``default``."""
+        return self._locs.get(key, default)
 
 
 def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
@@ -132,9 +138,11 @@ def check_run(data: dict, groups: dict, devices: dict) -> RunParams:
         snap_raw = run_raw.get("snapshot") if isinstance(run_raw, dict) else None
         for key in ("image", "points"):
             if getattr(run.snapshot, key):
-                split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}",
-                           loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top)), groups, f"run.snapshot.{key}")
+                run._locs[f"run.snapshot.{key}"] = where = loc_of(snap_raw, key, loc_of(run_raw, "snapshot", top))
+                split_ref(getattr(run.snapshot, key), f"run.snapshot.{key}", where, groups, f"run.snapshot.{key}")
     phases_raw = run_raw.get("phases") if isinstance(run_raw, dict) else None
+    run._locs.update({f"run.phases.{i}": loc_of(phases_raw, i, loc_of(run_raw, "phases", top))
+                      for i in range(len(run.phases))})
     _check_phases(run.phases, phases_raw, loc_of(run_raw, "phases", top), groups)
     _check_report(run, loc_of(run_raw, "report", top))
     current = {}                                  # each group's parameters as the phases leave them

@@ -494,3 +494,18 @@ def test_signal_csv_errors_name_the_files_line_and_1_000_is_read_as_python_reads
         _csv_rows("# c\nx,y\n1,2\n\n3,4,5\n")
     assert str(e.value) == "line 5 has 3 values, line 3 has 2: every row has as many"
     assert _csv_rows("1_000,2\n3,4\n").tolist() == [[1000, 2], [3, 4]]         # numpy said "row 0"
+
+
+@pytest.mark.parametrize("tail, line, key", [
+    ("run:\n  phases:\n    - {name: p0, steps: 2}\n    - {name: p, laps: 2}\n", 8, "run.phases.1.laps"),
+    ("record: [a]\nrun:\n  phases:\n    - {name: p, steps: 1000000000000000}\n", 5, "record"),
+    ("run:\n  steps: 3\n  snapshot: {image: a}\n", 7, "run.snapshot.image"),
+], ids=["laps", "record", "snapshot"])
+def test_check_refuses_what_run_refuses_at_its_line(tmp_path, tail, line, key):
+    """`check` said a network of laps no device counts, or of a record beyond the memory limit, was
+    fine, and `run` refused it; the laps and the snapshot were refused without a line."""
+    net = write(tmp_path, "name: t\ngroups:\n  a: {type: constant, value: [1, 2]}\nlinks: []\n" + tail)
+    for args in (("check", net), ("run", net, "--quiet", "--out", tmp_path / "run")):
+        status, _, err = run_cli(*args)
+        assert status == 2 and err.startswith(f"{net}:{line}:") and f"'{key}'" in err, err
+    assert not (tmp_path / "run").exists()
