@@ -387,6 +387,10 @@ def test_on_footprint_of_a_turned_box_and_a_trees_trunk_by_hand():
      4, "start", "start [5, 5] is inside objects.0 (a cylinder at [5.4, 5])"),
     # a physics step of 1e-300 s would make a tick of 1e299 steps, a run that never ends
     (("camera:", "physics: {time_step: 1.0e-300}\ncamera:"), 4, "physics.time_step", "greater than or equal to 0.0001"),
+    # a seed of 240 digits named a texture's cache file: OSError, file name too long (exit 1, no line)
+    (("[10.0, 7.0]}", "[10.0, 7.0], texture_seed: " + "9" * 240 + "}"), 2, "room.texture_seed", "less than 576460752303423488"),
+    (("camera:", "objects:\n  - {shape: box, position: [5, 5], size: [1, 1, 1], texture_seed: 576460752303423488}\n"
+                 "camera:"), 5, "objects.0.texture_seed", "less than 576460752303423488"),
 ])
 def test_bad_values_give_the_line(tmp_path, change, line, key, words):
     with pytest.raises(NetworkError) as e:

@@ -24,6 +24,9 @@ ROBOT = 10.0
 Length = Annotated[float, Field(gt=0, le=ROBOT)]
 Offset = Annotated[float, Field(ge=-ROBOT, le=ROBOT)]
 ROBOTS_DIR = Path(__file__).resolve().parents[3] / "robots"
+#: Texture seeds are below this: the walls' seed * 16 + 3 stays an int64, and the textures' cache
+#: file names (which hold it) short (a seed of 240 digits was an OSError: file name too long).
+SEED = 2 ** 59
 
 
 # -- world file schema -------------------------------------------------------------------------------
@@ -32,7 +35,7 @@ class RoomSpec(Params):
                                                              "mapped area) spans [0, x] x [0, y]")
     wall_height: float = Field(2.5, gt=0, le=100, description="height of the walls, m")
     wall_thickness: float = Field(0.1, gt=0, le=5, description="thickness of the walls, m (outside the room)")
-    texture_seed: int = Field(0, ge=0, description="seed of the textures: floor (or ground) seed, walls seed * 16 + "
+    texture_seed: int = Field(0, ge=0, lt=SEED, description="seed of the textures: floor (or ground) seed, walls seed * 16 + "
                                                    "0..3 (south, north, west, east), objects without their own "
                                                    "seed * 16 + 4 + index")
     ceiling: bool = Field(False, description="a ceiling over the room at wall_height, mildly tiled like the floor "
@@ -49,7 +52,7 @@ class ObjectSpec(Params):
                          "[crown diameter, crown diameter, total height] (the trunk is 0.15 crown diameters wide)")
     yaw: float = Field(0.0, ge=-360, le=360, description="rotation about the vertical, degrees counter-clockwise "
                                                         "(boxes)")
-    texture_seed: Optional[int] = Field(None, ge=0, description="seed of its texture (default: from the room's "
+    texture_seed: Optional[int] = Field(None, ge=0, lt=SEED, description="seed of its texture (default: from the room's "
                                                                 "seed and the object's index)")
 
     @model_validator(mode="after")
