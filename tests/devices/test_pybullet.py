@@ -560,3 +560,21 @@ def test_gui_without_a_display_that_opens_is_an_error(monkeypatch):
     with pytest.raises(NetworkError, match="DISPLAY=:987 cannot be opened") as e:
         dev.reset(0)
     assert e.value.key == "gui"
+
+
+def test_a_cached_texture_that_is_not_a_whole_png_is_drawn_again(tmp_path, monkeypatch):
+    """A cached texture overwritten or cut short was handed to PyBullet, which printed 'Unsupported
+    texture image format' and rendered the surface without it: other panoramas, other results."""
+    import cv2
+
+    from neurosim.devices.pybullet_robot import textures
+    monkeypatch.setenv("NEUROSIM_CACHE", str(tmp_path))
+    path = textures.texture_file("wall", 3, 40, 20)
+    good = path.read_bytes()
+    for bad in (b"garbage\n", good[: len(good) // 2], b""):
+        path.write_bytes(bad)
+        assert textures.texture_file("wall", 3, 40, 20) == path and path.read_bytes() == good
+    assert cv2.imread(str(path)).shape == (20, 40, 3)
+    mtime = path.stat().st_mtime_ns
+    textures.texture_file("wall", 3, 40, 20)                    # a whole file is read as it is
+    assert path.stat().st_mtime_ns == mtime

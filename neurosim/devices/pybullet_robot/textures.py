@@ -175,7 +175,7 @@ def make_texture(style: str, seed: int, width: int, height: int) -> np.ndarray:
 def texture_file(style: str, seed: int, width: int, height: int) -> Path:
     """Path of the cached PNG of this texture, drawing it first if it is not in the cache."""
     path = cache_dir() / f"{style}_s{int(seed)}_{int(width)}x{int(height)}_v{VERSION}.png"
-    if not path.exists():
+    if not _whole_png(path):
         rgb = make_texture(style, seed, width, height)
         fd, tmp = tempfile.mkstemp(suffix=".png", dir=path.parent)   # atomic: other processes may race
         os.close(fd)
@@ -187,6 +187,18 @@ def texture_file(style: str, seed: int, width: int, height: int) -> Path:
             if os.path.exists(tmp):
                 os.unlink(tmp)
     return path
+
+
+def _whole_png(path: Path) -> bool:
+    """Whether ``path`` is a PNG file from its signature to its end chunk: a cached texture cut short or
+    overwritten is drawn again (PyBullet printed a line and rendered the surface without it)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+            f.seek(max(f.seek(0, os.SEEK_END) - 12, 0))
+            return head == b"\x89PNG\r\n\x1a\n" and f.read() == b"\0\0\0\0IEND\xaeB`\x82"
+    except OSError:
+        return False
 
 
 # -- UV-mapped meshes ------------------------------------------------------------------------------
