@@ -49,6 +49,7 @@ def route_and_start(world: Params, path: str | Path) -> tuple[Route, np.ndarray]
     pts = np.array(world.route.points, float)
     if world.route.closed and len(pts) > 2 and np.all(pts[0] == pts[-1]):
         pts = pts[:-1]
+    _check_no_repeat(pts, world.route.closed, path)
     try:
         route = Route(pts, world.route.closed)
     except ValueError as exc:
@@ -58,6 +59,18 @@ def route_and_start(world: Params, path: str | Path) -> tuple[Route, np.ndarray]
         return route, np.array(world.start, float)
     d = route.dir[0]
     return route, np.array([*route.points[0], np.degrees(np.arctan2(d[1], d[0]))])
+
+
+def _check_no_repeat(pts: np.ndarray, closed: bool, path) -> None:
+    """Refuse a route point equal to the one before it (a segment of no length), at its line."""
+    seg = np.diff(np.vstack([pts, pts[:1]]) if closed else pts, axis=0)
+    same = np.flatnonzero(~np.any(seg, axis=1))
+    if len(same):
+        i = int(same[0]) + 1                      # the closing segment's end: the file's last point
+        name, loc = place_of(load_file(path), ("route", "points", i))
+        x, y = pts[i % len(pts)]
+        raise NetworkError(f"{name} [{x:g}, {y:g}] repeats the point before it: a route has no two equal "
+                           "consecutive points", loc, key=name)
 
 
 def check_inside(data, size, places, area: str = "room") -> None:

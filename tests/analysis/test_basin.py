@@ -156,8 +156,8 @@ def test_a_target_that_does_not_exist(tmp_path, cli):
 def test_a_route_of_no_length_is_refused_in_the_world_file(run_dir, tmp_path, cli):
     world = point_route_world(tmp_path)
     status, _, err = cli("basin", run_dir, "--world", world, *BASIN)
-    assert status == 2 and f"{world}:29:3: error: 'route.points': world file (arena2d): a route has two " \
-                           "equal consecutive points" in err, err
+    assert status == 2 and f"{world}:29:22: error: 'route.points.1': route.points.1 [50, 50] repeats the point " \
+                           "before it: a route has no two equal consecutive points" in err, err
 
 
 def test_a_network_yaml_edited_since_the_run_is_analysed_with_a_warning(run_dir, tmp_path, cli):

@@ -193,7 +193,12 @@ def test_loop_written_back_to_its_first_point(tmp_path):
     ("size: [400, 400]", "size: [400, -1]", 2, "size.1", "greater than 0"),
     ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100]]", 6, "route.points", "at least 2"),
     ("  points: [[100, 100], [300, 100], [300, 300], [100, 300]]\n", "", 4, "route.points", "required"),
-    ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100], [100, 100]]", 6, "route.points", "equal"),
+    ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100], [100, 100]]", 6, "route.points.1", "equal"),
+    # the repeated point named, not the whole list (a loop written back to its first point twice)
+    ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100], [300, 100], [300, 100], [300, 300]]", 6,
+     "route.points.2", "route.points.2 [300, 100] repeats the point before it"),
+    ("[[100, 100], [300, 100], [300, 300], [100, 300]]", "[[100, 100], [300, 100], [100, 100], [100, 100]]", 6,
+     "route.points.3", "route.points.3 [100, 100] repeats the point before it"),
     # numbers a world cannot hold (NaN azimuths, laps of NaN, a robot across the arena in a tick)
     ("speed: 2.0", "speed: 1.0e+300", 8, "robot.speed", "less than or equal to 1000000"),
     ("speed: 2.0", "speed: 1.0e+6", 8, "robot.speed", "would cross the arena (400 wide) in a tick"),
