@@ -34,10 +34,13 @@ class RouteSpec(Params):
                                                                "polyline through them")
 
 
+#: A heading in degrees, within a turn either way (as an object's yaw): 1e300 was taken, and wrapped
+#: to whatever heading its last digits made.
+Heading = Annotated[float, Field(ge=-360, le=360)]
 #: The ``start:`` key of a world file: ``start: Optional[Pose] = START``.
-Pose = Optional[tuple[Coordinate, Coordinate, float]]
+Pose = Optional[tuple[Coordinate, Coordinate, Heading]]
 START = Field(None, description="x, y, heading (deg) of the robots at reset (default: the first route "
-                                "point, heading along the first segment)")
+                                "point, heading along the first segment); the heading from -360 to 360")
 
 
 def route_and_start(world: Params, path: str | Path) -> tuple[Route, np.ndarray]:

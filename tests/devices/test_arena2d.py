@@ -211,6 +211,7 @@ def test_loop_written_back_to_its_first_point(tmp_path):
     ("[300, 300], [100, 300]]", "[3000, 300], [100, 300]]", 6, "route.points.2",
      "route.points.2 [3000, 300] is outside the arena [0, 400] x [0, 400]"),
     ("start: [100, 100, 30]", "start: [-1.0e+6, 1.0e+6, 30]", 7, "start", "start [-1e+06, 1e+06] is outside the arena"),
+    ("start: [100, 100, 30]", "start: [100, 100, 1.0e+300]", 7, "start.2", "less than or equal to 360"),
 ])
 def test_world_file_errors(tmp_path, old, new, line, key, words):
     with pytest.raises(NetworkError) as err:

@@ -387,6 +387,8 @@ def test_on_footprint_of_a_turned_box_and_a_trees_trunk_by_hand():
      4, "start", "start [5, 5] is inside objects.0 (a cylinder at [5.4, 5])"),
     # a physics step of 1e-300 s would make a tick of 1e299 steps, a run that never ends
     (("camera:", "physics: {time_step: 1.0e-300}\ncamera:"), 4, "physics.time_step", "greater than or equal to 0.0001"),
+    # a heading of 1e300 was wrapped to whatever heading its last digits made
+    (("camera:", "start: [5, 5, -1.0e+300]\ncamera:"), 4, "start.2", "greater than or equal to -360"),
     # a seed of 240 digits named a texture's cache file: OSError, file name too long (exit 1, no line)
     (("[10.0, 7.0]}", "[10.0, 7.0], texture_seed: " + "9" * 240 + "}"), 2, "room.texture_seed", "less than 576460752303423488"),
     (("camera:", "objects:\n  - {shape: box, position: [5, 5], size: [1, 1, 1], texture_seed: 576460752303423488}\n"
@@ -467,6 +469,12 @@ def test_missing_world_and_bad_robot_files(tmp_path):
     with pytest.raises(NetworkError) as e:
         PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
     assert e.value.loc.line == 2 and e.value.key == "width" and "less than or equal to 10" in e.value.message
+    (tmp_path / "bot.yaml").write_text("type: differential_drive\nwidth: 0.3\nlength: 0.3\nbody_height: 0.1\n"
+                                       "wheel_radius: 0.05\naxle_track: 0.25\ncaster_radius: 0.02\ncaster_x: -0.1\n"
+                                       "mass: 2.0\ncamera_height: 0.4\ncolor: [0.5, 0.5, 5, -1]\n")   # was taken
+    with pytest.raises(NetworkError) as e:
+        PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))
+    assert (e.value.loc.line, e.value.key) == (11, "color.2") and "less than or equal to 1" in e.value.message
     (tmp_path / "worlds" / "w.yaml").write_text(BAD_BASE + "robot:\n  file: nobot.yaml\n")
     with pytest.raises(NetworkError) as e:
         PyBulletRobot("robot", PyBulletRobot.Params(file="worlds/w.yaml"), str(tmp_path))

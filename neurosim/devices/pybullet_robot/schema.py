@@ -23,6 +23,7 @@ Positive = Annotated[float, Field(gt=0, le=ROOM)]
 ROBOT = 10.0
 Length = Annotated[float, Field(gt=0, le=ROBOT)]
 Offset = Annotated[float, Field(ge=-ROBOT, le=ROBOT)]
+Unit = Annotated[float, Field(ge=0, le=1)]
 ROBOTS_DIR = Path(__file__).resolve().parents[3] / "robots"
 #: Texture seeds are below this: the walls' seed * 16 + 3 stays an int64, and the textures' cache
 #: file names (which hold it) short (a seed of 240 digits was an OSError: file name too long).
@@ -154,7 +155,7 @@ class RobotFile(Params):
                                                             "times 1 + N(0, wheel_noise), drawn each tick")
     max_wheel_speed: float = Field(25.0, gt=0, le=1e4, description="wheel speed limit, rad/s")
     camera_height: Length = Field(..., description="height of the panoramic camera above the ground, m")
-    color: tuple[float, float, float, float] = Field((0.25, 0.25, 0.3, 1.0), description="RGBA of the chassis")
+    color: tuple[Unit, Unit, Unit, Unit] = Field((0.25, 0.25, 0.3, 1.0), description="RGBA of the chassis, 0 to 1")
 
     @model_validator(mode="after")
     def _fits(self):
