@@ -199,17 +199,20 @@ class Run:
         self.before_tick = None
 
     def _check_laps(self, from_option: bool) -> None:
-        """Refuse a phase of laps that nothing would end: no device counts laps, and no max_steps."""
-        if self.route is not None and hasattr(self.device, "laps"):
-            return
+        """Refuse a phase of laps that nothing would end (no max_steps): no device counts laps, or
+        the route is open (driven once at most) and the phase asks for more than one lap."""
+        counted = self.route is not None and hasattr(self.device, "laps")
         for i, ph in enumerate(self.phases):
-            if ph.laps is not None and ph.max_steps is None:
-                option = from_option and i == 0
-                where = Loc(str(self.spec.path))
-                raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but the network has no device with "
-                                   "a route to count them: give steps (or max_steps)",
-                                   where if option else self.spec.run.where(f"run.phases.{i}", where),
-                                   key="--laps" if option else f"run.phases.{i}.laps")
+            if ph.laps is None or ph.max_steps is not None or (counted and (self.route.closed or ph.laps <= 1)):
+                continue
+            why = ("the network has no device with a route to count them: give steps (or max_steps)" if not counted
+                   else "the device's route is open: a robot drives it once at most (1 lap): give at most 1 lap, "
+                        "steps or max_steps")
+            option = from_option and i == 0
+            where = Loc(str(self.spec.path))
+            raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but {why}",
+                               where if option else self.spec.run.where(f"run.phases.{i}", where),
+                               key="--laps" if option else f"run.phases.{i}.laps")
 
     def check_record_size(self) -> None:
         """Refuse a ``record:`` that would pass the memory limit over the ticks the phases will run

@@ -509,3 +509,19 @@ def test_check_refuses_what_run_refuses_at_its_line(tmp_path, tail, line, key):
         status, _, err = run_cli(*args)
         assert status == 2 and err.startswith(f"{net}:{line}:") and f"'{key}'" in err, err
     assert not (tmp_path / "run").exists()
+
+
+def test_more_than_a_lap_of_an_open_route_is_refused_before_it_runs_for_ever(tmp_path):
+    """An open route is driven once at most: a phase of 2 laps without max_steps ticked until Ctrl-C."""
+    world = write(tmp_path, WORLD.read_text().replace("closed: true", "closed: false"), "open.yaml")
+    net = write(tmp_path, f"devices:\n  world: {{type: arena2d, file: {world}}}\ngroups:\n"
+                          "  h: {type: constant, value: [0]}\n  wheels: {type: heading_actuator, device: world}\n"
+                          "links:\n  - {from: h, to: wheels}\nrun:\n  phases:\n    - {name: p, laps: 2}\n")
+    for args in (("check", net), ("run", net, "--quiet", "--out", tmp_path / "run")):
+        status, _, err = run_cli(*args)
+        assert status == 2 and err.startswith(f"{net}:10:") and "'run.phases.0.laps'" in err, err
+        assert "the device's route is open: a robot drives it once at most" in err
+    status, _, err = run_cli("run", net, "--quiet", "--out", tmp_path / "run", "--laps", "1.5")
+    assert status == 2 and "'--laps': phase 'p' lasts 1.5 laps" in err and not (tmp_path / "run").exists(), err
+    status, _, err = run_cli("check", net, "--set", "run.phases.0.laps=1")      # one lap can be driven
+    assert status == 0, err
