@@ -84,4 +84,4 @@ def test_the_field_needs_a_device_and_a_finite_route(tmp_path, cli, write):
     assert cli("run", net2d, "--out", tmp_path / "run2d", "--steps", 3, "--quiet")[0] == 0
     world = point_route_world(tmp_path)
     status, _, err = cli("field", tmp_path / "run2d", "--world", world, "--ticks", 1)
-    assert status == 2 and f"{world}:29:3: error: 'route.points'" in err, err
+    assert status == 2 and f"{world}:29:22: error: 'route.points.1': route.points.1 [50, 50] repeats the point before it" in err, err
