@@ -1,7 +1,8 @@
 """The ``neurosim`` command line (docs/architecture.md §6).
 
 A mistake in a file or an argument prints ``file:line:col: error: ...`` and exits with status 2;
-Ctrl-C (or SIGTERM) during a run saves what it has, says where, and exits with status 130 (143).
+Ctrl-C (or SIGTERM, or SIGHUP: the terminal closed) during a run saves what it has, says where, and
+exits with status 130 (143, 129).
 Output closed early (``neurosim schema | head``) ends quietly. See docs/reliability.md.
 """
 from __future__ import annotations
@@ -518,25 +519,36 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where Ctrl-C raises ``KeyboardInterrupt`` (every handler of one stops on both)."""
+    """SIGTERM or SIGHUP, raised where Ctrl-C raises ``KeyboardInterrupt`` (every handler of one stops
+    on both); ``signum`` is the signal."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        super().__init__(signum)
+        self.signum = signum
 
 
 def _on_sigterm(signum, frame):
-    raise Terminated
+    raise Terminated(signum)
+
+
+def stopping_signals() -> tuple[int, ...]:
+    """The signals that stop a command as Ctrl-C does: SIGTERM, and SIGHUP (the terminal closed)
+    unless it is ignored (``nohup``: the command goes on)."""
+    return (signal.SIGTERM,) + (() if signal.getsignal(signal.SIGHUP) == signal.SIG_IGN else (signal.SIGHUP,))
 
 
 def interrupted_status(exc: KeyboardInterrupt) -> int:
-    """128 + the signal: 143 for SIGTERM, 130 for Ctrl-C."""
-    return 128 + (signal.SIGTERM if isinstance(exc, Terminated) else signal.SIGINT)
+    """128 + the signal: 143 for SIGTERM, 129 for SIGHUP, 130 for Ctrl-C."""
+    return 128 + (exc.signum if isinstance(exc, Terminated) else signal.SIGINT)
 
 
 def _import_quietly(in_main: bool) -> None:
-    """Import what every command needs with SIGINT and SIGTERM held back, then let them in.
+    """Import what every command needs with SIGINT, SIGTERM and SIGHUP held back, then let them in.
 
     A KeyboardInterrupt raised inside an import can surface as an ImportError traceback (numpy's
     does); held back, the signal arrives once the imports are done, as a plain KeyboardInterrupt.
     """
-    sigs = {signal.SIGINT, signal.SIGTERM}
+    sigs = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
     if in_main:
         signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
     try:
@@ -561,13 +573,13 @@ def _drop_stdout() -> None:
 
 
 def main(argv=None) -> int:
-    """Run a command; SIGTERM is Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
+    """Run a command; SIGTERM and SIGHUP are Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
     args = build_parser().parse_args(argv)
     if args.max_memory:
         from neurosim.limits import ENV
         os.environ[ENV] = str(args.max_memory)
     in_main = threading.current_thread() is threading.main_thread()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm) if in_main else None
+    previous = {sig: signal.signal(sig, _on_sigterm) for sig in stopping_signals()} if in_main else {}
     try:
         _import_quietly(in_main)
         status = args.func(args)
@@ -587,8 +599,8 @@ def main(argv=None) -> int:
         _drop_stdout()
         return 1
     finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":

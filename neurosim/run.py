@@ -138,7 +138,8 @@ class Run:
         but a run.
     """
 
-    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+    #: what stops a run as Ctrl-C does: SIGINT, SIGTERM and SIGHUP (the terminal closed; not when ignored: nohup)
+    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
                  load=None, quiet: bool = False, realtime: bool | None = None, seed: int | None = None,
@@ -409,7 +410,8 @@ class Run:
                       if np.asarray(v).dtype.kind in "fc" and not np.isfinite(v).all()]
 
     def _catch_signals(self) -> dict | None:
-        """SIGINT and SIGTERM stop the run between two ticks (a second one, while ticking, at once)."""
+        """SIGINT, SIGTERM and SIGHUP stop the run between two ticks (a second one, while ticking, at
+        once); a SIGHUP that is ignored (``nohup``) stays ignored."""
         self._stop = False
         self._ticking = False
         if threading.current_thread() is not threading.main_thread():
@@ -421,7 +423,8 @@ class Run:
             self._stop = True
             self.signum = self.signum or signum
 
-        return {sig: signal.signal(sig, on_signal) for sig in self.SIGNALS}
+        return {sig: signal.signal(sig, on_signal) for sig in self.SIGNALS
+                if sig != signal.SIGHUP or signal.getsignal(sig) != signal.SIG_IGN}
 
     @staticmethod
     def _restore_signals(previous: dict | None) -> None:

@@ -57,11 +57,11 @@ def _default_signals():
     signal.signal(signal.SIGINT, signal.SIG_DFL)   # a background shell may have left SIGINT ignored
 
 
-def _start(out: Path, steps: int = 300) -> subprocess.Popen:
+def _start(out: Path, steps: int = 300, preexec=_default_signals) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     return subprocess.Popen([sys.executable, "-m", "neurosim.cli", "run", str(NET), "--steps", str(steps),
                              "--quiet", "--out", str(out)], cwd=out.parent, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=preexec)
 
 
 MOMENTS = ("start", "ticking", "saving")
@@ -131,10 +131,30 @@ def test_sigterm_is_handled_as_ctrl_c(tmp_path):
     assert assert_complete_or_absent(out) == "interrupted"
 
 
+def _ignore_sighup():
+    _default_signals()
+    signal.signal(signal.SIGHUP, signal.SIG_IGN)           # as nohup leaves it
+
+
+@pytest.mark.parametrize("nohup", [False, True])
+def test_sighup_is_handled_as_ctrl_c_unless_ignored(tmp_path, nohup):
+    """The terminal closed (SIGHUP): the run saves what it has and exits with 129; under nohup it goes on."""
+    out = tmp_path / "run"
+    proc = _start(out, steps=100000, preexec=_ignore_sighup if nohup else _default_signals)
+    deadline = time.monotonic() + 120
+    while not (out / "network.yaml").exists() and time.monotonic() < deadline:  # the run is ticking
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGHUP)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == (0 if nohup else 128 + signal.SIGHUP), err
+    assert "Traceback" not in err and ("interrupted at tick" in err) != nohup
+    assert assert_complete_or_absent(out) == ("finished" if nohup else "interrupted")
+
+
 def test_sigterm_ends_the_other_commands_with_143(tmp_path):
-    """Commands other than `run` (here `basin`) stop on SIGTERM as on Ctrl-C, with 128 + SIGTERM."""
+    """Commands other than `run` (here `basin`) stop on SIGTERM and SIGHUP as on Ctrl-C, with 128 + the signal."""
     Run(load_network(NET), out=tmp_path / "run", steps=5, quiet=True).execute()
-    for sig in (signal.SIGTERM, signal.SIGINT):
+    for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP):
         proc = subprocess.Popen([sys.executable, "-m", "neurosim.cli", "basin", str(tmp_path / "run"), "--steps",
                                  "1000000", "--out", str(tmp_path / "basin"), "--quiet"],
                                 cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
