@@ -2,8 +2,10 @@
 arena (any device records; the bridge's recording is in tests/devices/test_ros2.py)."""
 from __future__ import annotations
 
+import io
 import json
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +41,7 @@ def test_a_replayed_arena_run_gives_the_same_outputs_and_phases(tmp_path):
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)
 
 
-def test_replay_device_errors(tmp_path, capsys):
+def test_replay_device_errors(tmp_path, capsys, monkeypatch):
     dev = json.dumps({"type": "replay", "run": str(tmp_path / "nothing")})
     assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "x"),
                  "--set", f"devices.world={dev}"]) == 2
@@ -51,6 +53,26 @@ def test_replay_device_errors(tmp_path, capsys):
     assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "y"),
                  "--set", f"devices.world={dev}"]) == 2
     assert "not a regular file" in capsys.readouterr().err
+    # an array header that claims 8 TB (numpy allocates the shape before reading), a recording over the
+    # memory limit (a zip bomb): refused, naming the file
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (2 ** 40,)})
+    (tmp_path / "forged").mkdir()
+    with zipfile.ZipFile(tmp_path / "forged" / "sensors.npz", "w") as z:
+        z.writestr("meta.npy", header.getvalue() + bytes(64))
+    dev = json.dumps({"type": "replay", "run": str(tmp_path / "forged")})
+    assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "z"),
+                 "--set", f"devices.world={dev}"]) == 2
+    assert "cannot read the recording" in capsys.readouterr().err
+    (tmp_path / "bomb").mkdir()
+    np.savez_compressed(tmp_path / "bomb" / "sensors.npz", meta=np.zeros(2 * 1024 ** 2))   # 16 MB in 16 KB
+    dev = json.dumps({"type": "replay", "run": str(tmp_path / "bomb")})
+    monkeypatch.setenv("NEUROSIM_MAX_MEMORY", "1M")
+    assert main(["run", str(NET), "--quiet", "--steps", "3", "--out", str(tmp_path / "w"),
+                 "--set", f"devices.world={dev}"]) == 2
+    monkeypatch.delenv("NEUROSIM_MAX_MEMORY")
+    assert "reading this recording would take 16.0 MB, more than the limit of 1.0 MB" in capsys.readouterr().err
+    assert not (tmp_path / "z").exists() and not (tmp_path / "w").exists()
     # a recording shorter than the phases: the run stops at its end, saving what it has (status 3)
     run(tmp_path / "short", "--record-sensors", "--steps", "20")
     dev = json.dumps({"type": "replay", "run": str(tmp_path / "short")})

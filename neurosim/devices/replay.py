@@ -21,6 +21,7 @@ from neurosim.device import Device, Sensor
 from neurosim.devices.ros2.messages import to_float
 from neurosim.errors import Loc, NetworkError
 from neurosim.fileio import regular_file
+from neurosim.limits import check_bytes
 from neurosim.params import Field, Params
 from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
@@ -49,9 +50,12 @@ class Replay(Device):
         try:
             regular_file(path)                 # a FIFO would block np.load
             with np.load(path, allow_pickle=False) as f:
+                check_bytes(sum(i.file_size for i in f.zip.infolist()), "reading this recording")
                 data = {k: f[k] for k in f.files}
             meta = json.loads(str(data["meta"]))["devices"]
-        except (OSError, ValueError, EOFError, KeyError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
+        except (OSError, ValueError, EOFError, KeyError, TypeError, AttributeError, MemoryError,
+                zipfile.BadZipFile) as exc:
+            # MemoryError: an array header that claims a shape its member does not hold (numpy allocates it first)
             raise NetworkError(f"cannot read the recording (not a sensors.npz, truncated or corrupt?): {exc}",
                                where, key="run") from None
         dev = params.device or (next(iter(meta)) if len(meta) == 1 else None)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from neurosim.errors import Loc, NetworkError
-from neurosim.fileio import read_data
+from neurosim.fileio import read_data, regular_file
 from neurosim.live.params import set_param
 from neurosim.params import Field, Params, validate
 from neurosim.rundir import DuplicateKey, loads
@@ -169,14 +169,16 @@ def read_record(path: Path) -> dict[str, np.ndarray]:
 
     where = Loc(str(path))
     try:
+        regular_file(path)                     # a FIFO would block np.load
         f = np.load(path, allow_pickle=False)
         if not isinstance(f, np.lib.npyio.NpzFile):
             raise NetworkError("not a record: a single .npy array, expected an .npz archive", where)
         with f:
             check_bytes(sum(i.file_size for i in f.zip.infolist()), "reading this record")
             return {k: f[k] for k in f.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        why = str(exc).split(". ")[0]                 # numpy's advice to unpickle it is not for a record
+    except (OSError, ValueError, EOFError, KeyError, MemoryError, zipfile.BadZipFile) as exc:
+        # MemoryError: an array header that claims a shape its member does not hold (numpy allocates it first)
+        why = getattr(exc, "strerror", None) or str(exc).split(". ")[0]   # numpy's advice to unpickle: not for a record
         raise NetworkError(f"cannot read the record (truncated or corrupt?): {why}", where) from None
 
 

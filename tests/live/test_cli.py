@@ -1,10 +1,12 @@
 """``neurosim live``, ``run --serve`` and ``replay`` on the command line: results and mistakes."""
 from __future__ import annotations
 
+import io
 import json
 import os
 import shutil
 import socket
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -117,6 +119,14 @@ def _zero(name: str):
     return edit
 
 
+def _forged_record(d: Path):
+    """A record.npz whose array header claims 8 TB its member does not hold (numpy allocates the shape first)."""
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": (2 ** 40,)})
+    with zipfile.ZipFile(d / "record.npz", "w") as z:
+        z.writestr("t.npy", header.getvalue() + bytes(64))
+
+
 def _non_utf8(d: Path):
     with open(d / "inputs.jsonl", "ab") as f:
         f.write(b'{"tick": 1, "input": "pause"}\xff\n{"tick": 2, "input": "resume"}\n')
@@ -153,6 +163,8 @@ TAMPERED = [
     (_metrics('{"ticks": -3}'), "metrics.json: error: 'ticks': expected the run's metrics"),
     (lambda d: (d / "record.npz").write_text("garbage"), "record.npz: error: cannot read the record (truncated or "
                                                           "corrupt?): This file contains pickled (object) data"),
+    (_fifo("record.npz"), "record.npz: error: cannot read the record (truncated or corrupt?): not a regular file"),
+    (_forged_record, "record.npz: error: cannot read the record (truncated or corrupt?): Unable to allocate"),
     (_fifo("inputs.jsonl"), "inputs.jsonl: error: cannot read it: not a regular file"),
     (_zero("inputs.jsonl"), "inputs.jsonl: error: cannot read it: not a regular file"),
     (_fifo("metrics.json"), "metrics.json: error: cannot read it: not a regular file"),
@@ -163,7 +175,8 @@ TAMPERED = [
 
 IDS = ["no input", "a list", "unknown group", "tick abc", "on maybe", "turn NaN", "negative tick", "param value",
        "unknown kind", "not UTF-8", "log a directory", "laps x", "negative steps", "load outside", "metrics garbage",
-       "ticks many", "negative ticks", "record garbage", "log a FIFO", "log /dev/zero", "metrics a FIFO",
+       "ticks many", "negative ticks", "record garbage", "record a FIFO", "record forged", "log a FIFO",
+       "log /dev/zero", "metrics a FIFO",
        "input a list", "nested too deep"]
 
 
