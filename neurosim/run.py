@@ -543,8 +543,17 @@ class Run:
 
     def save(self) -> None:
         """Write weights, record, figures and, last, metrics.json (each atomically; a figure that fails
-        is skipped with a warning)."""
-        self.engine.save(self.out / "weights.npz")
+        is skipped with a warning). A file that cannot be written (a full disk) does not keep the others
+        from being written: metrics.json names it (``unsaved``), and its error is raised once metrics.json
+        is written."""
+        unsaved: dict[str, OSError] = {}
+
+        def attempt(name: str, write) -> None:
+            try:
+                write(self.out / name)
+            except OSError as exc:
+                unsaved[name] = exc
+        attempt("weights.npz", self.engine.save)
         poses = [p for lg in self.logs for p in lg.poses]
         # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
         n = min([len(v) for v in self.record.values()] + ([len(poses)] if poses else []), default=self.engine.t)
@@ -554,14 +563,14 @@ class Run:
             rec["t"] = np.arange(1, n + 1) * self.engine.dt
             if poses:
                 rec["pose"] = np.asarray(poses[:n])            # (T, B, 3) like every record
-            save_npz(self.out / "record.npz", rec)
+            attempt("record.npz", lambda path: save_npz(path, rec))
         except MemoryError:                  # the stacked copy: the weights and metrics are still saved
             rec = None
             record_error = f"record.npz not written: its {n:,} ticks do not fit in memory a second time"
             print(f"warning: {record_error}", file=sys.stderr)
         if self.record_sensors:
             from neurosim.recording import save as save_sensors
-            save_sensors(self.out / "sensors.npz", self.engine.devices)
+            attempt("sensors.npz", lambda path: save_sensors(path, self.engine.devices))
         metrics = self.metrics()
         non_finite = [k for k, v in self.engine.state_dict().items() if v.dtype.kind in "fc" and not np.isfinite(v).all()]
         first = {}                           # each recorded output's first tick (0-based) with a NaN or an infinity
@@ -583,12 +592,22 @@ class Run:
             try:
                 from neurosim.analysis.plots import trajectory_figure
                 trajectory_figure(self, self.out / "trajectory.png")
+            except OSError as exc:    # a full disk: said with the other files not written
+                unsaved["trajectory.png"] = exc
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                print(f"warning: trajectory.png not written: {exc}")
+                print(f"warning: trajectory.png not written: {exc}", file=sys.stderr)
         if self.spec.run.snapshot is not None and self.engine.t > 0:
             try:
                 self.snapshot(self.out / "panorama.png")
+            except OSError as exc:    # a full disk: said with the other files not written
+                unsaved["panorama.png"] = exc
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                print(f"warning: panorama.png not written: {exc}")
+                print(f"warning: panorama.png not written: {exc}", file=sys.stderr)
+        if unsaved:
+            metrics["unsaved"] = {name: exc.strerror or str(exc) for name, exc in unsaved.items()}
         write_text(self.out / "metrics.json", json_text(metrics))   # last: the run is complete
         self.metrics_cache = metrics
+        if unsaved:
+            print(f"warning: {', '.join(unsaved)} not written ({next(iter(metrics['unsaved'].values()))}); the "
+                  f"rest of the run is saved in {self.out} (metrics.json: unsaved)", file=sys.stderr)
+            raise next(iter(unsaved.values()))

@@ -320,6 +320,26 @@ def test_a_record_that_cannot_be_stacked_still_leaves_weights_and_metrics(load, 
     assert "warning: record.npz not written" in capsys.readouterr().err
 
 
+def test_a_file_the_disk_has_no_room_for_leaves_the_others_and_says_so(cli, write, tmp_path, monkeypatch):
+    """A full disk when weights.npz is written: record.npz and metrics.json (``unsaved``) are still
+    written, and the command says so with status 1 (before, the run's record and metrics were lost)."""
+    import errno
+
+    from neurosim import engine as engine_module
+
+    def full(self, path):
+        raise OSError(errno.ENOSPC, "No space left on device", str(path))
+    monkeypatch.setattr(engine_module.Engine, "save", full)
+    out = tmp_path / "run"
+    status, _, err = cli("run", write(NET), "--out", out, "--quiet")
+    assert status == 1 and "warning: weights.npz not written (No space left on device); the rest of the run is " \
+                            f"saved in {out}" in err and f"error: [Errno 28] No space left on device: '{out}" in err, err
+    assert "Traceback" not in err
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["unsaved"] == {"weights.npz": "No space left on device"} and metrics["ticks"] == 7
+    assert (out / "record.npz").exists() and not (out / "weights.npz").exists()
+
+
 DIVERGING = """
 name: diverge
 groups:
