@@ -572,8 +572,25 @@ def _drop_stdout() -> None:
             pass
 
 
+def _open_closed_streams() -> None:
+    """Put /dev/null on a standard stream the command was started without (``neurosim run ... >&-``):
+    Python leaves ``sys.stdout`` None (a flush would fail), and the file descriptor would be reused by
+    the next file opened (a run's file, which a library printing to descriptor 1 would then write into)."""
+    for fd, name in ((0, "stdin"), (1, "stdout"), (2, "stderr")):
+        try:
+            os.fstat(fd)
+        except OSError:
+            null = os.open(os.devnull, os.O_RDWR)       # the lowest free descriptor: fd itself
+            if null != fd:
+                os.dup2(null, fd)
+                os.close(null)
+            if getattr(sys, name) is None:
+                setattr(sys, name, open(fd, "r" if fd == 0 else "w", closefd=False))
+
+
 def main(argv=None) -> int:
     """Run a command; SIGTERM and SIGHUP are Ctrl-C; a closed output (``| head``) ends quietly with status 141."""
+    _open_closed_streams()
     args = build_parser().parse_args(argv)
     if args.max_memory:
         from neurosim.limits import ENV

@@ -458,6 +458,17 @@ def test_schema_into_a_closed_pipe_ends_without_a_traceback(tmp_path):
     assert proc.stdout.startswith("{") and "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
 
 
+def test_a_command_started_with_its_stdout_closed_runs_without_a_traceback(tmp_path):
+    """``neurosim run ... >&-``: the run is made and the command ends with 0 (before: an AttributeError
+    traceback, exit status 1, at the last flush of the missing sys.stdout)."""
+    out = tmp_path / "run"
+    proc = subprocess.run(f"{sys.executable} -m neurosim.cli run {NET2D} --steps 5 --quiet --out {out} >&- <&-",
+                          shell=True, cwd=ROOT, stderr=subprocess.PIPE, text=True, timeout=120,
+                          env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    assert json.loads((out / "metrics.json").read_text())["status"] == "finished"
+
+
 @pytest.mark.parametrize("robot_file", ["{tmp}", "/dev/null"], ids=["directory", "device"])
 def test_a_robot_file_that_is_not_a_regular_file_is_placed_at_the_worlds_robot_file(tmp_path, robot_file):
     pytest.importorskip("pybullet")
