@@ -92,9 +92,17 @@ def read(path: str | Path) -> dict[str, np.ndarray]:
                 raise NetworkError("a meta: entry must be a string", where, key=key)
         elif arr.dtype.kind not in "biuf":
             raise NetworkError(f"weights must be numbers, got dtype {arr.dtype}", where, key=key)
-        elif arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
-            raise NetworkError("weights hold NaN or infinite values", where, key=key)
+        elif arr.dtype.kind == "f" and not _finite_as_float64(arr):
+            raise NetworkError("weights hold NaN or infinite values (as 64-bit floats, which the network uses)",
+                               where, key=key)
     return state
+
+
+def _finite_as_float64(arr: np.ndarray) -> bool:
+    """Whether ``arr`` is finite once converted to float64, as it is loaded (a long double of 1e4000
+    is finite, and infinite once converted)."""
+    with np.errstate(over="ignore"):
+        return bool(np.all(np.isfinite(arr.astype(np.float64))))
 
 
 def mismatches(state: dict[str, np.ndarray], engine) -> list[str]:

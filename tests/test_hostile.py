@@ -327,6 +327,9 @@ def _bad_weights(kind: str, good: Path, tmp_path: Path) -> Path:
         np.savez(p, **{k: v.astype(str) if k.startswith("link:") else v for k, v in state.items()})
     elif kind == "nan":
         np.savez(p, **{k: v * np.nan if k.startswith("link:") else v for k, v in state.items()})
+    elif kind == "longdouble":                          # finite as a long double, infinite as a float64
+        np.savez(p, **{k: v.astype(np.longdouble) + np.longdouble("1e4000") if k.startswith("link:") else v
+                       for k, v in state.items()})
     elif kind == "names":
         np.savez(p, **{k.replace("link:", "lnk:"): v for k, v in state.items()})
     elif kind == "shapes":
@@ -338,7 +341,8 @@ def _bad_weights(kind: str, good: Path, tmp_path: Path) -> Path:
 
 @pytest.mark.parametrize("kind, expected", [
     ("truncated", "truncated or corrupt"), ("crc", "Bad CRC-32"), ("npy", "a single .npy array"),
-    ("strings", "weights must be numbers"), ("nan", "NaN"), ("names", "do not fit this network"),
+    ("strings", "weights must be numbers"), ("nan", "NaN"), ("longdouble", "NaN or infinite values (as 64-bit"),
+    ("names", "do not fit this network"),
     ("shapes", "has shape (1, 2), expected (3, 2)"), ("empty", "truncated or corrupt"),
 ])
 def test_a_bad_weights_file_exits_2_naming_it(trained, tmp_path, kind, expected):
