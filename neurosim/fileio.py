@@ -11,14 +11,17 @@ refused before it is read, so that it cannot hang the command or fill the memory
 """
 from __future__ import annotations
 
+import contextlib
 import errno
 import hashlib
 import io
 import json
 import math
 import os
+import signal
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 import numpy as np
@@ -164,6 +167,27 @@ def _can_create(directory: Path) -> bool:
             return True
     except OSError:
         return False
+
+
+@contextlib.contextmanager
+def signals_deferred():
+    """Within: SIGINT, SIGTERM and SIGHUP are only noted, and the first one noted is raised again on
+    leaving, to the command's own handler. For the files of one result (``basin.json`` and
+    ``basin.png``): a signal between two of them would leave one new and the other an earlier run's.
+    Outside the main thread (where no signal handler runs) nothing changes; an ignored signal stays so."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    noted = []
+    sigs = [s for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP) if signal.getsignal(s) != signal.SIG_IGN]
+    previous = {sig: signal.signal(sig, lambda signum, frame: noted.append(signum)) for sig in sigs}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if noted:
+            signal.raise_signal(noted[0])
 
 
 def _atomic(path: Path, write) -> Path:

@@ -33,7 +33,7 @@ from scipy.spatial.distance import cdist
 from neurosim.analysis.metrics import e_p, e_t
 from neurosim.engine import Engine
 from neurosim.errors import Loc, NetworkError, ShapeError
-from neurosim.fileio import check_output, json_text, save_figure, write_text
+from neurosim.fileio import check_output, json_text, save_figure, signals_deferred, write_text
 from neurosim.limits import check_bytes
 from neurosim.loader import load_network
 from neurosim.rundir import input_overrides, read_metrics, warn_edited
@@ -310,8 +310,9 @@ def basin_figure(result: dict, summary: dict, route, path: Path, ax=None) -> Non
 def write_basin(result: dict, out: Path, summary: dict, route) -> None:
     check_output(out, "--out", directory=True)
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    write_text(out / "basin.json", json_text(data))
-    basin_figure(result, summary, route, out / "basin.png")
+    with signals_deferred():                     # a Ctrl-C between them would leave an earlier basin.png
+        write_text(out / "basin.json", json_text(data))
+        basin_figure(result, summary, route, out / "basin.png")
 
 
 def warn_incomplete(run_dir: Path) -> None:

@@ -31,7 +31,7 @@ import numpy as np
 
 from neurosim.analysis.basin import _learned_engine, bounds, fits, free_mask, learned_target
 from neurosim.errors import Loc, NetworkError
-from neurosim.fileio import json_text, save_figure, write_text
+from neurosim.fileio import json_text, save_figure, signals_deferred, write_text
 from neurosim.loader import load_network
 from neurosim.spec import NetworkSpec
 from neurosim.wrap import wrap180
@@ -154,8 +154,9 @@ def field_command(*, target, load=None, out=None, world=None, sets=(), spacing=N
     spec = load_network(net, sets)
     result = field_analysis(spec, weights, spacing=spacing, offsets=offsets, ticks=ticks)
     data = {k: v for k, v in result.items() if not k.startswith("_")}
-    write_text(out / "field.json", json_text(data))
-    field_figure(result, *result["_world"], out / "field.png")
+    with signals_deferred():                     # a Ctrl-C between them would leave an earlier field.png
+        write_text(out / "field.json", json_text(data))
+        field_figure(result, *result["_world"], out / "field.png")
     rows = "; ".join(f"{r['offset']:+.3g}: {r['approach']:+.2f} ({r['back']} of {r['starts']} head back, "
                      f"{r['away']} away)"
                      for r in result["by_offset"] if r["offset"] != 0)

@@ -132,6 +132,26 @@ def test_an_incomplete_run_is_analysed_with_a_warning(run_dir, tmp_path, cli):
                            "incomplete" in err, err
 
 
+def test_a_ctrl_c_while_basin_json_is_written_still_writes_basin_png(run_dir, tmp_path, cli, monkeypatch):
+    """basin.json and basin.png are one result: a Ctrl-C between them (here, as basin.json is written)
+    acts once both are written, not leaving an earlier analysis's basin.png beside the new basin.json."""
+    import signal
+
+    run = shutil.copytree(run_dir, tmp_path / "run")
+    assert cli("basin", run, *BASIN)[0] == 0
+    (run / "basin.png").write_bytes(b"an earlier analysis's figure")
+    real = basin.write_text
+
+    def write_and_interrupt(path, text):
+        os.kill(os.getpid(), signal.SIGINT)
+        return real(path, text)
+    monkeypatch.setattr(basin, "write_text", write_and_interrupt)
+    status, _, err = cli("basin", run, *BASIN)
+    assert status == 130 and "interrupted" in err, err
+    assert (run / "basin.png").read_bytes().startswith(b"\x89PNG")        # the new figure, with the new JSON
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is back
+
+
 def test_free_mask_drops_starts_within_an_objects_circle_by_hand():
     # a 2 x 2 box at (5, 5): its bounding circle has radius sqrt(2) = 1.414, plus half the 0.3 m robot
     summary = {"robot_width": 0.3, "objects": [{"position": [5.0, 5.0], "size": [2.0, 2.0, 1.0]}]}
