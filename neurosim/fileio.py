@@ -149,6 +149,10 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
             kind = "a file, not a directory" if directory else "a directory"
             raise NetworkError(f"{action}: it is {kind}", Loc(key))
         return path
+    for link in [path] * directory + list(path.parents):
+        if link.is_symlink() and not link.exists():   # dangling: mkdir would say only "File exists"
+            raise NetworkError(f"{action}: {link} is a symbolic link to {os.readlink(link)}, which does not exist",
+                               Loc(key))
     for parent in path.parents:
         if parent.exists():
             if not parent.is_dir():

@@ -456,6 +456,19 @@ def test_an_output_under_a_regular_file_exits_2(tmp_path, args):
     assert status == 2 and f"{f} is a file, not a directory" in err, err
 
 
+@pytest.mark.parametrize("args", [
+    ("schema", "-o", "{link}/schema.json"), ("run", str(NET2D), "--steps", "1", "--out", "{link}"),
+    ("run", str(NET2D), "--steps", "1", "--out", "{link}/run"),
+])
+def test_an_output_through_a_dangling_link_exits_2_naming_it(tmp_path, args):
+    """Before: "File exists" (exit 2 for --out, 1 for -o), which names neither the link nor its target."""
+    link = tmp_path / "link"
+    link.symlink_to(tmp_path / "gone")
+    status, _, err = run_cli(*[a.format(link=link) for a in args])
+    assert status == 2 and f"{link} is a symbolic link to {tmp_path / 'gone'}, which does not exist" in err, err
+    assert not (tmp_path / "gone").exists()
+
+
 def test_schema_into_a_closed_pipe_ends_without_a_traceback(tmp_path):
     proc = subprocess.run(f"{sys.executable} -m neurosim.cli schema | head -c 10", shell=True, cwd=ROOT,
                           capture_output=True, text=True, timeout=120, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
