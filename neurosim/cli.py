@@ -231,8 +231,10 @@ def cmd_run(args) -> int:
 
 def cmd_replay(args) -> int:
     from neurosim.live.replay import replay
+    from neurosim.rundir import reading
 
-    run, same = replay(args.run_dir, out=args.out, quiet=args.quiet)
+    with reading(Path(args.run_dir)):            # a session still under way there is refused
+        run, same = replay(args.run_dir, out=args.out, quiet=args.quiet)
     print(f"replayed {run.engine.t} ticks into {run.out}/: record.npz "
           + ("identical to the live session's" if same else "DIFFERS from the live session's"))
     return 0 if same else 1
@@ -305,16 +307,21 @@ def values_for(fn, args) -> dict:
 def cmd_basin(args) -> int:
     from neurosim.analysis.basin import basin_command
 
+    from neurosim.rundir import reading
+
     for key, given in (("--jobs", args.jobs), ("--scheduler", args.scheduler)):
         if given and args.chunk is None:
             raise NetworkError("needs --chunk (without it the starts run here, in one batch)", CLI, key=key)
-    return basin_command(**values_for(basin_command, args))
+    with reading(Path(args.target)):             # a run still under way there is refused
+        return basin_command(**values_for(basin_command, args))
 
 
 def cmd_field(args) -> int:
     from neurosim.analysis.field import field_command
+    from neurosim.rundir import reading
 
-    return field_command(**values_for(field_command, args))
+    with reading(Path(args.target)):             # a run still under way there is refused
+        return field_command(**values_for(field_command, args))
 
 
 def cmd_robot_sim(args) -> int:

@@ -2,7 +2,9 @@
 
 * **One run per directory.** :class:`RunDir` takes an exclusive ``fcntl.flock`` on the directory
   itself for the whole run (the kernel drops it when the process dies, so no stale lock survives
-  a crash, and no lock file is left); a second run into the same directory is refused. A directory
+  a crash, and no lock file is left); a second run into the same directory is refused. An analysis
+  of a run directory (``basin``, ``field``, ``replay``) holds a shared one (:func:`reading`): it
+  refuses a run still under way there, and a run into it (``--force``) is refused meanwhile. A directory
   that holds an earlier run (:func:`is_run`) is refused too, unless ``force``, which deletes the
   files that run wrote (:func:`run_entries`) and nothing else; a directory that holds anything
   else is always refused: nothing of the user's is ever deleted.
@@ -15,6 +17,7 @@
 """
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import hashlib
 import json
@@ -62,8 +65,8 @@ class RunDir:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             os.close(fd)
-            raise NetworkError(f"the run directory {self.path} is in use by another run; give another --out",
-                               WHERE) from None
+            raise NetworkError(f"the run directory {self.path} is in use by another run or an analysis of it "
+                               "(basin, field, replay); give another --out", WHERE) from None
         self._fd = fd
         try:
             self._clear()
@@ -99,6 +102,27 @@ class RunDir:
         if self._fd is not None:
             os.close(self._fd)          # closing drops the flock
             self._fd = None
+
+
+@contextlib.contextmanager
+def reading(run_dir: Path):
+    """Hold a shared lock on the run directory ``run_dir`` (if it is one) while an analysis reads it and
+    writes its results: a run still under way there (its exclusive lock, :class:`RunDir`) is refused
+    with a NetworkError, rather than analysed as an incomplete run, and a run into it is refused meanwhile."""
+    try:
+        fd = os.open(run_dir, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError:                              # not a directory: the analysis says what it is
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise NetworkError("a run is under way in this directory: wait for it to end, or stop it (Ctrl-C "
+                               "saves what it has)", Loc(str(run_dir))) from None
+        yield
+    finally:
+        os.close(fd)                             # closing drops the flock
 
 
 def _listing(names: list[str]) -> str:

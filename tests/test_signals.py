@@ -188,6 +188,33 @@ def test_two_runs_into_one_directory_one_is_refused(tmp_path):
     assert json.loads((out / "metrics.json").read_text())["ticks"] > 10     # the first run's, not the second's
 
 
+def test_an_analysis_of_a_run_under_way_is_refused_and_holds_off_a_run_into_it(tmp_path, capsys):
+    """basin, field and replay of a directory a run is writing: refused (before: "not a run directory:
+    weights.npz is missing", or the run analysed as one killed); run --force into a directory being
+    analysed: refused (before: cleared under the analysis, which then wrote its results into the new run)."""
+    import fcntl
+
+    from neurosim.cli import main
+    from neurosim.rundir import reading
+
+    out = tmp_path / "run"
+    Run(load_network(NET), out=out, steps=5, quiet=True).execute()
+    fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)              # as a run under way holds it
+        for command in (["basin", str(out), "--grid", "2", "--headings", "1", "--steps", "2", "--quiet"],
+                        ["field", str(out), "--ticks", "1"], ["replay", str(out), "--quiet"]):
+            assert main(command) == 2
+            assert f"{out}: error: a run is under way in this directory" in capsys.readouterr().err
+    finally:
+        os.close(fd)
+    with reading(out):                                              # as basin holds it while it analyses
+        assert main(["run", str(NET), "--steps", "3", "--quiet", "--force", "--out", str(out)]) == 2
+    assert f"the run directory {out} is in use by another run or an analysis of it" in capsys.readouterr().err
+    assert json.loads((out / "metrics.json").read_text())["ticks"] == 5          # the first run, untouched
+    assert main(["run", str(NET), "--steps", "3", "--quiet", "--force", "--out", str(out)]) == 0   # once it ends
+
+
 # -- in-process: the save itself -----------------------------------------------------------------
 def test_a_signal_during_the_save_does_not_cut_it(tmp_path, monkeypatch):
     """SIGINT then SIGTERM arrive while weights.npz is written: the save goes on to metrics.json."""
