@@ -77,6 +77,15 @@ def check_snapshot(engine: Engine, spec: NetworkSpec) -> None:
                            spec.run.where("run.snapshot.points", Loc(str(spec.path))), key="run.snapshot.points")
 
 
+def warn(text: str) -> None:
+    """Print a warning on stderr; a stderr closed or broken (``neurosim run ... 2>&1 | head``) must not
+    keep a run from being saved."""
+    try:
+        print(text, file=sys.stderr)
+    except (OSError, ValueError):
+        pass
+
+
 def default_run_dir(spec: NetworkSpec) -> Path:
     stamp = time.strftime("%Y%m%d-%H%M%S")
     base = Path("runs") / f"{spec.name}-{stamp}"
@@ -355,7 +364,10 @@ class Run:
                     pass
                 sys.stderr = stderr
                 if bar is not None:
-                    bar.close()
+                    try:
+                        bar.close()
+                    except (OSError, ValueError):   # its stderr broken (| head): the save goes on
+                        pass
                 self.save()
             finally:
                 self._restore_signals(previous)
@@ -567,7 +579,7 @@ class Run:
         except MemoryError:                  # the stacked copy: the weights and metrics are still saved
             rec = None
             record_error = f"record.npz not written: its {n:,} ticks do not fit in memory a second time"
-            print(f"warning: {record_error}", file=sys.stderr)
+            warn(f"warning: {record_error}")
         if self.record_sensors:
             from neurosim.recording import save as save_sensors
             attempt("sensors.npz", lambda path: save_sensors(path, self.engine.devices))
@@ -582,10 +594,10 @@ class Run:
             metrics["non_finite"] = non_finite
             metrics["non_finite_from"] = first
             since = ", ".join(f"{k} from tick {tick}" for k, tick in sorted(first.items(), key=lambda kv: kv[1])[:3])
-            print(f"warning: the run diverged: {', '.join(non_finite[:3]) or 'no weights'}"
-                  f"{' ...' if len(non_finite) > 3 else ''} hold NaN or infinite values"
-                  f"{f' (recorded: {since})' if since else ''}; metrics.json: non_finite; --load, basin and field "
-                  "refuse such weights", file=sys.stderr)
+            warn(f"warning: the run diverged: {', '.join(non_finite[:3]) or 'no weights'}"
+                 f"{' ...' if len(non_finite) > 3 else ''} hold NaN or infinite values"
+                 f"{f' (recorded: {since})' if since else ''}; metrics.json: non_finite; --load, basin and field "
+                 "refuse such weights")
         if record_error:
             metrics["record_error"] = record_error
         if self.route is not None and any(lg.poses for lg in self.logs):
@@ -595,19 +607,19 @@ class Run:
             except OSError as exc:    # a full disk: said with the other files not written
                 unsaved["trajectory.png"] = exc
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                print(f"warning: trajectory.png not written: {exc}", file=sys.stderr)
+                warn(f"warning: trajectory.png not written: {exc}")
         if self.spec.run.snapshot is not None and self.engine.t > 0:
             try:
                 self.snapshot(self.out / "panorama.png")
             except OSError as exc:    # a full disk: said with the other files not written
                 unsaved["panorama.png"] = exc
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                print(f"warning: panorama.png not written: {exc}", file=sys.stderr)
+                warn(f"warning: panorama.png not written: {exc}")
         if unsaved:
             metrics["unsaved"] = {name: exc.strerror or str(exc) for name, exc in unsaved.items()}
         write_text(self.out / "metrics.json", json_text(metrics))   # last: the run is complete
         self.metrics_cache = metrics
         if unsaved:
-            print(f"warning: {', '.join(unsaved)} not written ({next(iter(metrics['unsaved'].values()))}); the "
-                  f"rest of the run is saved in {self.out} (metrics.json: unsaved)", file=sys.stderr)
+            warn(f"warning: {', '.join(unsaved)} not written ({next(iter(metrics['unsaved'].values()))}); the "
+                 f"rest of the run is saved in {self.out} (metrics.json: unsaved)")
             raise next(iter(unsaved.values()))

@@ -340,6 +340,25 @@ def test_a_file_the_disk_has_no_room_for_leaves_the_others_and_says_so(cli, writ
     assert (out / "record.npz").exists() and not (out / "weights.npz").exists()
 
 
+def test_a_stderr_that_breaks_does_not_keep_the_run_from_being_saved(load, tmp_path, monkeypatch):
+    """`neurosim run ... 2>&1 | head -1`: the progress bar's last write fails (before: the save was
+    skipped, leaving network.yaml alone)."""
+    import io
+    import sys
+
+    from neurosim.run import Run
+
+    class Broken(io.StringIO):                    # the first write (the bar's first line) goes through
+        def write(self, text):
+            if self.tell():
+                raise BrokenPipeError(32, "Broken pipe")
+            return super().write(text)
+    monkeypatch.setattr(sys, "stderr", Broken())
+    metrics = Run(load(NET), out=tmp_path / "run", quiet=False).execute()
+    assert metrics["status"] == "finished" and metrics["ticks"] == 7
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text()) == metrics
+
+
 DIVERGING = """
 name: diverge
 groups:
