@@ -135,7 +135,7 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
     """``path`` if it can be written (as a file, or with ``directory`` as a directory), else a NetworkError.
 
     The nearest existing ancestor must be a writable directory, and ``path`` itself, when it
-    exists, a directory if ``directory`` (``what`` names it in messages), else not a directory.
+    exists, a writable directory if ``directory`` (``what`` names it in messages), else not a directory.
     The error is reported at the command-line option ``key`` (``-o``, ``--out``).
     """
     path = Path(path)
@@ -148,6 +148,8 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
         if directory != path.is_dir():
             kind = "a file, not a directory" if directory else "a directory"
             raise NetworkError(f"{action}: it is {kind}", Loc(key))
+        if directory and not _writable(path):   # found now, not once a run has ticked
+            raise NetworkError(f"cannot write into the {what} {path}: it is not writable", Loc(key))
         return path
     for link in [path] * directory + list(path.parents):
         if link.is_symlink() and not link.exists():   # dangling: mkdir would say only "File exists"
@@ -157,10 +159,14 @@ def check_output(path: str | Path, key: str, directory: bool = False, what: str 
         if parent.exists():
             if not parent.is_dir():
                 raise NetworkError(f"{action}: {parent} is a file, not a directory", Loc(key))
-            if not os.access(parent, os.W_OK | os.X_OK) or not _can_create(parent):
+            if not _writable(parent):
                 raise NetworkError(f"{action}: {parent} is not writable", Loc(key))
             break
     return path
+
+
+def _writable(directory: Path) -> bool:
+    return os.access(directory, os.W_OK | os.X_OK) and _can_create(directory)
 
 
 def _can_create(directory: Path) -> bool:
@@ -198,7 +204,10 @@ def _atomic(path: Path, write) -> Path:
     """Call ``write(tmp)`` on a temporary file beside ``path``, then rename it over ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp" + path.suffix, dir=path.parent)
+    except OSError as exc:              # a read-only file system: name the file, not its temporary's name
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
     os.close(fd)
     try:
         write(tmp)

@@ -40,3 +40,16 @@ def test_a_failed_write_names_the_file_and_leaves_the_old_one(tmp_path, monkeypa
         write_text(path, "new")
     assert e.value.filename == str(path) and path.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json"]
+
+
+def test_a_directory_where_no_temporary_can_be_made_names_the_file(tmp_path, monkeypatch):
+    """A read-only file system fails at the temporary file: the message names the file being written,
+    not the temporary's random name."""
+    import tempfile
+
+    def read_only(*args, **kwargs):
+        raise OSError(errno.EROFS, "Read-only file system", str(tmp_path / ".metrics.json.x1y2.tmp.json"))
+    monkeypatch.setattr(tempfile, "mkstemp", read_only)
+    with pytest.raises(OSError) as e:
+        write_text(tmp_path / "metrics.json", "{}")
+    assert str(e.value) == f"[Errno 30] Read-only file system: '{tmp_path / 'metrics.json'}'"

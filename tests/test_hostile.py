@@ -469,6 +469,26 @@ def test_an_output_through_a_dangling_link_exits_2_naming_it(tmp_path, args):
     assert not (tmp_path / "gone").exists()
 
 
+def test_an_existing_output_directory_where_no_file_can_be_made_exits_2_before_anything_runs(tmp_path, monkeypatch):
+    """A read-only file system (here: a directory where making a file fails, as root can write anywhere
+    else), /proc: refused at --out, not once the run has ticked or the basin been computed (before: the
+    run ran and then failed at every file; basin failed naming its temporary file)."""
+    from neurosim import fileio
+
+    out = tmp_path / "readonly"
+    out.mkdir()
+    real = fileio._can_create
+    monkeypatch.setattr(fileio, "_can_create", lambda d: Path(d) != out and real(d))
+    status, _, err = run_cli("run", NET2D, "--steps", "3", "--quiet", "--out", out)
+    assert status == 2 and err == f"--out: error: cannot write into the run directory {out}: it is not writable\n"
+    assert not any(out.iterdir())
+    if os.path.isdir("/proc"):
+        Run(load_network(NET2D), out=tmp_path / "run", steps=3, quiet=True).execute()
+        status, _, err = run_cli("basin", tmp_path / "run", "--grid", "2", "--headings", "1", "--steps", "2",
+                                 "--quiet", "--out", "/proc")
+        assert status == 2 and "--out: error: cannot write into the directory /proc: it is not writable" in err, err
+
+
 def test_schema_into_a_closed_pipe_ends_without_a_traceback(tmp_path):
     proc = subprocess.run(f"{sys.executable} -m neurosim.cli schema | head -c 10", shell=True, cwd=ROOT,
                           capture_output=True, text=True, timeout=120, env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"})
