@@ -306,7 +306,6 @@ def values_for(fn, args) -> dict:
 
 def cmd_basin(args) -> int:
     from neurosim.analysis.basin import basin_command
-
     from neurosim.rundir import reading
 
     for key, given in (("--jobs", args.jobs), ("--scheduler", args.scheduler)):

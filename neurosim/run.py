@@ -195,6 +195,7 @@ class Run:
         self.device = self.engine.devices.get(dev_name) if dev_name else None
         self.route = self.device.route() if self.device is not None else None
         self._check_laps(laps is not None)
+        self._check_evaluate()
         self.logs: list[PhaseLog] = []
         self.record = {f"{g}.{o}": [] for g, o, _ in spec.record}
         self.report_vals = {name: [] for name in run.report}
@@ -223,6 +224,15 @@ class Run:
             raise NetworkError(f"phase {ph.name!r} lasts {ph.laps:g} laps, but {why}",
                                where if option else self.spec.run.where(f"run.phases.{i}", where),
                                key="--laps" if option else f"run.phases.{i}.laps")
+
+    def _check_evaluate(self) -> None:
+        """Refuse a phase that evaluates the trajectory (``evaluate: true``) when there is no route to
+        measure it against: it would report no e_t or e_p and say nothing."""
+        for i, ph in enumerate(self.phases):
+            if ph.evaluate and self.route is None:
+                raise NetworkError(f"phase {ph.name!r} evaluates the trajectory against a route (evaluate: true), but "
+                                   "the network has no device with a route", self.spec.run.where(
+                                       f"run.phases.{i}", Loc(str(self.spec.path))), key=f"run.phases.{i}.evaluate")
 
     def check_record_size(self) -> None:
         """Refuse a ``record:`` that would pass the memory limit over the ticks the phases will run

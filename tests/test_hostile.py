@@ -548,10 +548,12 @@ def test_signal_csv_errors_name_the_files_line_and_1_000_is_read_as_python_reads
     ("run:\n  phases:\n    - {name: p0, steps: 2}\n    - {name: p, laps: 2}\n", 8, "run.phases.1.laps"),
     ("record: [a]\nrun:\n  phases:\n    - {name: p, steps: 1000000000000000}\n", 5, "record"),
     ("run:\n  steps: 3\n  snapshot: {image: a}\n", 7, "run.snapshot.image"),
-], ids=["laps", "record", "snapshot"])
+    ("run:\n  phases:\n    - {name: p, steps: 2, evaluate: true}\n", 7, "run.phases.0.evaluate"),
+], ids=["laps", "record", "snapshot", "evaluate"])
 def test_check_refuses_what_run_refuses_at_its_line(tmp_path, tail, line, key):
     """`check` said a network of laps no device counts, or of a record beyond the memory limit, was
-    fine, and `run` refused it; the laps and the snapshot were refused without a line."""
+    fine, and `run` refused it; the laps and the snapshot were refused without a line. A phase
+    that evaluates the trajectory with no route to measure it against reported nothing."""
     net = write(tmp_path, "name: t\ngroups:\n  a: {type: constant, value: [1, 2]}\nlinks: []\n" + tail)
     for args in (("check", net), ("run", net, "--quiet", "--out", tmp_path / "run")):
         status, _, err = run_cli(*args)
