@@ -20,7 +20,7 @@ from neurosim.registry import device_type
 from neurosim.route import LapCounter, Route
 from neurosim.devices.worldfile import (LARGEST, START, Extent, Point, Pose, RouteSpec, check_inside, load_world,
                                        resolve, route_and_start, route_places)
-from neurosim.yamlio import load_file, loc_of
+from neurosim.yamlio import loc_of
 from neurosim.wrap import wrap180, wrap360
 
 
@@ -55,8 +55,7 @@ class World(Params):
 def read_world(path) -> World:
     """Load and check an ``arena2d`` world file (errors name the file, line and key): the route and the
     start inside the arena (landmarks may stand beyond it), the robot slower than a tick across it."""
-    world = load_world(path, World, "arena2d")
-    data = load_file(path)
+    world, data = load_world(path, World, "arena2d")
     check_inside(data, world.size, route_places(world), "arena")
     if world.robot.speed >= min(world.size):
         raise NetworkError(f"robot.speed {world.robot.speed:g} would cross the arena ({min(world.size):g} wide) in "

@@ -136,7 +136,8 @@ def world_data(path: str | Path, expect_type: str):
     return data
 
 
-def load_world(path: str | Path, schema: type[Params], expect_type: str) -> Params:
-    """Load a world file and validate it against ``schema`` (whose ``type`` must be ``expect_type``)."""
+def load_world(path: str | Path, schema: type[Params], expect_type: str) -> tuple[Params, dict]:
+    """A world file validated against ``schema`` (whose ``type`` must be ``expect_type``), and the
+    mapping read (its places, for the checks that follow): the file is parsed once."""
     data = world_data(path, expect_type)
-    return validate(schema, data, f"world file ({expect_type})", data.loc)
+    return validate(schema, data, f"world file ({expect_type})", data.loc), data
