@@ -43,6 +43,11 @@ What a group is given when it is built (constructor arguments; nothing is writte
 Every output array has a leading batch axis. A group that holds learned state overrides
 ``state_dict``/``load_state_dict`` (arrays only).
 
+:func:`check_type` refuses, when the type is registered, a declaration that breaks this contract
+(a ``Params`` that is not a :class:`GroupParams`, ``outputs`` that are not a tuple of names, a
+port that is not a :class:`Port` of a known role, no ``update``, a ``state_dict`` without its
+``load_state_dict`` ...): a plugin's mistake is named when its module is imported.
+
 Parameters change between ticks (a phase's ``set:``, :meth:`neurosim.engine.Engine.set_param`):
 every parameter takes effect from the next tick, except those a type lists in ``shape_params``
 (they size an output, a port or the state; the change is refused) and ``device``. A type that
@@ -89,6 +94,9 @@ class Port:
     multiple: bool = False
     at: Literal["update", "learn"] = "update"
     doc: str = ""
+
+
+ROLES = ("input", "desired", "modulation")
 
 
 class GroupParams(Params):
@@ -217,3 +225,44 @@ class Group:
 
     def __repr__(self) -> str:
         return f"<{self.type_name} {self.name!r}>"
+
+
+def check_type(cls, name: str) -> None:
+    """Refuse a group type whose declaration breaks the contract (module docstring): a TypeError
+    naming the type and its class, raised when it is registered."""
+    what = f"group type {name!r} ({getattr(cls, '__module__', '?')}.{getattr(cls, '__qualname__', cls)!s})"
+    if not (isinstance(cls, type) and issubclass(cls, Group)):
+        raise TypeError(f"{what}: a group type is a subclass of neurosim.group.Group")
+    problem = _declaration_problem(cls)
+    if problem:
+        raise TypeError(f"{what}: {problem}")
+
+
+def _declaration_problem(cls) -> str | None:
+    """What is wrong with the class attributes of group type ``cls``, or None."""
+    if not (isinstance(cls.Params, type) and issubclass(cls.Params, GroupParams)):
+        return f"its Params must be a subclass of neurosim.group.GroupParams (got {cls.Params!r})"
+    outs = cls.outputs
+    if (not isinstance(outs, tuple) or not outs or len(set(outs)) != len(outs)
+            or not all(isinstance(o, str) and o for o in outs)):
+        return f"outputs must be a non-empty tuple of distinct names, the first the default (got {outs!r})"
+    if not isinstance(cls.ports, dict):
+        return f"ports must be a dict of name -> Port (got {cls.ports!r})"
+    for port, decl in cls.ports.items():
+        if not (isinstance(port, str) and port) or not isinstance(decl, Port):
+            return f"ports must be a dict of name -> Port (got {port!r}: {decl!r})"
+        if decl.role not in ROLES or decl.at not in ("update", "learn"):
+            return (f"port {port!r}: role must be one of {', '.join(ROLES)} and at 'update' or 'learn' "
+                    f"(got role {decl.role!r}, at {decl.at!r})")
+    fields = cls.Params.model_fields
+    if (not isinstance(cls.shape_params, tuple) or not isinstance(cls.inert_params, dict)
+            or any(k not in fields for k in (*cls.shape_params, *cls.inert_params))):
+        return (f"shape_params (a tuple) and inert_params (a dict) name its parameters (got {cls.shape_params!r} "
+                f"and {cls.inert_params!r}; parameters: {', '.join(fields)})")
+    for method in ("output_shapes", "update"):
+        if getattr(cls, method) is getattr(Group, method):
+            return f"it defines no {method}()"
+    if cls.state_dict is not Group.state_dict and cls.load_state_dict is Group.load_state_dict:
+        return ("it defines state_dict() but not load_state_dict(): its state would be saved in weights.npz "
+                "and never restored")
+    return None

@@ -6,8 +6,8 @@ changes them. Each tick the engine calls :meth:`Link.forward` with the source ou
 ``(B, *src_shape)`` (read ``delay`` ticks back when the link is delayed); the link stores it as
 ``pre`` and returns what it delivers, ``(B, *out_shape)``.
 
-A subclass declares ``Params`` (its own options, added to the keys every link has) and
-implements ``build(src_shape, port_shape)`` — check shapes (raise
+A subclass declares ``Params`` (its own options: a subclass of :class:`LinkParams`, the keys
+every link has; the default is LinkParams itself) and implements ``build(src_shape, port_shape)`` — check shapes (raise
 :class:`~neurosim.errors.ShapeError`), create ``W`` with :meth:`init_weights` and return the
 delivered per-sample shape — and ``forward``.
 
@@ -94,7 +94,7 @@ class Link:
     """Base class of link kinds (see the module docstring)."""
 
     type_name: ClassVar[str] = ""
-    Params: ClassVar[type[Params]] = Params
+    Params: ClassVar[type[LinkParams]] = LinkParams
     #: ``W`` is (n_target, n_source) and the link delivers ``W @ x_flat`` (see the module docstring).
     matrix: ClassVar[bool] = False
 
@@ -196,6 +196,20 @@ class Link:
             raise ShapeError(f"a {kind} link needs a target port with a declared size "
                              "(this port takes whatever its source gives; use one_to_one)")
         return tuple(port_shape)
+
+
+def check_kind(cls, name: str) -> None:
+    """Refuse a link kind that breaks the contract (module docstring) when it is registered: a
+    TypeError naming the kind and its class."""
+    what = f"link kind {name!r} ({getattr(cls, '__module__', '?')}.{getattr(cls, '__qualname__', cls)!s})"
+    if not (isinstance(cls, type) and issubclass(cls, Link)):
+        raise TypeError(f"{what}: a link kind is a subclass of neurosim.links.base.Link")
+    if not (isinstance(cls.Params, type) and issubclass(cls.Params, LinkParams)):
+        raise TypeError(f"{what}: its Params must be a subclass of neurosim.links.base.LinkParams "
+                        f"(the keys every link has: from, to, ...; got {cls.Params!r})")
+    for method in ("build", "forward"):
+        if getattr(cls, method) is getattr(Link, method):
+            raise TypeError(f"{what}: it defines no {method}()")
 
 
 #: A change is given by columns (:meth:`Link.apply_delta`) when at most this fraction of the

@@ -1,0 +1,205 @@
+"""What a plugin author gets wrong: a group type or link kind that breaks its contract is named —
+its module, its type, the group of the network file and its line — not met as a traceback deep in
+the engine, a silent replacement or a weights file that does not load back.
+
+The types are defined here, in-process, under names starting with ``plug_``; the ``register``
+fixture removes every one it registered.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neurosim import registry
+from neurosim.group import Group, GroupParams, Port
+from neurosim.links.base import Link, LinkParams
+from neurosim.params import Field, Params
+from neurosim.registry import group_type, link_kind
+
+
+@pytest.fixture
+def register():
+    """``register(cls, name, kind="group")``: register ``cls`` (as the decorator would) and remove it
+    from the registry after the test."""
+    added = []
+
+    def _register(cls, name, kind="group"):
+        table = registry.GROUP_TYPES if kind == "group" else registry.LINK_KINDS
+        deco = group_type(name) if kind == "group" else link_kind(name)
+        try:
+            return deco(cls)
+        finally:
+            if table.get(name) is cls:
+                added.append((table, name))
+    yield _register
+    for table, name in added:
+        del table[name]
+
+
+def one_output(name="out"):
+    """A minimal valid group type: no input, one output (1,) of zeros."""
+    class Valid(Group):
+        outputs = (name,)
+
+        def output_shapes(self, inputs):
+            return {name: (1,)}
+
+        def update(self, x):
+            self.out[name] = np.zeros((self.batch, 1))
+    return Valid
+
+
+# -- declarations, checked when the type is registered ------------------------------------------
+def _with(**attrs):
+    return type("Broken", (one_output(),), attrs)
+
+
+class NotGroupParams(Params):
+    size: int = Field(1, description="a size")
+
+
+class NoLoad(Group):
+    outputs = ("out",)
+
+    def output_shapes(self, inputs):
+        return {"out": (1,)}
+
+    def update(self, x):
+        pass
+
+    def state_dict(self):
+        return {"m": np.zeros(1)}
+
+
+@pytest.mark.parametrize("cls, match", [
+    (_with(Params=NotGroupParams), "its Params must be a subclass of neurosim.group.GroupParams"),
+    (_with(Params=dict), "its Params must be a subclass"),
+    (_with(outputs=()), "outputs must be a non-empty tuple of distinct names"),
+    (_with(outputs="out"), r"outputs must be a non-empty tuple .* \(got 'out'\)"),
+    (_with(outputs=("out", "out")), "distinct names"),
+    (_with(ports=["input"]), "ports must be a dict of name -> Port"),
+    (_with(ports={"input": "input"}), "ports must be a dict of name -> Port"),
+    (_with(ports={"input": Port("inptu")}), "port 'input': role must be one of input, desired, modulation"),
+    (_with(ports={"input": Port(at="lern")}), "at 'update' or 'learn'"),
+    (_with(shape_params=("sise",)), "shape_params .* name its parameters"),
+    (_with(shape_params="size"), "shape_params .* name its parameters"),
+    (_with(update=Group.update), r"it defines no update\(\)"),
+    (_with(output_shapes=Group.output_shapes), r"it defines no output_shapes\(\)"),
+    (NoLoad, r"defines state_dict\(\) but not load_state_dict\(\): its state would be saved in weights.npz "
+             "and never restored"),
+    (dict, "a group type is a subclass of neurosim.group.Group"),
+])
+def test_a_group_type_that_breaks_its_contract_is_refused_when_registered(register, cls, match):
+    # before: most were accepted and failed later (an AttributeError in pydantic, a KeyError in the
+    # engine's plan, outputs 'o', 'u', 't'), or never (weights saved and not restored by --load)
+    with pytest.raises(TypeError, match=match) as info:
+        register(cls, "plug_broken")
+    assert "group type 'plug_broken' (" in str(info.value)
+    assert "plug_broken" not in registry.GROUP_TYPES
+
+
+def test_a_valid_group_type_registers(register):
+    cls = register(one_output(), "plug_valid")
+    assert registry.GROUP_TYPES["plug_valid"] is cls and cls.type_name == "plug_valid"
+
+
+@pytest.mark.parametrize("name", [None, "", " plug_x", "plug\nx", 3])
+def test_group_type_needs_its_name(name):
+    with pytest.raises(TypeError, match=r"@group_type\(name\) takes the group type's name"):
+        group_type(name)
+
+
+def test_group_type_without_its_name_is_refused_not_a_silent_function():
+    # before: @group_type on the class returned the decorator: the class became a function, and
+    # no type was registered ('unknown group type' in the network file)
+    with pytest.raises(TypeError, match=r"@group_type\(\"my_name\"\)"):
+        @group_type
+        class Forgot(Group):
+            pass
+
+
+def test_a_name_or_a_class_registered_twice_is_refused(register):
+    cls = register(one_output(), "plug_once")
+    with pytest.raises(ValueError, match="group type 'constant' registered twice"):
+        register(one_output(), "constant")                  # a plugin shadowing a built-in
+    assert registry.GROUP_TYPES["constant"].__module__ == "neurosim.groups.core"
+    with pytest.raises(ValueError, match="already registered as group type 'plug_once'"):
+        register(cls, "plug_alias")                         # before: its type_name became 'plug_alias'
+    assert cls.type_name == "plug_once"
+
+
+def test_a_plugin_module_with_a_broken_type_is_named_at_its_line(error, plugin):
+    module, type_name = plugin('''
+        from neurosim.group import Group
+        from neurosim.registry import group_type
+
+        @group_type("{type}")
+        class Ramp(Group):
+            outputs = "out"
+
+            def output_shapes(self, inputs):
+                return {"out": (1,)}
+
+            def update(self, x):
+                pass
+        ''')
+    e = error(f"""
+    groups:
+      a: {{type: {type_name}}}
+    plugins: [{module}]
+    """)
+    assert e.key == "plugins" and (e.loc.line, e.loc.col) == (3, 11)
+    assert f"cannot import plugin module {module!r}: group type {type_name!r} ({module}.Ramp): outputs must be" \
+           in e.message
+
+
+class Kind(Link):
+    def build(self, src_shape, port_shape):
+        return tuple(src_shape)
+
+    def forward(self, x):
+        return x
+
+
+def test_a_link_kind_without_params_takes_the_keys_every_link_has(register, engine):
+    # before: Link.Params was the bare Params: 'from': unknown parameter of link 1 (plug_kind); parameters:
+    register(Kind, "plug_kind", kind="link")
+    eng = engine("""
+    groups:
+      a: {type: constant, value: [1, 2]}
+      b: {type: neurons, size: 2}
+    links:
+      - {from: a, to: b, kind: plug_kind}
+    """)
+    eng.step()
+    assert eng.output("b").tolist() == [[1.0, 2.0]]
+
+
+@pytest.mark.parametrize("attrs, match", [
+    ({"Params": NotGroupParams}, "its Params must be a subclass of neurosim.links.base.LinkParams"),
+    ({"forward": Link.forward}, r"it defines no forward\(\)"),
+])
+def test_a_link_kind_that_breaks_its_contract_is_refused_when_registered(register, attrs, match):
+    with pytest.raises(TypeError, match=match):
+        register(type("Broken", (Kind,), attrs), "plug_broken_kind", kind="link")
+    assert "plug_broken_kind" not in registry.LINK_KINDS
+
+
+def test_a_plugin_imported_before_the_built_ins_cannot_shadow_one(tmp_path):
+    # a script that imports its plugin first: before, 'constant' was taken by the plugin, and the
+    # built-in module failed later, inside load_network, with a traceback
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    (tmp_path / "shadow_plugin.py").write_text(
+        "from neurosim.group import Group\nfrom neurosim.registry import group_type\n\n"
+        "@group_type('constant')\nclass Mine(Group):\n"
+        "    def output_shapes(self, inputs):\n        return {'out': (1,)}\n\n"
+        "    def update(self, x):\n        pass\n")
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "-c", "import shadow_plugin"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120, env={"PYTHONPATH": f"{root}:{tmp_path}", "PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 1
+    assert "ValueError: group type 'constant' registered twice (<class 'neurosim.groups.core.Constant'> and " \
+           "<class 'shadow_plugin.Mine'>)" in proc.stderr, proc.stderr
