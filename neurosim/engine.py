@@ -11,12 +11,16 @@ from __future__ import annotations
 
 import zlib
 from collections import deque
+from collections.abc import Mapping
+from contextlib import contextmanager
 
 import networkx as nx
 import numpy as np
 
 from neurosim.errors import InitError, Loc, NetworkError, ShapeError
-from neurosim.group import LearningSwitch
+from neurosim.device import Device
+from neurosim.group import Group, LearningSwitch
+from neurosim.links.base import Link
 from neurosim.limits import allocation_guard, check_bytes, delay_buffers, explain, footprint
 from neurosim.liveparams import LiveParams
 from neurosim.state import State
@@ -46,6 +50,22 @@ class _Delay:
 
 #: How the engine gathers a group's inputs: no link, one link, several ports, a port fed by several.
 _NONE, _ONE, _MANY, _SUMMED = range(4)
+
+
+def named(name: str, g) -> str:
+    """``group 'name' (type)``, with the module of a type that is not neurosim's own (a plugin's);
+    ``g`` is the group or its class."""
+    module = (g if isinstance(g, type) else type(g)).__module__
+    return f"group {name!r} ({g.type_name}" + ("" if module.startswith("neurosim.") else f", from {module}") + ")"
+
+
+def _shape(value) -> tuple | None:
+    """``value`` as a shape, a tuple of non-negative ints, or None when it is not one."""
+    if not isinstance(value, (tuple, list)):
+        return None
+    if not all(isinstance(n, (int, np.integer)) and not isinstance(n, (bool, np.bool_)) and n >= 0 for n in value):
+        return None
+    return tuple(int(n) for n in value)
 
 
 def group_seed(seed: int, name: str) -> np.random.SeedSequence:
@@ -88,8 +108,9 @@ class Engine(LiveParams, State):
                 rng = np.random.default_rng(group_seed(self.seed, name))
                 self._rng_start[name] = rng.bit_generator.state
                 dev = self.devices[gs.params.device] if gs.params.device else None
-                self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev, base_dir=str(spec.base_dir),
-                                           learning=self._switch)
+                with self._blame(f"{named(name, gs.cls)} at {gs.loc}", "__init__", "while the network was built"):
+                    self.groups[name] = gs.cls(name, gs.params.model_copy(), rng, dev, base_dir=str(spec.base_dir),
+                                               learning=self._switch)
             self._followers = Followers(self.groups)  # every: <group> (neurosim/periods.py)
             self._followers.resolve()
             self.links = []
@@ -148,27 +169,13 @@ class Engine(LiveParams, State):
                 for i, ls in enumerate(spec.links):
                     if ls.dst != gname:
                         continue
-                    src = self.groups[ls.src]
-                    if not built[i] and ls.output in src.shapes:
-                        try:
-                            self.links[i].out_shape = tuple(self.links[i].build(
-                                tuple(src.shapes[ls.output]), g.port_shape(ls.port)))
-                        except (ShapeError, MemoryError) as exc:
-                            raise self._link_error(ls, exc) from None
-                        built[i] = True
+                    if not built[i] and ls.output in self.groups[ls.src].shapes:
+                        built[i] = self._build_link(i)
                     ins[ls.port].append(self.links[i].out_shape if built[i] else None)
-                try:
-                    with allocation_guard():
-                        shapes = g.output_shapes(ins)
-                except (ShapeError, MemoryError) as exc:
-                    raise self._group_error(gname, exc, built) from None
+                shapes = self._output_shapes(gname, ins, built)
                 if shapes is None:
                     continue
-                missing = [o for o in g.outputs if o not in shapes]
-                if missing:
-                    raise NetworkError(f"group type {g.type_name} gave no shape for output(s) {', '.join(missing)}",
-                                       spec.groups[gname].loc, key=gname)
-                g.shapes = {k: tuple(int(n) for n in v) for k, v in shapes.items()}
+                g.shapes = shapes
                 pending.remove(gname)
                 progress = True
             if not progress:
@@ -181,25 +188,84 @@ class Engine(LiveParams, State):
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     if not built[i]:
-                        try:
-                            self.links[i].out_shape = tuple(self.links[i].build(
-                                self.groups[ls.src].shapes[ls.output], g.port_shape(ls.port)))
-                        except (ShapeError, MemoryError) as exc:
-                            raise self._link_error(ls, exc) from None
-                        built[i] = True
+                        built[i] = self._build_link(i)
                     ins[ls.port].append(self.links[i].out_shape)
-            try:
-                with allocation_guard():
-                    final = g.output_shapes(ins)
-            except (ShapeError, MemoryError) as exc:
-                raise self._group_error(gname, exc, built) from None
-            if final is not None and {k: tuple(v) for k, v in final.items()} != g.shapes:
+            final = self._output_shapes(gname, ins, built)
+            if final is not None and final != g.shapes:
                 raise NetworkError(f"group {gname!r}: its shapes depend on inputs that arrive through a loop",
                                    spec.groups[gname].loc, key=gname)
             for i, ls in enumerate(spec.links):
                 if ls.dst == gname:
                     g.links[ls.port].append(self.links[i])
             self._inputs[gname] = ins           # to check that a parameter change keeps the shapes
+
+    def _build_link(self, i: int) -> bool:
+        """Build link ``i`` from its source's shape and its port's (True); a NetworkError at the link's
+        line when they do not fit, at the group's when the group type gives a port shape that is not
+        a shape."""
+        ls, link = self.spec.links[i], self.links[i]
+        g = self.groups[ls.dst]
+        with self._blame(f"{named(ls.dst, g)} at {self.spec.groups[ls.dst].loc}", "port_shape",
+                         "while the network was built"):
+            port_shape = g.port_shape(ls.port)
+        if port_shape is not None and _shape(port_shape) is None:
+            raise NetworkError(f"{named(ls.dst, g)}: port_shape({ls.port!r}) gave {port_shape!r}, not None or a "
+                               "tuple of non-negative integers: a bug of the group type", self.spec.groups[ls.dst].loc,
+                               key=ls.dst)
+        try:
+            with self._blame(f"the {ls.params.kind} link {link.name} at {ls.loc}", "build",
+                             "while the network was built"):
+                out = link.build(tuple(self.groups[ls.src].shapes[ls.output]),
+                                 None if port_shape is None else tuple(port_shape))
+        except (ShapeError, MemoryError) as exc:
+            raise self._link_error(ls, exc) from None
+        if _shape(out) is None:
+            raise NetworkError(f"the {ls.params.kind} link {link.name}: build() gave {out!r}, not the tuple of "
+                               "non-negative integers it delivers: a bug of the link kind", ls.loc)
+        link.out_shape = _shape(out)
+        return True
+
+    def _output_shapes(self, gname: str, ins: dict[str, list], built: list) -> dict[str, tuple] | None:
+        """Group ``gname``'s ``output_shapes(ins)`` as ``{output: shape}``, or None while an input's
+        shape is unknown; a NetworkError at the group's line for shapes that do not fit (with its
+        links) and for an answer that is not one shape per output (a bug of the group type)."""
+        g, loc = self.groups[gname], self.spec.groups[gname].loc
+        try:
+            with allocation_guard(), self._blame(f"{named(gname, g)} at {loc}", "output_shapes",
+                                                 "while the network was built"):
+                shapes = g.output_shapes(ins)
+        except (ShapeError, MemoryError) as exc:
+            raise self._group_error(gname, exc, built) from None
+        known = all(s is not None for shs in ins.values() for s in shs)
+        if shapes is None and not known:
+            return None
+        bug = f"{named(gname, g)}: output_shapes() gave "
+        if shapes is None:
+            raise NetworkError(bug + "None (an input's shape not known yet) though the shapes of all its inputs are "
+                               "known: a bug of the group type", loc, key=gname)
+        if not isinstance(shapes, Mapping):
+            raise NetworkError(bug + f"{shapes!r}, not a dict output -> shape: a bug of the group type", loc, key=gname)
+        missing = [o for o in g.outputs if o not in shapes]
+        if missing:
+            raise NetworkError(bug + f"no shape for output(s) {', '.join(missing)}: a bug of the group type",
+                               loc, key=gname)
+        for out, shape in shapes.items():
+            if out not in g.outputs or _shape(shape) is None:
+                what = (f"a shape for {out!r}, not one of its outputs ({', '.join(g.outputs)})" if out not in g.outputs
+                        else f"{shape!r} for {out!r}, not a tuple of non-negative integers")
+                raise NetworkError(bug + what + ": a bug of the group type", loc, key=gname)
+        return {out: _shape(shape) for out, shape in shapes.items()}
+
+    @contextmanager
+    def _blame(self, what: str, method: str, when: str):
+        """An exception of a group's or link's own code (not a NetworkError) gets a note naming it,
+        its place in the network file, the method and when; it goes on as it was."""
+        try:
+            yield
+        except Exception as exc:
+            if not isinstance(exc, (NetworkError, ShapeError, MemoryError)):
+                exc.add_note(f"raised in {method}() of {what}, {when}")
+            raise
 
     def _link_error(self, ls, exc: ShapeError | MemoryError) -> NetworkError:
         """A link that cannot join its source to its port, at the link's own line."""
@@ -241,7 +307,8 @@ class Engine(LiveParams, State):
         for name, g in self.groups.items():
             g.rng.bit_generator.state = self._rng_start[name]           # a reset run repeats exactly
             try:
-                with allocation_guard():
+                with allocation_guard(), self._blame(f"{named(name, g)} at {self.spec.groups[name].loc}", "reset",
+                                                     f"when the network was reset (batch {self.batch})"):
                     g.reset(self.batch)
             except (ShapeError, MemoryError) as exc:
                 raise NetworkError(f"group {name!r} ({g.type_name}): {explain(exc)}", self.spec.groups[name].loc,
@@ -345,41 +412,67 @@ class Engine(LiveParams, State):
 
     def step(self) -> None:
         """Advance the network and its devices by one tick."""
-        t = self.t
-        gather_sum = self._gather_sum
-        last_x = self._last_x
-        for dev in self.devices.values():
-            dev.invalidate()
-        for g, update, every, phase, port, fwd, src, key, feeds, gather, learns in self._plan:
-            if every != 1 and t % every != phase:
-                continue
-            if gather == _ONE:                         # the common case: its feed is in the plan
-                x = {port: fwd(src[key])}
-            elif gather == _NONE:
-                x = {}
-            elif gather == _MANY:
-                x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
-            else:
-                x = gather_sum(feeds)
-            if learns:
-                last_x[g] = x
-            update(x)
-        if self._learning:
-            for g, every, phase, feeds, gather in self._learners:
-                if (every != 1 and t % every != phase) or not g.p.learning:
+        try:
+            t = self.t
+            gather_sum = self._gather_sum
+            last_x = self._last_x
+            for dev in self.devices.values():
+                dev.invalidate()
+            for g, update, every, phase, port, fwd, src, key, feeds, gather, learns in self._plan:
+                if every != 1 and t % every != phase:
                     continue
-                x = last_x[g]
-                if feeds:
-                    x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
-                                 {port: fwd(src[key]) for port, fwd, src, key in feeds})}
-                g.learn(x)
-        for g in self._actuators:
-            g.send()
-        for dev in self.devices.values():
-            dev.advance(self.dt)
-        for d in self._delays:
-            d.push()
-        self.t = t + 1
+                if gather == _ONE:                         # the common case: its feed is in the plan
+                    x = {port: fwd(src[key])}
+                elif gather == _NONE:
+                    x = {}
+                elif gather == _MANY:
+                    x = {port: fwd(src[key]) for port, fwd, src, key in feeds}
+                else:
+                    x = gather_sum(feeds)
+                if learns:
+                    last_x[g] = x
+                update(x)
+            if self._learning:
+                for g, every, phase, feeds, gather in self._learners:
+                    if (every != 1 and t % every != phase) or not g.p.learning:
+                        continue
+                    x = last_x[g]
+                    if feeds:
+                        x = {**x, **(gather_sum(feeds) if gather == _SUMMED else
+                                     {port: fwd(src[key]) for port, fwd, src, key in feeds})}
+                    g.learn(x)
+            for g in self._actuators:
+                g.send()
+            for dev in self.devices.values():
+                dev.advance(self.dt)
+            for d in self._delays:
+                d.push()
+            self.t = t + 1
+        except Exception as exc:               # a group's, link's or device's own error: which, where, when
+            if not isinstance(exc, NetworkError):
+                self._note_culprit(exc)
+            raise
+
+    def _note_culprit(self, exc: Exception) -> None:
+        """Add to ``exc``, raised during :meth:`step`, a note naming the group, link or device whose
+        own code it came from (the first such frame of its traceback), with its place in the network
+        file and the tick."""
+        tb = exc.__traceback__
+        while tb is not None:
+            obj = tb.tb_frame.f_locals.get("self")
+            method = tb.tb_frame.f_code.co_name
+            if isinstance(obj, Group) and self.groups.get(obj.name) is obj:
+                what = f"{named(obj.name, obj)} at {self.spec.groups[obj.name].loc}"
+            elif isinstance(obj, Link) and any(link is obj for link in self.links):
+                ls = self.spec.links[next(i for i, link in enumerate(self.links) if link is obj)]
+                what = f"the {ls.params.kind} link {obj.name} at {ls.loc}"
+            elif isinstance(obj, Device) and self.devices.get(obj.name) is obj:
+                what = f"device {obj.name!r} ({obj.type_name})"
+            else:
+                tb = tb.tb_next
+                continue
+            exc.add_note(f"raised in {method}() of {what}, at tick {self.t}")
+            return
 
     def run(self, steps: int, callback=None) -> None:
         for _ in range(steps):
@@ -388,16 +481,23 @@ class Engine(LiveParams, State):
                 callback(self)
 
     def check_outputs(self) -> None:
-        """A NetworkError at the first group whose output does not have the shape it declared
-        (``(batch, *shape)``): a group type's bug (a plugin's), caught after a tick rather than
-        recorded with another shape."""
+        """A NetworkError at the first group whose output is not a numpy array of real numbers
+        (integers, booleans or floats) of the shape it declared (``(batch, *shape)``): a group
+        type's bug (a plugin's), caught after a tick rather than recorded with another shape, or
+        complex, object or string values that no link, recording or weights file takes."""
         for name, g in self.groups.items():
             for out, shape in g.shapes.items():
-                got = np.shape(g.out.get(out))
+                v = g.out.get(out)
+                got = np.shape(v)
                 if got != (self.batch, *shape):
-                    raise NetworkError(f"group {name!r} ({g.type_name}) wrote its output {out!r} with shape {got}, "
+                    raise NetworkError(f"{named(name, g)} wrote its output {out!r} with shape {got}, "
                                        f"not the {(self.batch, *shape)} (batch, *shape) it declared: a bug of "
                                        "the group type", self.spec.groups[name].loc, key=name)
+                if not isinstance(v, np.ndarray) or v.dtype.kind not in "biuf":
+                    got = f"dtype {v.dtype}" if isinstance(v, np.ndarray) else f"a {type(v).__name__}"
+                    raise NetworkError(f"{named(name, g)} wrote its output {out!r} as {got}, not a numpy array of "
+                                       "real numbers (float, int or bool): a bug of the group type",
+                                       self.spec.groups[name].loc, key=name)
 
     def output(self, ref: str) -> np.ndarray:
         """The current value of ``group`` or ``group.output``."""

@@ -7,10 +7,13 @@ fixture removes every one it registered.
 """
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
 from neurosim import registry
+from neurosim.engine import Engine
 from neurosim.group import Group, GroupParams, Port
 from neurosim.links.base import Link, LinkParams
 from neurosim.params import Field, Params
@@ -203,3 +206,144 @@ def test_a_plugin_imported_before_the_built_ins_cannot_shadow_one(tmp_path):
     assert proc.returncode == 1
     assert "ValueError: group type 'constant' registered twice (<class 'neurosim.groups.core.Constant'> and " \
            "<class 'shadow_plugin.Mine'>)" in proc.stderr, proc.stderr
+
+
+# -- what a group type gives the engine, checked when the network is built ----------------------
+def returning(shapes=None, port=None):
+    """A group type with an optional port ``input`` whose output_shapes gives ``shapes`` (and
+    port_shape ``port``)."""
+    class Gives(one_output()):
+        ports = {"input": Port("input", required=False)}
+
+        def port_shape(self, name):
+            return port
+
+        def output_shapes(self, inputs):
+            return shapes
+    return Gives
+
+
+@pytest.mark.parametrize("shapes, match", [
+    ({"out": (-1,)}, r"output_shapes\(\) gave \(-1,\) for 'out', not a tuple of non-negative integers"),
+    ({"out": (2.5,)}, r"gave \(2.5,\) for 'out'"),           # before: 'its shapes depend on inputs ... a loop'
+    ({"out": 3}, r"gave 3 for 'out'"),                      # before: TypeError: 'int' object is not iterable
+    ({"out": "ab"}, r"gave 'ab' for 'out'"),                # before: ValueError: invalid literal for int()
+    ({"out": (1,), "extra": (2,)}, "gave a shape for 'extra', not one of its outputs"),
+    ({"output": (1,)}, "gave no shape for output.s. out"),
+    ([("out", (1,))], "not a dict output -> shape"),
+    (None, r"gave None .* though the shapes of all its inputs are known"),   # before: 'in a loop'
+])
+def test_output_shapes_that_are_not_shapes_are_named_at_the_group_line(register, error, shapes, match):
+    register(returning(shapes), "plug_shapes")
+    e = error("""
+    groups:
+      c: {type: constant}
+      g: {type: plug_shapes}
+    """, build=True)
+    assert e.key == "g" and e.loc.line == 3
+    assert e.message.startswith(f"group 'g' (plug_shapes, from {__name__}): ") and "a bug of the group type" in \
+        e.message
+    assert re.search(match, e.message), e.message
+
+
+def test_a_port_shape_that_is_not_a_shape_is_named(register, error):
+    # before: TypeError: 'int' object is not iterable, inside the one_to_all link's build
+    register(returning({"out": (1,)}, port=3), "plug_port")
+    e = error("""
+    groups:
+      c: {type: constant, value: [1, 2]}
+      g: {type: plug_port}
+    links:
+      - {from: c, to: g, kind: one_to_all}
+    """, build=True)
+    assert e.key == "g" and e.loc.line == 3
+    assert "port_shape('input') gave 3, not None or a tuple of non-negative integers" in e.message
+
+
+class Raises(Group):
+    """Raises RuntimeError in the method named by its parameter ``where``."""
+
+    class Params(GroupParams):
+        where: str = Field("update", description="the method that raises")
+
+    outputs = ("out",)
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._raise("__init__")
+
+    def _raise(self, method):
+        if self.p.where == method:
+            raise RuntimeError(f"a bug in {method}")
+
+    def output_shapes(self, inputs):
+        self._raise("output_shapes")
+        return {"out": (1,)}
+
+    def reset(self, batch):
+        super().reset(batch)
+        self._raise("reset")
+
+    def update(self, x):
+        self._raise("update")
+        self.out["out"] = np.zeros((self.batch, 1))
+
+
+@pytest.mark.parametrize("where, when", [
+    ("__init__", "while the network was built"), ("output_shapes", "while the network was built"),
+    ("reset", "when the network was reset (batch 1)"), ("update", "at tick 0"),
+])
+def test_an_error_of_a_group_types_own_code_names_the_group_and_its_line(register, load, where, when):
+    # its traceback is kept (the bug is in the type's code), with a note saying which group of the
+    # file it is; before: the bare traceback, which named neither
+    register(Raises, "plug_raises")
+    spec = load(f"""
+    groups:
+      c: {{type: constant}}
+      g: {{type: plug_raises, where: {where}}}
+    """)
+    with pytest.raises(RuntimeError, match=f"a bug in {where}") as info:
+        Engine(spec).step()
+    assert info.value.__notes__ == [f"raised in {where}() of group 'g' (plug_raises, from {__name__}) at "
+                                    f"{spec.path}:3:3, {when}"]
+
+
+def test_an_error_of_a_link_kinds_forward_names_the_link_and_its_line(register, load):
+    class Broken(Kind):
+        def forward(self, x):
+            raise RuntimeError("a bug in forward")
+    register(Broken, "plug_broken_forward", kind="link")
+    spec = load("""
+    groups:
+      a: {type: constant, value: [1, 2]}
+      b: {type: neurons, size: 2}
+    links:
+      - {from: a, to: b, kind: plug_broken_forward}
+    """)
+    eng = Engine(spec)
+    with pytest.raises(RuntimeError, match="a bug in forward") as info:
+        eng.step()
+    assert info.value.__notes__ == [f"raised in forward() of the plug_broken_forward link a.out->b.input at "
+                                    f"{spec.path}:5:5, at tick 0"]
+
+
+@pytest.mark.parametrize("value, got", [
+    (lambda b: np.zeros((b, 1), dtype=complex), "as dtype complex128"),
+    (lambda b: np.array([[None]] * b, dtype=object), "as dtype object"),
+    (lambda b: np.array([["a"]] * b), "as dtype <U1"),
+    (lambda b: [[0.0]] * b, "as a list"),
+])
+def test_an_output_that_is_not_an_array_of_real_numbers_stops_the_run_after_tick_1(register, cli, write, tmp_path,
+                                                                                    value, got):
+    # before: complex outputs were learned into complex weights that --load refused, object arrays
+    # made record.npz unreadable without pickle, strings failed in the next group's arithmetic
+    class Writes(one_output()):
+        def update(self, x):
+            self.out["out"] = value(self.batch)
+    register(Writes, "plug_dtype")
+    net = write("name: dtypes\ngroups:\n  a: {type: plug_dtype}\nrecord: [a]\nrun: {steps: 5}\n")
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 2, err
+    assert f"net.yaml:3:3: error: 'a': group 'a' (plug_dtype, from {__name__}) wrote its output 'out' {got}, " \
+           "not a numpy array of real numbers (float, int or bool): a bug of the group type" in err, err
+    assert "failed at tick 1: saved weights, record and metrics" in err
