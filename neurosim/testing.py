@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from neurosim.engine import Engine
+from neurosim.errors import Loc, NetworkError
 from neurosim.group import Group, GroupParams, Port  # noqa: F401
 from neurosim.loader import load_network
 from neurosim.params import Field
@@ -71,13 +72,20 @@ def drive(type_name: str, params: dict | None = None, inputs: dict[str, Any] | N
     -------
     dict
         ``output -> array (T, B, *shape)``.
+
+    Raises
+    ------
+    NetworkError
+        An input that is not an array of numbers ``(T, *shape)`` (``(T, B, *shape)``) with at
+        least one tick, ``steps`` below 1, or a group that writes an output of another shape or
+        kind than it declared (checked after the first tick, as a run does).
     """
     inputs = inputs or {}
     links = links or {}
     groups: dict[str, Any] = {"g": {"type": type_name, **(params or {})}}
     link_list = []
     for port_key, arr in inputs.items():
-        arr = np.asarray(arr, dtype=float)
+        arr = _input(port_key, arr, batch)
         if batch == 1:
             arr = arr[:, None, ...]
         key = f"{id(arr)}:{port_key}"
@@ -92,13 +100,32 @@ def drive(type_name: str, params: dict | None = None, inputs: dict[str, Any] | N
     spec = load_network(net)
     if steps is None:
         steps = max((len(np.asarray(a)) for a in inputs.values()), default=1)
+    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+        raise NetworkError(f"steps must be an integer >= 1 (got {steps!r})", Loc("drive"), key="steps")
     engine = Engine(spec, batch=batch, learning=learning and batch == 1)
     g = engine.groups["g"]
     rec: dict[str, list] = {o: [] for o in g.outputs}
     for _ in range(steps):
         engine.step()
+        if engine.t == 1:                   # once: the group writes what it declared, as in a run
+            engine.check_outputs()
         for o in g.outputs:
             rec[o].append(np.array(g.out[o], copy=True))
     if engine_out is not None:
         engine_out.append(engine)
     return {o: np.stack(v) for o, v in rec.items()}
+
+
+def _input(port_key: str, arr, batch: int) -> np.ndarray:
+    """``inputs[port_key]`` as a float array of at least one tick, ``(T, *shape)`` for batch 1 or
+    ``(T, batch, *shape)``; a NetworkError naming the port otherwise."""
+    try:
+        a = np.asarray(arr, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise NetworkError(f"the input of port {port_key!r} is not an array of numbers: {exc}",
+                           Loc("drive"), key=port_key) from None
+    layout = "(T, *shape)" if batch == 1 else f"(T, B={batch}, *shape)"
+    if a.ndim < (1 if batch == 1 else 2) or len(a) == 0 or (batch > 1 and a.shape[1] != batch):
+        raise NetworkError(f"the input of port {port_key!r} has shape {a.shape}; it needs {layout}, one "
+                           "row per tick and at least one tick", Loc("drive"), key=port_key)
+    return a

@@ -347,3 +347,36 @@ def test_an_output_that_is_not_an_array_of_real_numbers_stops_the_run_after_tick
     assert f"net.yaml:3:3: error: 'a': group 'a' (plug_dtype, from {__name__}) wrote its output 'out' {got}, " \
            "not a numpy array of real numbers (float, int or bool): a bug of the group type" in err, err
     assert "failed at tick 1: saved weights, record and metrics" in err
+
+
+# -- neurosim.testing.drive, the harness a plugin author tests a type with -----------------------
+@pytest.mark.parametrize("kwargs, key, match", [
+    ({"inputs": {"input": np.ones((0, 2))}}, "input", r"has shape \(0, 2\); it needs \(T, \*shape\)"),
+    ({"inputs": {"input": 1.0}}, "input", r"has shape \(\); it needs \(T, \*shape\)"),
+    ({"inputs": {"input": [["a", "b"]]}}, "input", "is not an array of numbers"),
+    ({"inputs": {"input": [[1.0, 2.0], [1.0]]}}, "input", "is not an array of numbers"),
+    ({"inputs": {"input": np.ones((3, 3, 2))}, "batch": 2, "learning": False}, "input",
+     r"has shape \(3, 3, 2\); it needs \(T, B=2, \*shape\)"),
+    ({"inputs": {"input": np.ones((3, 2))}, "steps": 0}, "steps", "steps must be an integer >= 1"),
+])
+def test_drive_names_an_input_it_cannot_play(kwargs, key, match):
+    # before: 'need at least one array to stack', an IndexError, numpy's broadcasting error
+    from neurosim.errors import NetworkError
+    from neurosim.testing import drive
+
+    with pytest.raises(NetworkError, match=match) as info:
+        drive("neurons", {"size": 2}, **kwargs)
+    assert info.value.key == key and str(info.value.loc) == "drive"
+
+
+def test_drive_checks_what_the_group_writes_after_the_first_tick(register):
+    # before: drive returned the (1, 7) rows of a group declared (1,); a run refuses it after tick 1
+    from neurosim.errors import NetworkError
+    from neurosim.testing import drive
+
+    class Wide(one_output()):
+        def update(self, x):
+            self.out["out"] = np.zeros((self.batch, 7))
+    register(Wide, "plug_wide")
+    with pytest.raises(NetworkError, match=r"wrote its output 'out' with shape \(1, 7\), not the \(1, 1\)"):
+        drive("plug_wide", steps=2)
