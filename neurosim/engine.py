@@ -128,6 +128,7 @@ class Engine(LiveParams, State):
             self._infer_shapes()
             self.order = self._order()
             self.reset(batch)
+            self.state_dict()                # once: every group's state is what a weights file holds
             self.learning = learning
         except BaseException:          # a network refused (or Ctrl-C) while building leaves no device open
             if devices is None:

@@ -565,9 +565,9 @@ class Run:
 
     def save(self) -> None:
         """Write weights, record, figures and, last, metrics.json (each atomically; a figure that fails
-        is skipped with a warning). A file that cannot be written (a full disk) does not keep the others
-        from being written: metrics.json names it (``unsaved``), and its error is raised once metrics.json
-        is written."""
+        is skipped with a warning). A file that cannot be written (a full disk, a group whose
+        ``state_dict`` fails) does not keep the others from being written: metrics.json names it
+        (``unsaved``), and its error is raised once metrics.json is written."""
         unsaved: dict[str, OSError] = {}
 
         def attempt(name: str, write) -> None:
@@ -575,7 +575,12 @@ class Run:
                 write(self.out / name)
             except OSError as exc:
                 unsaved[name] = exc
-        attempt("weights.npz", self.engine.save)
+        try:
+            state = self.engine.state_dict()
+        except Exception as exc:             # a group type's bug: the rest is saved, its error raised after
+            state, unsaved["weights.npz"] = {}, exc
+        else:
+            attempt("weights.npz", self.engine.save)
         poses = [p for lg in self.logs for p in lg.poses]
         # the ticks recorded in full: Ctrl-C may land after a tick, between two of its appends
         n = min([len(v) for v in self.record.values()] + ([len(poses)] if poses else []), default=self.engine.t)
@@ -594,7 +599,7 @@ class Run:
             from neurosim.recording import save as save_sensors
             attempt("sensors.npz", lambda path: save_sensors(path, self.engine.devices))
         metrics = self.metrics()
-        non_finite = [k for k, v in self.engine.state_dict().items() if v.dtype.kind in "fc" and not np.isfinite(v).all()]
+        non_finite = [k for k, v in state.items() if v.dtype.kind in "fc" and not np.isfinite(v).all()]
         first = {}                           # each recorded output's first tick (0-based) with a NaN or an infinity
         for k, v in (rec or {}).items():
             bad = ~np.isfinite(v).reshape(len(v), -1).all(axis=1) if v.dtype.kind in "fc" and v.size else ()
@@ -626,7 +631,7 @@ class Run:
             except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
                 warn(f"warning: panorama.png not written: {exc}")
         if unsaved:
-            metrics["unsaved"] = {name: exc.strerror or str(exc) for name, exc in unsaved.items()}
+            metrics["unsaved"] = {name: getattr(exc, "strerror", None) or str(exc) for name, exc in unsaved.items()}
         write_text(self.out / "metrics.json", json_text(metrics))   # last: the run is complete
         self.metrics_cache = metrics
         if unsaved:

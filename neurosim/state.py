@@ -8,6 +8,7 @@ anything, ``save()``/``load()`` write and read a weights file with what it was t
 from __future__ import annotations
 
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +32,34 @@ class State:
             if link.W is not None:
                 state[f"link:{link.name}"] = np.asarray(link.W)
         for name, g in self.groups.items():
-            for k, v in g.state_dict().items():
-                state[f"group:{name}:{k}"] = np.asarray(v)
+            for k, v in self._group_state(name, g).items():
+                state[f"group:{name}:{k}"] = v
         return state
+
+    def _group_state(self, name: str, g) -> dict[str, np.ndarray]:
+        """Group ``name``'s ``state_dict()``, checked: non-empty string keys without ':' (a key is
+        ``group:<name>:<key>`` in weights.npz) giving arrays of real numbers (what a weights file
+        holds and reads back); a NetworkError at the group's line, a bug of its type, otherwise."""
+        from neurosim.engine import named
+
+        def bug(what: str) -> NetworkError:
+            return NetworkError(f"{named(name, g)}: state_dict() gave {what}: a bug of the group type",
+                                self.spec.groups[name].loc, key=name)
+        state = g.state_dict()
+        if not isinstance(state, Mapping):
+            raise bug(f"{type(state).__name__}, not a dict key -> array")
+        out = {}
+        for k, v in state.items():
+            if not isinstance(k, str) or not k or ":" in k:
+                raise bug(f"the key {k!r}: keys are non-empty strings without ':'")
+            try:
+                out[k] = np.asarray(v)
+            except (TypeError, ValueError):
+                out[k] = np.asarray(None)
+            if out[k].dtype.kind not in "biuf":
+                raise bug(f"{k!r} as {type(v).__name__} of dtype {out[k].dtype}, not an array of real numbers "
+                          "(a weights file could not be read back)")
+        return out
 
     def load_state_dict(self, state: dict[str, np.ndarray], source: str = "<state>") -> None:
         mine = self.state_dict()
@@ -54,8 +80,8 @@ class State:
             if link.W is not None:
                 link.W = np.array(state[f"link:{link.name}"], dtype=link.W.dtype)
         for name, g in self.groups.items():
-            prefix = f"group:{name}:"
-            sub = {k[len(prefix):]: state[k] for k in state if k.startswith(prefix)}
+            # its own keys (a prefix would also take those of a group named 'name:...')
+            sub = {k: state[f"group:{name}:{k}"] for k in self._group_state(name, g)}
             if sub:
                 try:
                     g.load_state_dict(sub)

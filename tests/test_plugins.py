@@ -7,6 +7,7 @@ fixture removes every one it registered.
 """
 from __future__ import annotations
 
+import json
 import re
 
 import numpy as np
@@ -380,3 +381,75 @@ def test_drive_checks_what_the_group_writes_after_the_first_tick(register):
     register(Wide, "plug_wide")
     with pytest.raises(NetworkError, match=r"wrote its output 'out' with shape \(1, 7\), not the \(1, 1\)"):
         drive("plug_wide", steps=2)
+
+
+# -- learned state: what weights.npz holds and reads back -----------------------------------------
+class Keeps(one_output()):
+    """Counts its updates into ``n``; its state is ``{"n": [n]}``, restored strictly."""
+
+    def reset(self, batch):
+        super().reset(batch)
+        self.n = getattr(self, "n", 0)
+
+    def update(self, x):
+        self.n += 1
+        self.out["out"] = np.full((self.batch, 1), float(self.n))
+
+    def state_dict(self):
+        return {"n": np.array([self.n])}
+
+    def load_state_dict(self, state):
+        if set(state) != {"n"}:
+            raise KeyError(f"expected the key n, got {sorted(state)}")
+        self.n = int(state["n"][0])
+
+
+@pytest.mark.parametrize("state, match", [
+    (None, "state_dict\\(\\) gave NoneType, not a dict key -> array"),
+    ({"a:b": np.zeros(1)}, "gave the key 'a:b': keys are non-empty strings without ':'"),
+    ({3: np.zeros(1)}, "gave the key 3"),
+    ({"m": np.array([None, 1], dtype=object)}, "gave 'm' as ndarray of dtype object, not an array of real numbers"),
+    ({"m": {"x": np.zeros(2)}}, "gave 'm' as dict of dtype object"),
+    ({"m": np.zeros(2, complex)}, "dtype complex128"),
+    ({"m": "text"}, "gave 'm' as str"),
+])
+def test_a_state_that_a_weights_file_cannot_hold_is_refused_when_the_network_is_built(register, error, state, match):
+    # before: the run went on and saved a weights.npz that --load refused ('cannot read weights
+    # (truncated or corrupt?): Object arrays ...'), keys it gave back as other keys (3 as '3'), or
+    # an AttributeError at the save that left no metrics.json
+    class Gives(Keeps):
+        def state_dict(self):
+            return state
+    register(Gives, "plug_state")
+    e = error("groups:\n  c: {type: constant}\n  g: {type: plug_state}\n", build=True)
+    assert e.key == "g" and e.loc.line == 3 and re.search(match, e.message), e.message
+    assert e.message.startswith(f"group 'g' (plug_state, from {__name__}): state_dict() gave ")
+
+
+def test_weights_load_back_into_groups_whose_names_extend_each_other(register, load, tmp_path):
+    # 'group:a:' is also the start of group 'a:b's keys: before, group a was given {'n', 'b:n'} and
+    # refused the weights file the same network had just saved
+    register(Keeps, "plug_keeps")
+    spec = load('groups:\n  a: {type: plug_keeps}\n  "a:b": {type: plug_keeps}\n')
+    eng = Engine(spec)
+    eng.run(3)
+    eng.groups["a:b"].n = 7
+    eng.save(tmp_path / "w.npz")
+    back = Engine(spec)
+    back.load(tmp_path / "w.npz")
+    assert (back.groups["a"].n, back.groups["a:b"].n) == (3, 7)
+
+
+def test_a_state_that_fails_at_the_save_keeps_the_rest_of_the_run(register, cli, write, tmp_path):
+    # before: the save stopped at weights.npz: no record.npz, no metrics.json, no message
+    class Late(Keeps):
+        def state_dict(self):
+            return {"n": np.array([self.n])} if self.n < 3 else None
+    register(Late, "plug_late")
+    net = write("name: late\ngroups:\n  g: {type: plug_late}\nrecord: [g]\nrun: {steps: 5}\n")
+    status, _, err = cli("run", net, "--out", tmp_path / "run", "--quiet")
+    assert status == 2 and "state_dict() gave NoneType" in err, err
+    assert f"weights.npz not written" in err and f"the rest of the run is saved in {tmp_path / 'run'}" in err
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["status"] == "finished" and "state_dict() gave NoneType" in metrics["unsaved"]["weights.npz"]
+    assert (tmp_path / "run" / "record.npz").exists() and not (tmp_path / "run" / "weights.npz").exists()
