@@ -25,7 +25,7 @@ from neurosim.limits import allocation_guard, check_bytes, delay_buffers, explai
 from neurosim.liveparams import LiveParams
 from neurosim.state import State
 from neurosim.periods import Followers
-from neurosim.spec import NetworkSpec
+from neurosim.spec import NetworkSpec, whole
 
 
 class _Delay:
@@ -90,11 +90,9 @@ class Engine(LiveParams, State):
 
     def __init__(self, spec: NetworkSpec, batch: int = 1, learning: bool = True, seed: int | None = None,
                  devices: dict | None = None):
-        if batch < 1:
-            raise NetworkError(f"batch must be >= 1 (got {batch})", Loc(str(spec.path)))
         self.spec = spec
-        self.seed = spec.seed if seed is None else int(seed)
-        self.batch = batch
+        self.batch = whole(batch, "batch", 1, Loc(str(spec.path)))
+        self.seed = spec.seed if seed is None else whole(seed, "the seed", 0, Loc(str(spec.path)))
         self.dt = spec.dt
         self.t = 0
         self._learning = False
@@ -296,6 +294,8 @@ class Engine(LiveParams, State):
     # -- running --------------------------------------------------------------------------------
     def reset(self, batch: int | None = None, poses: np.ndarray | None = None) -> None:
         """Reset devices and group activities (not learned state) for ``batch`` samples."""
+        if batch is not None:
+            batch = whole(batch, "batch", 1, Loc(str(self.spec.path)))
         if (batch or self.batch) > 1 and self._learning:  # checked first: a refused reset changes nothing
             raise NetworkError("learning runs only with batch 1 (learned state is shared across the batch); "
                                "run with learning off", Loc(str(self.spec.path)))

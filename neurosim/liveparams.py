@@ -106,6 +106,9 @@ class LiveParams:
         group raises while it takes the new values (``params_changed``), it gets its old ones back
         and the exception goes on.
         """
+        if not isinstance(changes, dict):
+            raise NetworkError(f"set_params takes a dict key -> value, got {type(changes).__name__}",
+                               where if isinstance(where, Loc) else Loc(str(self.spec.path)), key=group)
         if isinstance(changes.get("every"), str) and "phase" not in changes:
             changes = {**changes, "phase": 0}      # every: <group>: the leader's phase comes with its ticks
         g, new = self.check_params(group, changes, where)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import copy
 import importlib
 import math
+import os
 from pathlib import Path
 from collections.abc import Mapping
 from typing import Any
@@ -277,7 +278,10 @@ def _read(source, base_dir) -> tuple[Path, LocDict]:
     """The network's path and its top-level mapping, templates dropped (unknown keys refused)."""
     if isinstance(source, Mapping):
         path = Path(base_dir or ".") / MAPPING
-        data = load_text(dump(plain(dict(source)), sort_keys=False), MAPPING)
+        data = load_text(dump(_as_yaml(plain(dict(source))), sort_keys=False), MAPPING)
+    elif not isinstance(source, (str, os.PathLike)):
+        raise NetworkError(f"load_network takes a network file's name or a mapping, got {type(source).__name__}",
+                           Loc(MAPPING))
     else:
         path = Path(source)
         data = load_file(path)
@@ -290,6 +294,26 @@ def _read(source, base_dir) -> tuple[Path, LocDict]:
             raise NetworkError(f"unknown top-level key{closest(key, TOP_KEYS)}; the keys are: {', '.join(TOP_KEYS)} "
                                "(and x-... keys for anchors)", data.where(key), key=str(key))
     return path, _without_templates(data)
+
+
+def _as_yaml(obj, path: str = ""):
+    """A network given as a mapping, with what a script naturally puts in it made YAML: numpy
+    scalars and arrays become numbers and lists, tuples lists, paths strings; anything else that
+    YAML cannot hold is a NetworkError naming where it is (before: a RepresenterError)."""
+    import numpy as np
+    if isinstance(obj, dict):
+        return {(k.item() if isinstance(k, np.generic) else k): _as_yaml(v, f"{path}.{k}" if path else str(k))
+                for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_as_yaml(v, f"{path}.{i}") for i, v in enumerate(obj)]
+    if isinstance(obj, (np.ndarray, np.generic)):
+        return _as_yaml(obj.tolist(), path)
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    if obj is None or isinstance(obj, (str, int, float, bool)):
+        return obj
+    raise NetworkError(f"a network given as a mapping holds {type(obj).__name__} {shown(obj)}: give numbers, strings, "
+                       "booleans, None, lists and mappings", Loc(MAPPING), key=path or None)
 
 
 def _header(data: dict, path: Path) -> tuple[str, float, int]:

@@ -283,13 +283,18 @@ class Run:
         return out
 
     def execute(self) -> dict:
-        """Run every phase and return the metrics written to ``metrics.json``.
+        """Run every phase and return the metrics written to ``metrics.json`` (once: a second call is
+        a NetworkError; before, with ``force``, it cleared the first run and went on from its last
+        tick with the devices closed).
 
         Whatever happens, what was gathered is saved; an error or Ctrl-C is then re-raised. From
         the moment the run directory is created until its last file is written, SIGINT and SIGTERM
         only ask the run to stop between two ticks (a second one, while ticking, stops the tick at
         once); during the save they are deferred. The devices are closed at the end.
         """
+        if self.status != "not started":
+            raise NetworkError(f"this Run has run already (status {self.status}, into {self.out}); a Run runs once: "
+                               "make another", Loc(str(self.spec.path)))
         if self.before_tick is None:          # a live session or a replay records what it is shown
             self.check_record_size()
         previous = self._catch_signals()

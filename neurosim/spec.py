@@ -17,6 +17,15 @@ from neurosim.yamlio import closest, dump
 from neurosim.runspec import RunParams
 
 
+def whole(value, what: str, low: int, where: Loc) -> int:
+    """``value`` as an int when it is an integer (not a bool) of at least ``low``; a NetworkError
+    naming ``what`` otherwise (a script's ``Engine(spec, batch=1.5)``, ``seed=-1``)."""
+    import numpy as np
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < low:
+        raise NetworkError(f"{what} must be >= {low}, an integer (got {value!r})", where)
+    return int(value)
+
+
 @dataclass
 class GroupSpec:
     name: str
@@ -79,7 +88,8 @@ class NetworkSpec:
 
     def with_seed(self, seed: int) -> "NetworkSpec":
         """The same network with another seed, in its resolved file too."""
-        return replace(self, seed=int(seed), data={**self.data, "seed": int(seed)})
+        seed = whole(seed, "the seed", 0, Loc(str(self.path)))
+        return replace(self, seed=seed, data={**self.data, "seed": seed})
 
 
 def update_graph(groups: dict[str, GroupSpec], links: list[LinkSpec]) -> nx.DiGraph:

@@ -453,3 +453,78 @@ def test_a_state_that_fails_at_the_save_keeps_the_rest_of_the_run(register, cli,
     metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
     assert metrics["status"] == "finished" and "state_dict() gave NoneType" in metrics["unsaved"]["weights.npz"]
     assert (tmp_path / "run" / "record.npz").exists() and not (tmp_path / "run" / "weights.npz").exists()
+
+
+# -- the Python API: what a script gets wrong ------------------------------------------------------
+NET = {"name": "api", "groups": {"a": {"type": "constant", "value": [1.0, 2.0]}, "b": {"type": "neurons", "size": 2}},
+       "links": [{"from": "a", "to": "b"}], "record": ["b"], "run": {"steps": 3}}
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"batch": 1.5}, r"batch must be >= 1, an integer \(got 1.5\)"),   # before: TypeError in Group.reset
+    ({"batch": "2"}, r"batch must be >= 1, an integer \(got '2'\)"),   # before: TypeError '<' str and int
+    ({"batch": True}, r"\(got True\)"),
+    ({"batch": None}, r"\(got None\)"),
+    ({"batch": 0}, r"batch must be >= 1"),
+    ({"seed": -1}, r"the seed must be >= 0, an integer \(got -1\)"),   # before: ValueError in numpy
+    ({"seed": 1.5}, r"\(got 1.5\)"),                                     # before: seed 1, silently
+    ({"seed": "x"}, r"\(got 'x'\)"),
+])
+def test_engine_refuses_a_batch_or_seed_that_is_not_one(kwargs, match):
+    from neurosim.errors import NetworkError
+    from neurosim.loader import load_network
+
+    with pytest.raises(NetworkError, match=match):
+        Engine(load_network(NET), learning=False, **kwargs)
+
+
+def test_engine_reset_refuses_a_batch_that_is_not_one_and_keeps_its_own():
+    # before: reset(0) gave outputs of no sample, reset(-3) a ValueError in a group's reset
+    from neurosim.errors import NetworkError
+    from neurosim.loader import load_network
+
+    eng = Engine(load_network(NET), learning=False)
+    for batch in (0, -3, 2.5):
+        with pytest.raises(NetworkError, match="batch must be >= 1, an integer"):
+            eng.reset(batch)
+    assert eng.batch == 1 and eng.output("b").shape == (1, 2)
+
+
+def test_load_network_takes_numpy_values_and_names_what_it_cannot_take(tmp_path):
+    from neurosim.errors import NetworkError
+    from neurosim.loader import load_network
+
+    # before: yaml's RepresenterError for numpy scalars, arrays and paths
+    spec = load_network({"groups": {"a": {"type": "constant", "value": np.array([0.5, 1.0])},
+                                    "b": {"type": "neurons", "size": np.int64(2), "learning": np.bool_(False)}},
+                         "links": [{"from": "a", "to": "b"}], "dt": np.float32(0.5)})
+    assert spec.groups["a"].params.value == [0.5, 1.0] and spec.groups["b"].params.size == 2 and spec.dt == 0.5
+    with pytest.raises(NetworkError, match="a network given as a mapping holds set") as info:
+        load_network({"groups": {"a": {"type": "constant", "value": {1.0}}}})      # before: [1.0], silently
+    assert info.value.key == "groups.a.value"
+    with pytest.raises(NetworkError, match="load_network takes a network file's name or a mapping, got list"):
+        load_network([NET])                                                   # before: TypeError in pathlib
+
+
+def test_a_run_runs_once(tmp_path):
+    # before: with force, a second execute() cleared the first run and went on from its last tick,
+    # its devices closed, its metrics saying 6 ticks and two phases 'run'
+    from neurosim.errors import NetworkError
+    from neurosim.loader import load_network
+    from neurosim.run import Run
+
+    run = Run(load_network(NET), out=tmp_path / "run", quiet=True, force=True)
+    assert run.execute()["ticks"] == 3
+    with pytest.raises(NetworkError, match=r"this Run has run already \(status finished, into .*\); a Run runs once"):
+        run.execute()
+    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["ticks"] == 3
+
+
+def test_set_params_refuses_what_is_not_a_mapping():
+    from neurosim.errors import NetworkError
+    from neurosim.loader import load_network
+
+    eng = Engine(load_network(NET))
+    with pytest.raises(NetworkError, match="set_params takes a dict key -> value, got list"):
+        eng.set_params("b", [("slope", 2.0)])                 # before: AttributeError 'list' ... 'get'
+    assert eng.groups["b"].p.slope == 1.0
