@@ -45,6 +45,19 @@ def test_quaternions_headings_and_odometry():
         m.pose_from_odometry({"pose": {"pose": {"position": {"x": float("nan"), "y": 0}}}})
 
 
+def test_a_quaternion_not_of_norm_1_gives_its_rotation_and_one_that_overflows_is_refused():
+    assert m.yaw_deg({"x": 0, "y": 0, "z": 1, "w": 1}) == pytest.approx(90.0)        # norm sqrt(2): was 116.6
+    assert m.yaw_deg({"x": 0, "y": 0, "z": 0.1, "w": -0.1}) == pytest.approx(270.0)
+    assert m.yaw_deg({"x": 0, "y": 0, "z": 3, "w": 0}) == pytest.approx(180.0)
+    for yaw in (0.0, 30.0, 123.4, 271.0):                  # a unit one reads as it did, bit for bit
+        q = m.quaternion(yaw)
+        x, y, z, w = q["x"], q["y"], q["z"], q["w"]
+        assert m.yaw_deg(q) == m.wrap360(math.degrees(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))))
+    for q in ({"x": 0, "y": 0, "z": 1e200, "w": 1e200}, {"x": 0, "y": 0, "z": 10 ** 400, "w": 1}):
+        with pytest.raises(ValueError, match="not a rotation quaternion"):
+            m.yaw_deg(q)
+
+
 def test_decode_raw_images_by_hand():
     # mono8, 2 rows of 3 pixels, each row padded to a step of 4 bytes
     raw = bytes([1, 2, 3, 99, 4, 5, 6, 99])

@@ -72,10 +72,16 @@ def quaternion(yaw_deg: float) -> dict:
 
 
 def yaw_deg(q: dict) -> float:
-    """Yaw of a quaternion, degrees in [0, 360)."""
-    x, y, z, w = (float(q[k]) for k in ("x", "y", "z", "w"))
-    if not all(map(math.isfinite, (x, y, z, w))) or x * x + y * y + z * z + w * w < 1e-12:
+    """Yaw of a quaternion, degrees in [0, 360); one that is not of norm 1 is normalised first."""
+    try:
+        x, y, z, w = (float(q[k]) for k in ("x", "y", "z", "w"))
+    except OverflowError:                                    # an integer of 400 digits
+        raise ValueError("not a rotation quaternion") from None
+    n2 = x * x + y * y + z * z + w * w
+    if not (math.isfinite(n2) and n2 >= 1e-12):
         raise ValueError("not a rotation quaternion")
+    if abs(n2 - 1.0) > 1e-6:                                 # a unit one (float32 rounding) is read as it is
+        x, y, z, w = (v / math.sqrt(n2) for v in (x, y, z, w))
     return float(wrap360(math.degrees(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))))
 
 
