@@ -56,6 +56,8 @@ def test_a_quaternion_not_of_norm_1_gives_its_rotation_and_one_that_overflows_is
     for q in ({"x": 0, "y": 0, "z": 1e200, "w": 1e200}, {"x": 0, "y": 0, "z": 10 ** 400, "w": 1}):
         with pytest.raises(ValueError, match="not a rotation quaternion"):
             m.yaw_deg(q)
+    with pytest.raises(ValueError):
+        m.pose_from_odometry({"pose": {"pose": {"position": {"x": 10 ** 400, "y": 0}}}})
 
 
 def test_decode_raw_images_by_hand():

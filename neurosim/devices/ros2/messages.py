@@ -99,7 +99,7 @@ def pose_from_odometry(msg: dict) -> tuple[float, float, float]:
     try:
         p = msg["pose"]["pose"]["position"]
         x, y = float(p["x"]), float(p["y"])
-    except (KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, OverflowError):
         raise ValueError("no pose.pose.position in the Odometry message") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ValueError("the Odometry position is not finite")
@@ -145,6 +145,8 @@ def decode_image(msg: dict, kind: str) -> np.ndarray:
     if not isinstance(msg, dict) or "data" not in msg:
         raise ValueError("an image message needs a 'data' field")
     raw = _bytes(msg["data"])
+    if not raw:
+        raise ValueError("the image data is empty")
     if kind == COMPRESSED:
         img = cv2.imdecode(np.frombuffer(raw, np.uint8), cv2.IMREAD_UNCHANGED)
         if img is None:
@@ -155,7 +157,7 @@ def decode_image(msg: dict, kind: str) -> np.ndarray:
     try:
         h, w, enc = int(msg["height"]), int(msg["width"]), str(msg["encoding"])
         step = int(msg.get("step") or 0)
-    except (KeyError, TypeError, ValueError):
+    except (KeyError, TypeError, ValueError, OverflowError):            # OverflowError: an infinite size
         raise ValueError("an Image needs height, width and encoding") from None
     channels = {"mono8": 1, "8UC1": 1, "rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono16": 2, "16UC1": 2}
     if enc not in channels:

@@ -125,12 +125,13 @@ class BridgeClient:
         self.problems[kind] += 1
         if self.problems[kind] <= 3:
             more = " (further ones are counted, not shown)" if self.problems[kind] == 3 else ""
+            detail = detail if len(detail) <= 300 else detail[:300] + "..."      # a 30 MB field in a message
             self.report(f"{kind}: {detail}{more}")
 
     def _handle(self, text) -> None:
         try:
             msg = json.loads(text)
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, RecursionError) as exc:       # RecursionError: nested too deep
             self._problem("garbage from the bridge", f"not JSON ({exc}): {str(text)[:60]!r}")
             return
         if not isinstance(msg, dict) or not isinstance(msg.get("op"), str):
@@ -146,6 +147,8 @@ class BridgeClient:
                 sub[1](msg.get("msg"))
             except (ValueError, KeyError, TypeError) as exc:
                 self._problem(f"bad message on {topic}", str(exc))
+            except Exception as exc:  # noqa: BLE001 - one bad message never costs the connection
+                self._problem(f"bad message on {topic}", f"{type(exc).__name__}: {exc}")
         elif op == "status":
             if msg.get("level") in ("error", "warning"):
                 self._problem(f"bridge {msg.get('level')}", str(msg.get("msg"))[:200])

@@ -1,0 +1,138 @@
+"""The ros2 device against a rosbridge server that misbehaves: fake servers on 127.0.0.1 (free
+ports) that publish good messages, then garbage.
+
+Each test starts its own server and stops it; every loop is bounded.
+"""
+from __future__ import annotations
+
+import base64
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("websockets")
+
+from neurosim.devices.ros2 import messages as m  # noqa: E402
+from neurosim.devices.ros2.device import Ros2Robot  # noqa: E402
+
+CAMERA = "/camera/image_raw/compressed"
+
+
+def good(topic: str) -> dict:
+    t = time.time()
+    if topic == "/odom":
+        return m.odometry_msg(1.0, 2.0, 30.0, t)
+    if topic == "/imu":
+        return m.imu_msg(30.0, t)
+    return m.compressed_msg(np.full((40, 240), 128, np.uint8), t)
+
+
+def publish(topic: str, msg) -> str:
+    return json.dumps({"op": "publish", "topic": topic, "msg": msg})
+
+
+class FakeBridge:
+    """A rosbridge server publishing good messages at 20/s to what its clients subscribe to;
+    ``misbehave(bridge, ws, connection number, round)`` runs before each round and returns True
+    to end the connection."""
+
+    def __init__(self, misbehave=None):
+        from websockets.sync.server import serve
+
+        self.misbehave, self.connections, self._stop = misbehave, 0, threading.Event()
+        self.server = serve(self._handler, "127.0.0.1", 0, max_size=None, compression=None)
+        self.url = f"ws://127.0.0.1:{self.server.socket.getsockname()[1]}"
+        self._thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self._thread.start()
+
+    def _handler(self, ws) -> None:
+        self.connections += 1
+        n, topics = self.connections, set()
+
+        def read():
+            try:
+                for text in ws:
+                    msg = json.loads(text)
+                    if msg.get("op") == "subscribe":
+                        topics.add(msg["topic"])
+            except Exception:  # noqa: BLE001 - the connection closed
+                pass
+
+        threading.Thread(target=read, daemon=True).start()
+        try:
+            for k in range(10_000):
+                if self._stop.is_set() or (self.misbehave is not None and self.misbehave(self, ws, n, k)):
+                    return
+                for topic in sorted(topics):
+                    ws.send(publish(topic, good(topic)))
+                time.sleep(0.05)
+        except Exception:  # noqa: BLE001 - the client went away
+            pass
+
+    def stop(self) -> None:
+        self._stop.set()
+        self.server.shutdown()
+        self._thread.join(5)
+
+
+def device(url: str, **kw) -> Ros2Robot:
+    dev = Ros2Robot("robot", Ros2Robot.Params(url=url, connect_timeout=5, **kw), ".")
+    dev.reset(0, 1)
+    return dev
+
+
+def tick(dev: Ros2Robot) -> None:
+    dev.invalidate()
+    dev.observe()
+    dev.act({"heading": 10.0})
+    dev.advance(0.1)
+    time.sleep(0.05)
+
+
+HOSTILE = [
+    "[" * 100_000 + "]" * 100_000,                                           # nested too deep for json
+    '{"op": "publish", "topic": "/odom", "msg": ' + '{"a": ' * 50_000 + "1" + "}" * 50_001,
+    publish("/odom", {"pose": {"pose": {"position": {"x": 10 ** 400, "y": 0}}}}),   # float() overflows
+    publish("/imu", {"orientation": {"x": 0, "y": 0, "z": 10 ** 400, "w": 1}}),
+    publish("/imu", {"orientation": {"x": 0, "y": 0, "z": 1e200, "w": 1e200}}),     # its norm overflows
+    publish(CAMERA, {"format": "png", "data": ""}),                                # OpenCV asserts
+    publish(CAMERA, {"format": "x" * 100_000, "data": base64.b64encode(b"not an image").decode()}),
+    publish(CAMERA, m.compressed_msg(np.zeros((1, 40_000), np.uint8), 0.0)),     # too wide for cv2.remap
+]
+
+
+def test_hostile_messages_are_counted_and_never_cost_the_connection(capsys):
+    sent = []
+
+    def hostile(bridge, ws, n, k):
+        if k == 10:
+            for text in HOSTILE:
+                ws.send(text)
+            sent.append(time.monotonic())
+
+    bridge = FakeBridge(hostile)
+    dev = device(bridge.url, unwrap={"centre": [120, 20], "radius_top": 19, "radius_bottom": 2})
+    try:
+        tick(dev)                                             # the first tick connects
+        for _ in range(40):
+            tick(dev)
+            if sent and sum(dev.client.problems.values()) >= len(HOSTILE):
+                break
+        p = dev.client.problems
+        assert p["garbage from the bridge"] == 2 and p["bad message on /odom"] == 1, dict(p)
+        assert p["bad message on /imu"] == 2 and p[f"bad message on {CAMERA}"] == 3, dict(p)
+        assert dev.client.connections == 1 and bridge.connections == 1   # no reconnection
+        for _ in range(3):                                    # still working, on good values
+            tick(dev)
+        obs = dev.observe()
+        assert obs["heading"][0] == pytest.approx(30.0) and np.isfinite(dev.pose()).all()
+    finally:
+        dev.close()
+        bridge.stop()
+    err = capsys.readouterr().err
+    assert "the image data is empty" in err and "not a rotation quaternion" in err and "SHRT_MAX" in err
+    assert "lost the connection" not in err and "Traceback" not in err
+    assert max(len(line) for line in err.splitlines()) < 600          # a 100 kB field is cut short
