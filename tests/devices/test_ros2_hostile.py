@@ -1,5 +1,5 @@
 """The ros2 device against a rosbridge server that misbehaves: fake servers on 127.0.0.1 (free
-ports) that publish good messages, then garbage.
+ports) that publish good messages, then garbage, or drop every connection.
 
 Each test starts its own server and stops it; every loop is bounded.
 """
@@ -15,10 +15,13 @@ import pytest
 
 pytest.importorskip("websockets")
 
+from neurosim.cli import main  # noqa: E402
 from neurosim.devices.ros2 import messages as m  # noqa: E402
 from neurosim.devices.ros2.device import Ros2Robot  # noqa: E402
+from tests.conftest import small_world  # noqa: E402
 
 CAMERA = "/camera/image_raw/compressed"
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
 
 
 def good(topic: str) -> dict:
@@ -136,3 +139,45 @@ def test_hostile_messages_are_counted_and_never_cost_the_connection(capsys):
     assert "the image data is empty" in err and "not a rotation quaternion" in err and "SHRT_MAX" in err
     assert "lost the connection" not in err and "Traceback" not in err
     assert max(len(line) for line in err.splitlines()) < 600          # a 100 kB field is cut short
+
+
+def test_a_bridge_that_drops_every_connection_ends_the_run_within_its_retries(capsys):
+    def drop_after_the_first(bridge, ws, n, k):
+        if n > 1 or k > 20:
+            ws.close()
+            return True
+
+    bridge = FakeBridge(drop_after_the_first)
+    dev = device(bridge.url, retries=3, backoff=0.05, backoff_max=0.1)
+    t0 = time.monotonic()
+    try:
+        tick(dev)
+        end = time.monotonic() + 15
+        while dev.done() is None and time.monotonic() < end:
+            tick(dev)
+        assert dev.done() is not None, f"{bridge.connections} connections in 15 s and still reconnecting"
+    finally:
+        dev.close()
+        bridge.stop()
+    assert time.monotonic() - t0 < 10
+    assert "after 3 reconnection attempts" in dev.done() and "s after connecting" in dev.done()
+    assert "Traceback" not in capsys.readouterr().err
+
+
+def test_a_bridge_that_drops_every_connection_at_the_start_is_named_so(tmp_path, capsys):
+    def drop(bridge, ws, n, k):
+        ws.close()
+        return True
+
+    bridge = FakeBridge(drop)
+    try:
+        rc = main(["run", str(ROOT / "scripts" / "perac_nav_ros.yaml"), "--quiet", "--out", str(tmp_path / "x"),
+                   "--set", f"devices.robot.url={bridge.url}", "--set", f"devices.robot.world={json.dumps(str(small_world(tmp_path)))}",
+                   "--set", "devices.robot.connect_timeout=3", "--set", "devices.robot.backoff=0.05",
+                   "--set", "devices.robot.backoff_max=0.1", "--steps", "5"])
+    finally:
+        bridge.stop()
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err
+    assert "no message on" in err and "check the topic names" not in err
+    assert "reconnection attempts" in err or "the bridge closed the connection" in err

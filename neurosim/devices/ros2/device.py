@@ -214,13 +214,16 @@ class Ros2Robot(Device):
                                f"(ros2 launch rosbridge_server rosbridge_websocket_launch.xml, or neurosim "
                                f"robot-sim WORLD)?", where, key="url")
         missing = [t for role, t, _, _ in self._topics() if role not in self._latest]
-        while missing and time.monotonic() < end:
+        while missing and time.monotonic() < end and self.client.failed is None:
             time.sleep(0.02)
             missing = [t for role, t, _, _ in self._topics() if role not in self._latest]
         if missing:
+            lost = self.client.connections > 1 or not self.client.connected.is_set()
+            hint = (self.client.failed or f"the bridge closed the connection: {self.client.last_error}") if lost \
+                else "check the topic names and types"
             self.client.close()
             raise NetworkError(f"device {self.name!r}: no message on {', '.join(missing)} within "
-                               f"{self.p.connect_timeout:g} s (check the topic names and types)", where)
+                               f"{self.p.connect_timeout:g} s ({hint})", where)
         if self._publisher is None:
             self._stop.clear()
             self._publisher = threading.Thread(target=self._publish_loop, name=f"{self.name} commands", daemon=True)

@@ -21,6 +21,7 @@ from collections import Counter
 from typing import Callable
 
 MAX_MESSAGE = 32 * 2 ** 20           # bytes: an uncompressed colour camera frame in base64 fits
+STABLE = 5.0                         # s: a connection that lasts less counts as a failed attempt
 
 
 class BridgeClient:
@@ -31,7 +32,8 @@ class BridgeClient:
     url : str
         ``ws://host:port``.
     retries : int
-        Reconnection attempts in a row before giving up (then :attr:`failed` is set).
+        Reconnection attempts in a row before giving up (then :attr:`failed` is set); a connection
+        lost within ``STABLE`` s of opening does not end the row.
     backoff, backoff_max : float
         First wait between attempts (s), doubled after each failed one up to ``backoff_max``.
     report : callable(str), optional
@@ -90,7 +92,7 @@ class BridgeClient:
             try:
                 with connect(self.url, open_timeout=self.open_timeout, max_size=MAX_MESSAGE,
                              compression=None, proxy=None) as ws:
-                    session, attempts = True, 0
+                    session, opened = True, time.monotonic()
                     self._ws = ws
                     self.connections += 1
                     self._resend_all()
@@ -105,6 +107,11 @@ class BridgeClient:
                 break
             if session:
                 self.report(f"lost the connection to {self.url} ({self.last_error}); reconnecting")
+                lived = time.monotonic() - opened
+                if lived >= STABLE:
+                    attempts = 0
+                else:                            # a bridge that drops every connection: no endless storm
+                    self.last_error = f"{self.last_error or 'closed'}, {lived:.1f} s after connecting"
             attempts += 1
             if attempts > self.retries:
                 self.failed = (f"no connection to {self.url} after {self.retries} reconnection attempts "
