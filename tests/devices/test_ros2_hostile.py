@@ -1,12 +1,16 @@
 """The ros2 device against a rosbridge server that misbehaves: fake servers on 127.0.0.1 (free
-ports) that publish good messages, then garbage, or drop every connection.
+ports) that publish good messages, then garbage, drop every connection or stop answering.
 
 Each test starts its own server and stops it; every loop is bounded.
 """
 from __future__ import annotations
 
 import base64
+import hashlib
 import json
+import logging
+import socket
+import struct
 import threading
 import time
 
@@ -17,6 +21,7 @@ pytest.importorskip("websockets")
 
 from neurosim.cli import main  # noqa: E402
 from neurosim.devices.ros2 import messages as m  # noqa: E402
+from neurosim.devices.ros2 import protocol  # noqa: E402
 from neurosim.devices.ros2.device import Ros2Robot  # noqa: E402
 from tests.conftest import small_world  # noqa: E402
 
@@ -181,3 +186,87 @@ def test_a_bridge_that_drops_every_connection_at_the_start_is_named_so(tmp_path,
     assert rc == 2 and "Traceback" not in err
     assert "no message on" in err and "check the topic names" not in err
     assert "reconnection attempts" in err or "the bridge closed the connection" in err
+
+
+# -- a bridge that stops answering (its process frozen): a websocket server by hand ---------------
+def frame(text: str) -> bytes:
+    data = text.encode()
+    head = struct.pack("!BBH", 0x81, 126, len(data)) if len(data) < 65536 else struct.pack("!BBQ", 0x81, 127, len(data))
+    return head + data
+
+
+def handshake(conn: socket.socket) -> None:
+    req = b""
+    while b"\r\n\r\n" not in req:
+        chunk = conn.recv(4096)
+        if not chunk:
+            raise OSError("closed")
+        req += chunk
+    key = next(line.split(b":", 1)[1].strip() for line in req.split(b"\r\n")
+               if line.lower().startswith(b"sec-websocket-key"))
+    accept = base64.b64encode(hashlib.sha1(key + b"258EAFA5-E914-47DA-95CA-C5AB0DC85B11").digest()).decode()
+    conn.sendall(("HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  f"Sec-WebSocket-Accept: {accept}\r\n\r\n").encode())
+
+
+class FrozenBridge:
+    """One connection: 1 s of good messages, then nothing read, nothing answered (for 8 s)."""
+
+    def __init__(self):
+        self.srv = socket.socket()
+        self.srv.bind(("127.0.0.1", 0))
+        self.srv.listen(4)
+        self.srv.settimeout(5)
+        self.url = f"ws://127.0.0.1:{self.srv.getsockname()[1]}"
+        self.frozen = threading.Event()
+        threading.Thread(target=self._serve, daemon=True).start()
+
+    def _serve(self) -> None:
+        try:
+            conn, _ = self.srv.accept()
+            handshake(conn)
+            for _ in range(20):
+                for topic in ("/odom", "/imu", CAMERA):
+                    conn.sendall(frame(publish(topic, good(topic))))
+                time.sleep(0.05)
+            self.frozen.set()
+            time.sleep(8)
+            conn.close()
+        except OSError:
+            pass
+
+
+def test_a_bridge_that_stops_answering_is_lost_without_a_traceback(monkeypatch, capsys, caplog):
+    monkeypatch.setattr(protocol, "PING", 0.3)
+    bridge = FrozenBridge()
+    dev = device(bridge.url, retries=0)
+    try:
+        tick(dev)
+        assert bridge.frozen.wait(5)
+        end = time.monotonic() + 5
+        while dev.client.connected.is_set() and time.monotonic() < end:
+            time.sleep(0.05)
+        assert not dev.client.connected.is_set(), "a bridge silent for 2 x PING is not seen as lost"
+    finally:
+        dev.close()
+        bridge.srv.close()
+    err = capsys.readouterr().err
+    assert "keepalive ping timeout" in err and "Traceback" not in err, err
+    # websockets logs the timeout with its traceback; outside pytest (no handler on the root logger)
+    # logging's last resort printed it on stderr: it goes to a logger that stops it
+    assert not [r for r in caplog.records if r.name.startswith("websockets")], caplog.text
+    assert not protocol.QUIET.propagate and protocol.QUIET.handlers
+
+
+def test_closing_the_device_on_a_bridge_that_stopped_answering_is_prompt():
+    bridge = FrozenBridge()
+    dev = device(bridge.url)
+    try:
+        tick(dev)
+        assert bridge.frozen.wait(5) and dev.client.connected.is_set()
+    finally:
+        t0 = time.monotonic()
+        dev.close()                                       # zero commands, then the closing handshake
+        took = time.monotonic() - t0
+        bridge.srv.close()
+    assert took < 3, f"close() took {took:.1f} s"

@@ -15,6 +15,7 @@ advertisement and subscription is sent again.
 from __future__ import annotations
 
 import json
+import logging
 import threading
 import time
 from collections import Counter
@@ -22,6 +23,13 @@ from typing import Callable
 
 MAX_MESSAGE = 32 * 2 ** 20           # bytes: an uncompressed colour camera frame in base64 fits
 STABLE = 5.0                         # s: a connection that lasts less counts as a failed attempt
+CLOSE_TIMEOUT = 1.0                  # s: for a bridge that never answers the closing handshake
+PING = 20.0                          # s: keepalive pings; a bridge silent for 2 x PING is lost (websockets' default)
+#: websockets' own log, unheard: it prints a traceback when a bridge stops answering pings (the
+#: lost connection is reported by the client)
+QUIET = logging.getLogger("neurosim.rosbridge")
+QUIET.addHandler(logging.NullHandler())
+QUIET.propagate = False
 
 
 class BridgeClient:
@@ -91,7 +99,8 @@ class BridgeClient:
             session = False
             try:
                 with connect(self.url, open_timeout=self.open_timeout, max_size=MAX_MESSAGE,
-                             compression=None, proxy=None) as ws:
+                             close_timeout=CLOSE_TIMEOUT, ping_interval=PING, ping_timeout=PING,
+                             compression=None, proxy=None, logger=QUIET) as ws:
                     session, opened = True, time.monotonic()
                     self._ws = ws
                     self.connections += 1
