@@ -364,8 +364,9 @@ class Run:
         except DeviceStopped:
             self.status = "stopped"
             raise
-        except BaseException:
+        except BaseException as exc:
             self.status = "failed"
+            self.stop_reason = f"{type(exc).__name__}: {exc}"[:1000]     # in metrics.json: why it failed
             raise
         finally:
             self._ticking = False               # from here a signal is only noted: the save is never cut

@@ -415,7 +415,9 @@ def test_a_group_that_writes_another_shape_than_it_declared_stops_the_run(cli, w
     assert status == 2 and "error: 'a': group 'a' (constant) wrote its output 'out' with shape (1, 7), not the (1, 2)" \
                            in err, err
     assert "failed at tick 1: saved weights, record and metrics" in err
-    assert json.loads((tmp_path / "run" / "metrics.json").read_text())["status"] == "failed"
+    metrics = json.loads((tmp_path / "run" / "metrics.json").read_text())
+    assert metrics["status"] == "failed" and metrics["stop_reason"].startswith("NetworkError: ") \
+        and "wrote its output 'out' with shape (1, 7)" in metrics["stop_reason"]
 
 
 def test_a_realtime_run_with_a_long_dt_sleeps_in_slices_and_stops_within_one(load, tmp_path, monkeypatch):
