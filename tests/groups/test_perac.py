@@ -83,6 +83,27 @@ def test_landmark_percepts_what_follows_the_visibility():
     np.testing.assert_array_equal(first, [np.eye(2), np.eye(2)])    # the previous output is left as it was
 
 
+def test_landmark_percepts_egocentric_codes_the_azimuth_relative_to_the_heading():
+    # the device gives absolute azimuths 45 and 350 and, relative to the heading, 90 and -10;
+    # egocentric: true codes the latter. A = 4 neurons (0, 90, 180, 270), sigma = 90:
+    # 90 -> d = 90, 0, -90, -180 -> exp(-0.5), 1, exp(-0.5), exp(-2)
+    # -10 -> d = -10, -100, 170, 80 (as 350): exp(-0.5 (d/90)^2)
+    dev = StubArena([[45, 350]], [[1, 1]])
+    dev.obs["azimuth_ego"] = np.array([[90.0, -10.0]])
+    g = make(LandmarkPercepts, dev, azimuths=4, sigma=90.0, egocentric=True)
+    g.reset(1)
+    g.update({})
+    h, q = np.exp(-0.5), np.exp(-2.0)
+    l1 = np.exp(-0.5 * (np.array([10, 100, 170, 80]) / 90) ** 2)
+    np.testing.assert_allclose(g.out["where"][0], [[h, 1, h, q], l1])
+    # egocentric: false (the default) reads azimuth: 45 -> exp(-1/8), exp(-1/8), exp(-9/8), exp(-9/8)
+    g = make(LandmarkPercepts, dev, azimuths=4, sigma=90.0)
+    g.reset(1)
+    g.update({})
+    e1, e9 = np.exp(-1 / 8), np.exp(-9 / 8)
+    np.testing.assert_allclose(g.out["where"][0, 0], [e1, e1, e9, e9])
+
+
 def test_landmark_percepts_count_mismatch():
     dev = StubArena([[45, 350]], [[1, 1]])
     g = make(LandmarkPercepts, dev, azimuths=4, landmarks=3)
@@ -191,6 +212,14 @@ def test_transition_spikes_on_winner_change():
     np.testing.assert_array_equal(eps, [0, 1, 0, 1, 0, 1, 1])
 
 
+def test_transition_a_winner_needs_more_than_half():
+    # the winner is the argmax if its value is > 0.5, else "no winner": 0.4 -> none (as before the
+    # start: no spike), 0.6 -> place 0 (spike), 0.5 -> none (spike), 0.9 on place 1 (spike)
+    w = np.array([[0.4, 0], [0.6, 0], [0.5, 0], [0, 0.9]], float)
+    eps = drive("transition", inputs={"input": w})["out"][:, 0, 0]
+    np.testing.assert_array_equal(eps, [0, 1, 1, 1])
+
+
 # -- mean_movement -------------------------------------------------------------------------------
 
 def test_mean_movement_resets_on_epsilon():
@@ -293,6 +322,20 @@ def test_lms_vigilance_changes_the_weights_of_eq_5_over_the_whole_matrix(sparse_
     assert np.array_equal(next(lk for lk in eng[0].links if lk.learnable).W, W)
 
 
+def test_lms_vigilance_eq_2_mixes_desired_and_normalised_prediction():
+    # a fixed one_to_all link (no learning): s = W P with W = [[2, -1], [4, -3], [-2, -1]]
+    # t0: P = (1, 0): s = (2, 4, -2), s_max = 4 -> prediction (0.5, 1, -0.5);
+    #     V = 0.25, S^d = (1, 0, 0): A = 0.25 (1, 0, 0) + 0.75 (0.5, 1, -0.5) = (0.625, 0.75, -0.375)
+    # t1: P = (0, 1): s = (-1, -3, -1), s_max = -1 <= 0 -> prediction 0; V = 0.5: A = 0.5 S^d = (0.5, 0, 0)
+    W = [[2.0, -1.0], [4.0, -3.0], [-2.0, -1.0]]
+    out = drive("lms_vigilance", {"size": 3}, learning=False,
+                inputs={"input": [[1.0, 0.0], [0.0, 1.0]], "desired": [[1.0, 0.0, 0.0]] * 2,
+                        "vigilance": col(0.25, 0.5), "epsilon": col(0, 0)},
+                links={"input": {"kind": "one_to_all", "init": {"matrix": W}}})
+    np.testing.assert_allclose(out["prediction"][:, 0], [[0.5, 1, -0.5], [0, 0, 0]])
+    np.testing.assert_allclose(out["out"][:, 0], [[0.625, 0.75, -0.375], [0.5, 0, 0]])
+
+
 # -- sensorimotor_error -------------------------------------------------------------------------
 
 def test_sensorimotor_error_signed_wraparound():
@@ -319,3 +362,14 @@ def test_vigilance_truth_table():
     force = col(1, 1, 0, 0, 0, 0, 0)
     v = drive("vigilance", params, inputs={"PM": pm, "Ea": ea, "force": force})["out"][:, 0, 0]
     np.testing.assert_array_equal(v, [1, 1, 1, 0, 1, 1, 1])
+
+
+def test_vigilance_thresholds_are_strict():
+    # H0(y) = 1 only for y > 0: defaults tP+ 0.95, tP- 0.8, tEa+ 30
+    # PM = 0.95 (= tP+): (0.95 - 0.95) * anything = 0 -> 0, even with Ea = 90
+    # PM = 0.9, Ea = 30 (= tEa+): 0.05 * ([0]^+ + [0.8 - 0.9]^+ = 0) = 0 -> 0
+    # PM = 0.9, Ea = 30.5: 0.05 * 0.5 > 0 -> 1 | PM = 0.8 (= tP-), Ea = 0: 0.15 * (0 + 0) -> 0
+    # PM = 0.79, Ea = 0: 0.16 * 0.01 > 0 -> 1
+    v = drive("vigilance", inputs={"PM": col(0.95, 0.9, 0.9, 0.8, 0.79),
+                                   "Ea": col(90, 30, 30.5, 0, 0)})["out"][:, 0, 0]
+    np.testing.assert_array_equal(v, [0, 0, 1, 0, 1])
