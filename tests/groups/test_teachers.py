@@ -296,3 +296,33 @@ def test_human_model_no_first_demonstration_when_driving_backwards():
              reaction_ticks=0, reaction_jitter=0)
     np.testing.assert_array_equal(run(g, world, [[500, 1], [490, 1], [480, 1]])[:, 0], [0, 0, 0])
     assert g._lap.laps()[0] < 0
+
+
+def test_teacher_action_code_by_hand():
+    # on the route at (100, 0): target (140, 0), heading 0; size 4 (0, 90, 180, 270), sigma 90:
+    # d = 0, -90, -180, 90 -> 1, exp(-0.5), exp(-2), exp(-0.5)
+    world = StubWorld(STRAIGHT)
+    g = make(world, strategy="prescriptive", size=4, sigma=90.0)
+    run(g, world, [[100.0, 0.0]])
+    h = np.exp(-0.5)
+    np.testing.assert_allclose(g.out["action"][0], [1.0, h, np.exp(-2.0), h])
+
+
+def test_person_steers_from_the_robots_heading():
+    class Turned(StubWorld):
+        def pose(self):
+            return np.column_stack([self.xy, np.full(len(self.xy), 350.0)])   # heading 350
+
+    world = Turned(STRAIGHT)
+    g = make(world, strategy="person", size=4, sigma=90.0, person_turn=30.0)
+    run(g, world, [[100.0, 30.0]])
+    # no command yet: not driving, straight on -> heading 350 + 0 x 30 = 350, inactive
+    assert g.out["active"][0, 0] == 0 and g.out["heading"][0, 0] == pytest.approx(350.0)
+    g.command(True, 0.5)
+    run(g, world, [[100.0, 30.0]])
+    # 350 + 0.5 x 30 = 365 -> 5; d to 0, 90, 180, 270 = 5, -85, -175, 95 -> exp(-d^2 / 16200)
+    assert g.out["active"][0, 0] == 1 and g.out["heading"][0, 0] == pytest.approx(5.0)
+    np.testing.assert_allclose(g.out["action"][0], np.exp(-np.array([25.0, 7225.0, 30625.0, 9025.0]) / 16200))
+    g.command(True, -3.0)                                    # clipped to -1: 350 - 30 = 320
+    run(g, world, [[100.0, 30.0]])
+    assert g.out["heading"][0, 0] == pytest.approx(320.0)
