@@ -148,3 +148,15 @@ def test_wheel_actuator_drives_an_arena_robot(tmp_path):
     pose = _arena_drive(tmp_path, "wheel_actuator", {"input": [[1.0, 2.0]] * 2}, 2)
     a = np.array([0.1, 0.2])
     assert pose == pytest.approx([10 + 1.5 * np.cos(a).sum(), 10 + 1.5 * np.sin(a).sum(), np.degrees(0.2)])
+
+
+def test_motor_recodes_the_prediction_by_hand():
+    # size 4 (0, 90, 180, 270), sigma 90. Prediction (1, 1, 0, 0): vector (1, 1) -> 45 degrees;
+    # re-coded: d = 45, -45, -135, 135 -> exp(-1/8), exp(-1/8), exp(-9/8), exp(-9/8)
+    out = drive("motor", {"size": 4, "sigma": 90.0}, inputs={"input": [[1.0, 1.0, 0.0, 0.0]]})
+    e1, e9 = np.exp(-1 / 8), np.exp(-9 / 8)
+    np.testing.assert_allclose(out["performed"][0, 0], [e1, e1, e9, e9])
+    assert out["heading"][0, 0, 0] == pytest.approx(45.0)
+    # sigma 45: exp(-0.5 (45/45)^2) = exp(-0.5), exp(-0.5 (135/45)^2) = exp(-4.5)
+    out = drive("motor", {"size": 4, "sigma": 45.0}, inputs={"input": [[1.0, 1.0, 0.0, 0.0]]})
+    np.testing.assert_allclose(out["performed"][0, 0], np.exp([-0.5, -0.5, -4.5, -4.5]))
