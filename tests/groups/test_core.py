@@ -51,6 +51,21 @@ def test_neurons_transfer_functions(params, x, expected):
     np.testing.assert_allclose(out[0, 0], expected, atol=1e-6)
 
 
+@pytest.mark.parametrize("params, x, expected", [
+    # the bias is added before f: relu max(u + 0.5 - 1, 0): u = 1 -> 0.5, u = 0.2 -> 0
+    ({"transfer": "relu", "threshold": 1.0, "bias": 0.5}, [1.0, 0.2], [0.5, 0.0]),
+    # threshold: 1 if u + bias > 0.5: 0.3 + 0.25 = 0.55 -> 1, 0.2 + 0.25 = 0.45 -> 0
+    ({"transfer": "threshold", "threshold": 0.5, "bias": 0.25}, [0.3, 0.2], [1.0, 0.0]),
+    # sigmoid 1 / (1 + exp(-(u + 1))): u = -1 -> 0.5, u = 0 -> 1 / (1 + e^-1) = 0.731059
+    ({"transfer": "sigmoid", "bias": 1.0}, [-1.0, 0.0], [0.5, 0.731059]),
+    # tanh with the default slope 1: tanh(u + 0.5): u = 0.5 -> tanh(1) = 0.761594, u = -0.5 -> 0
+    ({"transfer": "tanh", "bias": 0.5}, [0.5, -0.5], [0.761594, 0.0]),
+])
+def test_neurons_bias_is_added_before_the_transfer(params, x, expected):
+    out = drive("neurons", {"size": 2, **params}, inputs={"input": [x]})["out"]
+    np.testing.assert_allclose(out[0, 0], expected, atol=1e-6)
+
+
 def test_neurons_sum_their_input_links():
     out = drive("neurons", {"size": 2}, inputs={"input": [[1.0, 2.0]], "input#2": [[10.0, 20.0]]},
                 links={"input#2": {"weight": 0.5}})["out"]
