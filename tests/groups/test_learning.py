@@ -165,6 +165,14 @@ def test_oja_step_by_hand():
     np.testing.assert_allclose(eng.links[0].W, [[0.5375, 0.6875]])
 
 
+def test_oja_with_decay_and_modulation_by_hand():
+    _, eng = run("hebb", {"size": 1, "rate": 0.1, "decay": 0.2, "rule": "oja"},
+                 {"input": [[1.0, 2.0]], "modulation": [[2.0]]}, {"input": HALF})
+    # y = 0.5 + 1 = 1.5; rate x m = 0.2; dW = 0.2 * 1.5 ([1, 2] - 1.5 * 0.5) - 0.2 * 0.5
+    #    = 0.3 [0.25, 1.25] - 0.1 = [-0.025, 0.275] -> W = [0.475, 0.775]
+    np.testing.assert_allclose(eng.links[0].W, [[0.475, 0.775]])
+
+
 def test_oja_finds_the_first_principal_component():
     rng = np.random.default_rng(2)
     # covariance [[3, 1], [1, 3]]: eigenvalues 4 along (1, 1) / sqrt 2, 2 along (1, -1) / sqrt 2
