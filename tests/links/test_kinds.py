@@ -281,6 +281,19 @@ def test_neighborhood_gaussian_impulse_response():
     np.testing.assert_allclose(link.forward(x)[0, 3:8], [0.0, 0.606531, 1.0, 0.606531, 0.0], atol=1e-6)
 
 
+def test_neighborhood_weight_scales_explicit_and_gaussian_kernels():
+    x = np.zeros((1, 7))
+    x[0, 3] = 1.0
+    # explicit [1, 2, 3] times weight 2: the impulse at 3 gives out[2] = 2*3, out[3] = 2*2, out[4] = 2*1
+    out = drive("neurons", {"size": 7}, inputs={"input": x},
+                links={"input": {"kind": "one_to_neighborhood", "kernel": [1.0, 2.0, 3.0], "weight": 2.0}})
+    np.testing.assert_allclose(out["out"][0], [[0, 0, 6, 4, 2, 0, 0]])
+    # gaussian sigma 2, radius 2, weight 0.5: 0.5 exp(-d^2 / 8) for d = 0, 1, 2:
+    # 0.5, 0.5 * 0.882497 = 0.441248, 0.5 * 0.606531 = 0.303265
+    link = make("one_to_neighborhood", (7,), (7,), kernel="gaussian", sigma=2.0, radius=2, weight=0.5)
+    np.testing.assert_allclose(link.forward(x)[0], [0, 0.303265, 0.441248, 0.5, 0.441248, 0.303265, 0], atol=1e-6)
+
+
 def test_neighborhood_kernel_wider_than_a_wrapped_map():
     link = make("one_to_neighborhood", (3,), (3,), kernel="box", radius=2, wrap=True)
     # 5 taps on a ring of 3: neuron i sees i-2, i-1, i, i+1, i+2 = every neuron once, i-2 and i+1
