@@ -101,6 +101,14 @@ def test_panorama_camera_rejects_a_panorama_of_the_wrong_size():
         g.update({})
 
 
+def test_panorama_camera_averages_a_colour_panorama_to_grey():
+    # (B, H, W, 3) = (1, 1, 2, 3): (0.1 + 0.2 + 0.3) / 3 = 0.2, (1 + 0.5 + 0) / 3 = 0.5
+    pano = np.array([[[[0.1, 0.2, 0.3], [1.0, 0.5, 0.0]]]])
+    g = make("panorama_camera", {}, device=StubCamera(pano, np.array([0.0]), (1, 2)))
+    g.update({})
+    np.testing.assert_allclose(g.out["image"], [[[0.2, 0.5]]], rtol=1e-6)
+
+
 # -- points_of_interest -------------------------------------------------------------------------
 def test_points_fall_on_the_corners_of_rectangles():
     # 3 rectangles -> 12 corners; corners respond more than straight edges (an L-shaped ridge of
@@ -307,6 +315,19 @@ def test_views_are_normalised_and_zero_for_missing_points():
     assert np.all(v[2] == 0)                 # a flat region of the image has nothing to show
 
 
+def test_log_polar_samples_of_a_ramp_by_hand():
+    # image value c + 2 r (a plane: bilinear sampling is exact on it), no smoothing. size [2, 4],
+    # inner 0.5, radius 8: r_i = 0.5 * 16 ** ((i + 0.5) / 2) = 1, 4 (whole pixels, sampled exactly
+    # on OpenCV's 1/32-pixel interpolation grid); t_j = 0, 90, 180, 270 from +column towards +row.
+    # Around (10, 20) a sample is 40 + r (cos t + 2 sin t): r (1, 2, -1, -2); the mean (40) goes,
+    # the norm is sqrt(10 + 16 * 10) = sqrt(170)
+    rr, cc = np.mgrid[0:20, 0:40]
+    img = (cc + 2.0 * rr)[None]
+    out = drive("log_polar_views", {"size": [2, 4], "inner": 0.5, "radius": 8.0, "smooth": 0.0},
+                inputs={"image": img, "points": np.array([[[10.0, 20.0]]])})["views"][0, 0, 0]
+    np.testing.assert_allclose(out, np.array([1, 2, -1, -2, 4, 8, -4, -8]) / math.sqrt(170), atol=1e-6)
+
+
 def test_a_quarter_turn_of_the_patch_is_a_cyclic_shift_along_theta():
     # np.rot90: new(di, dj) = old(dj, -di). Sampling new at angle t (offsets r sin t, r cos t)
     # reads old at (r cos t, -r sin t), i.e. at angle t + 90: view_new[:, j] = view_old[:, j + T/4].
@@ -354,6 +375,17 @@ def test_one_shot_recruitment_and_recognition():
     np.testing.assert_allclose(act[1, 0], [1 / math.sqrt(1.0025), 0, 0, 0, 0])
     np.testing.assert_allclose(act[1, 1], [0, 0, 1, 0, 0])      # recognised in the tick it is learned
     np.testing.assert_allclose(act[2], [[0, 1, 0, 0, 0], [0, 0, 0, 0, 0], [0, 0, 1, 0, 0]], atol=1e-12)
+
+
+def test_the_vigilance_decides_recruitment():
+    # E0 is learned at tick 0; at tick 1 the view 0.8 E0 + 0.6 E1 matches it by cos = 0.8:
+    # vigilance 0.9 (0.8 < 0.9): recruited, count 2, it wins with match 1;
+    # vigilance 0.7 (0.8 >= 0.7): recognised as landmark 0 with activity 0.8, count 1
+    ticks = np.array([[E[0]], [0.8 * E[0] + 0.6 * E[1]]])
+    for vigilance, count, act in ((0.9, 2, [0, 1, 0]), (0.7, 1, [0.8, 0, 0])):
+        out = drive("landmarks", {"capacity": 3, "vigilance": vigilance}, inputs={"views": ticks})
+        assert out["count"][1, 0, 0] == count
+        np.testing.assert_allclose(out["activity"][1, 0, 0], act, atol=1e-12)
 
 
 def test_views_of_one_tick_are_not_learned_twice_and_capacity_holds():
