@@ -149,6 +149,25 @@ def test_missing_points_are_marked():
     assert np.all(out["points"][0, 0, 4:] == -1)
 
 
+@pytest.mark.parametrize("sigma1, sigma2, expected", [(1.5, 3.0, 0.486348), (1.0, 2.0, 0.647258)])
+def test_dog_response_of_a_single_bright_pixel_by_hand(sigma1, sigma2, expected):
+    # one 1 on 0: the 3 x 3 Sobel magnitude |S| is 2 at the 4 neighbours and sqrt 2 at the 4
+    # diagonals (0 at the pixel). R = G_sigma1 * |S| - G_sigma2 * |S| peaks at the pixel itself, where
+    # G_s * |S| = 8 g(0) g(1) + 4 sqrt(2) g(1)^2, g(k) = exp(-k^2 / (2 s^2)) / Z the Gaussian cut at
+    # 4 s and normalised (Z = sum over |k| <= 4 s):
+    #   s = 1:   Z = 2.506621, g(0) = 0.398943, g(1) = 0.241971 -> 1.103473
+    #   s = 1.5: Z = 3.759904, g(0) = 0.265964, g(1) = 0.212968 -> 0.709702
+    #   s = 2:   Z = 5.013168, g(0) = 0.199475, g(1) = 0.176036 -> 0.456215
+    #   s = 3:   Z = 7.519671, g(0) = 0.132985, g(1) = 0.125798 -> 0.223354
+    # so R = 0.709702 - 0.223354 = 0.486348 (1.5, 3) and 1.103473 - 0.456215 = 0.647258 (1, 2)
+    img = np.zeros((1, 40, 60))
+    img[0, 20, 30] = 1.0
+    out = drive("points_of_interest", {"n": 1, "sigma1": sigma1, "sigma2": sigma2, "margin": 2},
+                inputs={"image": img})
+    np.testing.assert_array_equal(out["points"][0, 0, 0], [20, 30])
+    assert out["strength"][0, 0, 0] == pytest.approx(expected, rel=1e-5)
+
+
 def test_margin_top_keeps_the_points_below_a_row():
     # one rectangle, rows 10..29 and columns 10..39 of a 40 x 60 image: its corners are the 4
     # strongest points (rows ~10 and ~29). With margin_top 20 the band is rows 20 .. 37 (margin 2
