@@ -213,8 +213,9 @@ class PlaceCells(Group):
 class Transition(Group):
     """eps(t) of Eq. 4-5: 1 when the winning place differs from the previous tick's, else 0.
 
-    The paper's ``eps(t) = [P_i(t) - P_i(t - dt)]^+``; "no winner" counts as a place of its own, so
-    the first recruited place appearing is a transition.
+    The paper's ``eps(t) = [P_i(t) - P_i(t - dt)]^+``; the winner is the place whose one-hot entry
+    is above 0.5, and "no winner" (none above 0.5) counts as a place of its own, so the first
+    recruited place appearing is a transition.
     """
 
     ports = {"input": Port("input", doc="P: the winner one-hot (place_cells.winner)")}
