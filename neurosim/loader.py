@@ -1,4 +1,4 @@
-"""Loading and checking a network file (docs/file-format.md).
+"""Loading and checking a network file (docs/architecture.md §2).
 
 :func:`load_network` reads a YAML network file (or takes a mapping), applies ``--set`` overrides,
 expands ``include``, imports ``plugins``, and checks every group, link, device and record entry

@@ -1,4 +1,4 @@
-"""The ``run:`` section of a network file: phases, reported figures, snapshot and basin grid (docs/file-format.md).
+"""The ``run:`` section of a network file: phases, reported figures, snapshot and basin grid (docs/run-directory.md).
 
 :class:`RunParams` declares the section; :func:`check_run` checks its references to groups and
 devices once the groups are known, so that a bad phase stops the load, not the run.

@@ -1,7 +1,7 @@
 # The K-Team Koala of the paper (Section V: "Koala KTeam robots are 30 cm wide"), simplified to a
 # differential drive: two driven wheels on one axle and a free spherical caster at the back.
 # The robot's origin is the middle of the axle, on the ground; +x is forward. Lengths in metres,
-# masses in kilograms. Read by the pybullet device (neurosim/devices/pybullet_robot.py).
+# masses in kilograms. Read by the pybullet device (neurosim/devices/pybullet_robot/: schema.py reads it, body.py builds it).
 type: differential_drive
 name: koala
 width: 0.30            # overall width, wheels included (the paper's robot width)
