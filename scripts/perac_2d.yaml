@@ -29,7 +29,7 @@ groups:
   #  * lookahead 14: when the trainer drives along the route (prescriptive, the human's
   #    demonstrations) he steers at the route 14 px ahead, ~2 turning radii (7.6 px): a smooth
   #    guide that takes the corners the way a driver does. With 10 px the guide hugs the route
-  #    so tightly that a purely prescriptive network often replays it well (see README);
+  #    so tightly that a purely prescriptive network often replays it well (see docs/results.md);
   #  * correction_lookahead 10: when he takes over to bring the robot back (proscriptive, the
   #    human's corrections) he steers decisively, at the route 10 px ahead, so that the movement
   #    he imposes differs from the robot's by more than tEa+ (30 deg) even 10 px away from the

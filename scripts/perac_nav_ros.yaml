@@ -44,7 +44,7 @@ groups:
   # instead of 0.88, while the similarity 1 m away rises less (0.71 -> 0.78): recognition stands out
   # of the noise. With the trace and the thresholds below (and before the trainer's first
   # demonstration lap) the default room was followed within 0.30 m instead of 0.46 m, the rooms of
-  # robots/worlds/ not used for tuning within 0.43-0.66 m instead of 0.64-1.07 m (seed 1, README).
+  # robots/worlds/ not used for tuning within 0.43-0.66 m instead of 0.64-1.07 m (seed 1, docs/results.md).
   # decay 0.7 (a longer trace) was not better.
   trace:    {type: leaky_integrator, decay: 0.5, every: camera}
   # -- Fig. 2: places and place-action learning ----------------------------------------------------
@@ -77,7 +77,7 @@ groups:
     # correcting and demonstrating. Without the first lap the robot's first, uninformed laps are
     # only corrected, and it learned the trainer's late corrections (the staircase on the diagonal
     # of room_9x7_tri): over the default room and the four unseen rooms, seeds 1-3, 11 of 12
-    # unseen-room runs within 2 widths with it, 8 of 12 without (README)
+    # unseen-room runs within 2 widths with it, 8 of 12 without (docs/results.md)
     first_demo_laps: 1
     demo_ticks: 300          # 30 s of demonstration ...
     observe_ticks: 300       # ... then 30 s of observing and correcting
