@@ -1,6 +1,7 @@
-# One interprediction cell of Promethe's interprediction.script (/work/shared/promethe-examples/,
-# the SPpPF block: "SP predicted from PF"), translated by hand. Two sensory modalities, each a value
-# in [0, 1] coded on 5 neurons (Promethe's f_extract_val_to_vector_non_circular); an LMS group (type
+# One interprediction cell of Promethe's interprediction.script (the SPpPF block: "SP predicted
+# from PF"; its groups and links are in docs/examples.md), translated by hand. Two sensory
+# modalities, each a value in [0, 1] coded on 5 neurons (Promethe's
+# f_extract_val_to_vector_non_circular); an LMS group (type
 # 28) predicts the SP code from the PF code; the prediction error is split into its positive and
 # negative parts (Error+ and Error-, type 0 neurons with +-1 links) and summed (|error|); a second
 # LMS on a bias neuron learns the error's running mean (MerrorSPpPF: f_bias, learn_factor 0.05);
