@@ -76,9 +76,11 @@ def main(argv=None) -> int:
     for name, g in eng.groups.items():
         key = f"group:{name}"
         g.update = timed(g.update, key, acc, calls)
-        g.learn = timed(g.learn, f"learn:{name}", acc, calls)     # learning is counted in the rest
+        if g.learn is not None:                                   # learning is counted in the rest
+            g.learn = timed(g.learn, f"learn:{name}", acc, calls)
         if g.type_name in VISION:
             vision.append(name)
+    eng.reset()                       # the engine's tick plan takes the timed methods from its reset
     eng.run(args.warmup)
     acc.clear()
     calls.clear()
