@@ -60,6 +60,9 @@ class Device:
     #: Parameters that say how the device runs, not what it computes (a window, helper
     #: processes): left out of the network's hash, so weights carry over when they change.
     execution_params: ClassVar[tuple[str, ...]] = ()
+    #: The parameter that names the file of each role of :meth:`files` (a run directory points it at
+    #: its copy of that file; left out of the network's hash, whose weights hash the contents).
+    file_params: ClassVar[dict[str, str]] = {"world": "file", "robot": "robot_file"}
 
     def __init__(self, name: str, params: Params, base_dir: str = "."):
         self.name = name
@@ -123,6 +126,7 @@ class Device:
         pass
 
     def files(self) -> dict:
+        """``{role: path}`` of the files the device read (its world, its robot): a run copies them."""
         return {}
 
     def pause(self) -> None:

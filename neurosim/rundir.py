@@ -32,8 +32,6 @@ from neurosim.fileio import check_output, read_input, sha256, write_bytes, write
 from neurosim.yamlio import load_file
 
 INPUTS = "inputs.json"
-#: the device parameter that names the file of each role of :meth:`~neurosim.device.Device.files`
-FILE_PARAMS = {"world": "file", "robot": "robot_file"}
 WHERE = Loc("--out")
 #: the first line of a run's network.yaml (the hash follows): what marks a directory as a neurosim run
 HEADER = "# resolved network file; sha256[:16] = "
@@ -379,18 +377,27 @@ def input_overrides(run_dir: Path, devices: bool = True) -> list[str]:
             elif sha256(orig) != f["sha256"]:
                 print(f"warning: {orig} ({what}) has changed since the run; using the run's copy {copy}",
                       file=sys.stderr)
-            if data:
-                sets.append(f"{owner}={json.dumps(str(copy.resolve()))}")
-            elif f["role"] in FILE_PARAMS:
-                sets.append(f"devices.{owner}.{FILE_PARAMS[f['role']]}={json.dumps(str(copy.resolve()))}")
+            param = owner if data else _file_params(names, owner).get(f["role"])
+            if param is not None:
+                sets.append(f"{param if data else f'devices.{owner}.{param}'}={json.dumps(str(copy.resolve()))}")
     return sets
 
 
-def _devices(run_dir: Path) -> set | None:
-    """The names of the devices of a run's network.yaml; None when it cannot be read (loading it says why)."""
+def _devices(run_dir: Path) -> dict | None:
+    """``{name: type}`` of the devices of a run's network.yaml; None when it cannot be read (loading it
+    says why)."""
     try:
         data = load_file(run_dir / "network.yaml")
     except NetworkError:
         return None
     devices = data.get("devices") if isinstance(data, dict) else None
-    return set(devices) if isinstance(devices, dict) else set()
+    return {n: (d or {}).get("type") if isinstance(d, dict) else None
+            for n, d in devices.items()} if isinstance(devices, dict) else {}
+
+
+def _file_params(names: dict | None, device: str) -> dict[str, str]:
+    """The parameters that name a device's files, by role (:attr:`Device.file_params` of its type)."""
+    from neurosim.device import Device
+    from neurosim.registry import DEVICE_TYPES, load_builtins
+    load_builtins()
+    return getattr(DEVICE_TYPES.get((names or {}).get(device)), "file_params", Device.file_params)

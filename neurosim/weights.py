@@ -18,15 +18,16 @@ from pathlib import Path
 
 import numpy as np
 
+from neurosim.device import Device
 from neurosim.errors import Loc, NetworkError, ShapeError
 from neurosim.fileio import read_data, sha256
 from neurosim.limits import check_bytes
-from neurosim.rundir import FILE_PARAMS, data_files, file_slots
+from neurosim.rundir import data_files, file_slots
 
 
 def network_hash(spec) -> str:
     """Hash of the resolved network without what a run may change freely (its seed, where its
-    devices', signals' and links' files are: their contents are hashed apart, see
+    devices' (:attr:`~neurosim.device.Device.file_params`), signals' and links' files are: their contents are hashed apart, see
     :func:`provenance`; its devices' :attr:`~neurosim.device.Device.execution_params`)."""
     from neurosim.registry import DEVICE_TYPES, load_builtins
     load_builtins()
@@ -36,7 +37,7 @@ def network_hash(spec) -> str:
 
     def free(d) -> set:
         cls = DEVICE_TYPES.get((d or {}).get("type"))
-        return {*FILE_PARAMS.values(), *getattr(cls, "execution_params", ())}
+        return {*getattr(cls, "file_params", Device.file_params).values(), *getattr(cls, "execution_params", ())}
     data["devices"] = {n: {k: v for k, v in (d or {}).items() if k not in free(d)}
                        for n, d in (data.get("devices") or {}).items()}
     return hashlib.sha256(repr(data).encode()).hexdigest()[:16]

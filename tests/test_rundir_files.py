@@ -86,3 +86,23 @@ def test_data_files_are_named_by_the_set_key_that_names_them(tmp_path):
             "run": {"phases": [{"name": "x"}, {"name": "y", "set": {"a": {"file": str(f)}, "c": {"size": 2}}}]}}
     assert data_files(data) == {"groups.a.file": str(f), "links.1.init.file": str(f),
                                 "run.phases.1.set.a.file": str(f)}
+
+
+def test_a_ros2_run_keeps_a_copy_of_its_world_and_robot_files(tmp_path):
+    """The ros2 device reads a world file (its `world` parameter) and its robot file: a run copies
+    them as it copies a simulated robot's, and an analysis reads the copy through `world`."""
+    from neurosim.engine import Engine
+    from neurosim.loader import load_network
+    from neurosim.rundir import HEADER, copy_inputs, input_overrides
+    spec = load_network(ROOT / "scripts" / "perac_nav_ros.yaml")
+    eng = Engine(spec)                       # the device connects at the first tick, not here
+    try:
+        (tmp_path / "network.yaml").write_text(f"{HEADER}{spec.digest()}\n" + spec.resolved_yaml())
+        record = copy_inputs(tmp_path, eng)
+    finally:
+        eng.close()
+    assert [f["role"] for f in record["robot"]] == ["world", "robot"]
+    assert record["robot"][1]["copy"] == "inputs/robot/koala.yaml"
+    copy = tmp_path / "inputs" / "robot" / "worlds" / "room_10x7.yaml"
+    assert input_overrides(tmp_path) == [f"devices.robot.world={json.dumps(str(copy))}"]
+    assert load_network(tmp_path / "network.yaml", input_overrides(tmp_path)).devices["robot"][1].world == str(copy)

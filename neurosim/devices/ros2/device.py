@@ -60,6 +60,7 @@ class Ros2Robot(Device):
     """A robot behind a rosbridge v2 websocket (see the module docstring). Batch 1 only."""
 
     realtime = True
+    file_params = {"world": "world"}          # a robot file is read from the world's, as it names it
 
     class Params(Params):
         url: str = Field("ws://127.0.0.1:9090", pattern=r"^wss?://", description="the rosbridge server")
@@ -294,6 +295,9 @@ class Ros2Robot(Device):
 
     def route(self):
         return self.facts.route
+
+    def files(self) -> dict:
+        return dict(self.facts.files)
 
     def pause(self) -> None:
         self._paused = True

@@ -17,6 +17,7 @@ class WorldFacts:
     speed: float = 0.4
     max_turn: float = 60.0
     turn_gain: float = 3.0
+    files: dict = field(default_factory=dict)    # {role: path} of the files read (the world, its robot)
 
 
 def read_facts(base_dir, file: str | None, device: str) -> WorldFacts:
@@ -32,13 +33,15 @@ def read_facts(base_dir, file: str | None, device: str) -> WorldFacts:
         w = arena2d.read_world(path)
         route = Route(w.route.points, w.route.closed)
         return WorldFacts(route, {"size": list(w.size), "landmarks": [list(p) for p in w.landmarks],
-                                  "route_points": route.points.tolist(), "closed": route.closed})
+                                  "route_points": route.points.tolist(), "closed": route.closed},
+                          files={"world": path})
     w = pb.read_world(path)
-    robot = pb.read_robot(pb.find_robot_file(path, w.robot.file))
+    robot_path = pb.find_robot_file(path, w.robot.file)
+    robot = pb.read_robot(robot_path)
     route = Route(w.route.points, w.route.closed)
     summary = {"size": list(w.room.size), "route_points": route.points.tolist(), "closed": route.closed,
                "objects": [{"shape": o.shape, "position": list(o.position), "size": list(o.size), "yaw": o.yaw}
                            for o in w.objects],
                "robot_width": robot.width, "outdoor": w.outdoor, "walls": not w.outdoor}
     return WorldFacts(route, summary, (w.camera.width, w.camera.height), w.camera.every, w.robot.speed,
-                      w.robot.max_turn, w.robot.turn_gain)
+                      w.robot.max_turn, w.robot.turn_gain, files={"world": path, "robot": robot_path})
