@@ -24,13 +24,14 @@ def serve(run, host: str = "127.0.0.1", port: int = 8765, speed: float | None = 
           flush=True)
     try:
         run.execute()
-        session.finished = True
+        session.finish()
         session.frames.emit(session.status)
         if stay:
             print(f"the run has finished and is saved in {run.out}; the page stays up until Ctrl-C",
                   file=sys.stderr, flush=True)
             _wait_for_sigint(session)
     finally:
+        session.finish()                    # an interrupted run too: what was queued is answered
         session.close()
         server.stop()
     return session

@@ -244,10 +244,8 @@ class LiveServer:
             self.session.drive = (msg["active"], float(turn), time.perf_counter())
         elif kind == "params":
             await self._send(client, self._params(msg["group"]))
-        elif self.session.finished:
-            await self._send(client, {"type": "error", "message": "the run has finished", "for": kind})
         else:
-            self.session.inputs.put((msg, self._reply(client)))
+            self.session.submit(msg, self._reply(client))
 
     def _known_view(self, view) -> bool:
         """Whether ``view`` is one the run can show (:data:`VIEWS`, a group or one of its outputs)."""

@@ -16,6 +16,7 @@ import json
 import queue
 import shutil
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -67,6 +68,7 @@ class Session:
         self.pending_steps = 0
         self.speed = speed
         self.finished = False
+        self._lock = threading.Lock()       # between submit (the server's thread) and finish (the run's)
         self.frames = Frames(run)
         self.persons = [n for n, g in self.engine.groups.items() if isinstance(g, Teacher)]
         self.drive = (False, 0.0, 0.0)      # the page's latest (active, turn, wall time), set by the server
@@ -95,6 +97,27 @@ class Session:
         if self._log is not None:
             self._log.close()
             self._log = None
+
+    # -- from the server's thread --------------------------------------------------------------
+    def submit(self, msg: dict, reply) -> None:
+        """Queue a message for the next tick boundary, or answer that the run has finished."""
+        with self._lock:
+            if not self.finished:
+                self.inputs.put((msg, reply))
+                return
+        reply({"type": "error", "message": "the run has finished", "for": msg["type"]})
+
+    def finish(self) -> None:
+        """The run has ended: what comes from now on is refused, and what was queued after its last
+        tick boundary (never applied, never logged) is answered so."""
+        with self._lock:
+            self.finished = True
+        while True:
+            try:
+                msg, reply = self.inputs.get_nowait()
+            except queue.Empty:
+                return
+            reply({"type": "error", "message": "the run has finished: not applied", "for": msg["type"]})
 
     # -- between two ticks --------------------------------------------------------------------
     def before_tick(self, run) -> None:

@@ -1,0 +1,68 @@
+"""Sequences of a live session that once broke its run directory or its replay: edits that reach the
+run as it ends, a session with no tick, a replay with no live record to compare with, and an edit
+that a phase's own ``set:`` made valid."""
+from __future__ import annotations
+
+import asyncio
+import json
+import time
+
+import aiohttp
+
+from neurosim.cli import main
+from neurosim.live.session import Session
+from neurosim.network import load_network
+from neurosim.run import Run
+from tests.live.conftest import ROOT, LiveProcess
+
+LIVE = str(ROOT / "scripts/perac_live.yaml")
+
+
+async def _flood(port: int, seconds: float) -> tuple[int, dict]:
+    """Send parameter edits as fast as possible for ``seconds``; count the answers of each kind."""
+    sent, got = 0, {"ok": 0, "finished": 0, "other": 0}
+    async with aiohttp.ClientSession() as http:
+        async with http.ws_connect(f"http://127.0.0.1:{port}/ws") as ws:
+            async def send():
+                nonlocal sent
+                end = time.monotonic() + seconds
+                while time.monotonic() < end:
+                    await ws.send_str(json.dumps({"type": "set", "group": "vigilance", "key": "tEa_plus",
+                                                  "value": str(20 + sent % 7)}))
+                    sent += 1
+                    await asyncio.sleep(0.001)
+
+            async def receive():
+                end = time.monotonic() + seconds + 3
+                while time.monotonic() < end and (time.monotonic() < end - 3 or sum(got.values()) < sent):
+                    try:
+                        msg = await ws.receive(timeout=max(0.01, end - time.monotonic()))
+                    except asyncio.TimeoutError:
+                        break
+                    if msg.type != aiohttp.WSMsgType.TEXT:
+                        continue
+                    d = json.loads(msg.data)
+                    if d.get("ok"):
+                        got["ok"] += 1
+                    elif d.get("type") == "error" and d["message"].startswith("the run has finished"):
+                        got["finished"] += 1
+                    elif d.get("type") != "status":
+                        got["other"] += 1
+            await asyncio.gather(send(), receive())
+    return sent, got
+
+
+
+def test_every_edit_is_answered_when_the_run_ends_under_it(tmp_path):
+    """Edits sent while the last phase ends and the run directory is saved were queued and never
+    answered (nor applied, nor logged): each is now applied and logged, or refused as too late."""
+    live = LiveProcess(tmp_path / "run", "--speed", "max", "--steps", "600")
+    try:
+        sent, got = asyncio.run(_flood(live.port, 3.0))
+        rc, err = live.interrupt()
+    finally:
+        live.kill()
+    assert rc == 0, err
+    assert got["other"] == 0 and got["finished"] > 0 and got["ok"] + got["finished"] == sent, (sent, got)
+    log = [json.loads(x) for x in (tmp_path / "run/inputs.jsonl").read_text().splitlines()]
+    assert sum(e["input"] == "param" for e in log) == got["ok"]
