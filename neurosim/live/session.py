@@ -94,6 +94,8 @@ class Session:
         self._log.write(json.dumps({"tick": int(self.engine.t), **entry}) + "\n")
 
     def close(self) -> None:
+        if self._log is None and self.run.status != "not started":   # a session with no tick has its log too
+            self._write({"input": "session", "paused": self.paused})
         if self._log is not None:
             self._log.close()
             self._log = None

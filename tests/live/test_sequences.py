@@ -66,3 +66,11 @@ def test_every_edit_is_answered_when_the_run_ends_under_it(tmp_path):
     assert got["other"] == 0 and got["finished"] > 0 and got["ok"] + got["finished"] == sent, (sent, got)
     log = [json.loads(x) for x in (tmp_path / "run/inputs.jsonl").read_text().splitlines()]
     assert sum(e["input"] == "param" for e in log) == got["ok"]
+
+
+def test_a_session_with_no_tick_has_its_log_and_replays(tmp_path, capsys):
+    assert main(["run", LIVE, "--serve", "--port", "0", "--steps", "0", "--quiet", "--out", str(tmp_path / "a")]) == 0
+    log = [json.loads(x) for x in (tmp_path / "a/inputs.jsonl").read_text().splitlines()]
+    assert [e["input"] for e in log] == ["start", "session"] and log[0]["steps"] == 0
+    assert main(["replay", str(tmp_path / "a"), "--quiet"]) == 0
+    assert "identical to the live session's" in capsys.readouterr().out
