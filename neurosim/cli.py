@@ -236,7 +236,9 @@ def cmd_replay(args) -> int:
     with reading(Path(args.run_dir)):            # a session still under way there is refused
         run, same = replay(args.run_dir, out=args.out, quiet=args.quiet)
     print(f"replayed {run.engine.t} ticks into {run.out}/: record.npz "
-          + ("identical to the live session's" if same else "DIFFERS from the live session's"))
+          + ("identical to the live session's" if same else "DIFFERS from the live session's" if same is False
+             else "not compared: there is no live record.npz to compare it with (the session was killed "
+                  "before it saved?)"))
     return 0 if same else 1
 
 

@@ -258,7 +258,8 @@ def replay_dir(run_dir: Path) -> Path:
 def replay(run_dir, out=None, quiet: bool = True):
     """Replay the live session of ``run_dir`` into ``out`` (default ``RUN_DIR/replay``).
 
-    Returns the :class:`~neurosim.run.Run` and whether its ``record.npz`` equals the live one.
+    Returns the :class:`~neurosim.run.Run` and whether its ``record.npz`` equals the live one (None:
+    there is no live ``record.npz`` to compare with, a session killed before it saved).
     """
     from neurosim.network import load_network
     from neurosim.run import Run
@@ -293,7 +294,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     except KeyboardInterrupt:
         if not replayer.done:                         # a real Ctrl-C during the replay
             raise
-    return run, live is not None and same_record(live, read_record(run.out / "record.npz"))
+    return run, None if live is None else same_record(live, read_record(run.out / "record.npz"))
 
 
 def same_record(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:

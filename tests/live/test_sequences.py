@@ -74,3 +74,13 @@ def test_a_session_with_no_tick_has_its_log_and_replays(tmp_path, capsys):
     assert [e["input"] for e in log] == ["start", "session"] and log[0]["steps"] == 0
     assert main(["replay", str(tmp_path / "a"), "--quiet"]) == 0
     assert "identical to the live session's" in capsys.readouterr().out
+
+
+def test_a_replay_with_no_live_record_says_it_cannot_compare(tmp_path, capsys):
+    """A session killed before it saved has no record.npz: the replay said it DIFFERS."""
+    assert main(["run", LIVE, "--serve", "--port", "0", "--steps", "10", "--quiet", "--out", str(tmp_path / "a")]) == 0
+    (tmp_path / "a/record.npz").unlink()
+    (tmp_path / "a/metrics.json").unlink()
+    assert main(["replay", str(tmp_path / "a"), "--quiet"]) == 1
+    out = capsys.readouterr().out
+    assert "DIFFERS" not in out and "no live record.npz to compare it with" in out
