@@ -163,6 +163,18 @@ def read_ticks(run_dir: Path, entries: list[tuple[Loc, Entry]], live: dict | Non
     return ticks
 
 
+def read_phase_ticks(run_dir: Path) -> list[int]:
+    """The ticks each phase of the session ran (``metrics.json``'s ``phases``; none without it, or if
+    they are not such a list): where each phase's own ``set:`` applied, for the check of the edits."""
+    from neurosim.rundir import read_metrics
+
+    phases = (read_metrics(run_dir) or {}).get("phases")
+    if not isinstance(phases, list) or not all(isinstance(ph, dict) for ph in phases):
+        return []
+    ticks = [ph.get("ticks") for ph in phases]
+    return ticks if all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in ticks) else []
+
+
 def read_record(path: Path) -> dict[str, np.ndarray]:
     """The arrays of a ``record.npz``, read without pickle; a NetworkError naming it otherwise."""
     from neurosim.limits import check_bytes
@@ -199,11 +211,12 @@ class Replayer:
 
     The inputs that change the run are checked against its network when it is made, before the
     first tick: a person's group must be a teacher, and the edits, in the order they apply, each
-    valid for its group together with the edits before it (a copy of the parameters: nothing is
-    changed), an error naming the line of ``inputs.jsonl`` and its key.
+    valid for its group together with the edits before it and the ``set:`` of each phase begun by
+    then (at the ticks ``metrics.json``'s phases began; without it, the first phase's only) (a copy
+    of the parameters: nothing is changed), an error naming the line of ``inputs.jsonl`` and its key.
     """
 
-    def __init__(self, run, entries: list[tuple[Loc, Entry]], ticks: int):
+    def __init__(self, run, entries: list[tuple[Loc, Entry]], ticks: int, phase_ticks: list[int] = ()):
         from neurosim.groups.teachers import Teacher
 
         self.run = run
@@ -211,8 +224,17 @@ class Replayer:
         self.done = False
         self.by_tick: dict[int, list[Entry]] = {}
         eng = run.engine
-        edits: dict[str, dict] = {}                   # each group's edits so far
-        for where, e in sorted(entries, key=lambda we: we[1].tick):   # the order they apply in
+        starts = [0]                                  # the tick each phase began at (its set: applies first)
+        for n in phase_ticks[:-1]:
+            starts.append(starts[-1] + n)
+        events = sorted([(t, 0, None, ph.set) for t, ph in zip(starts, run.phases)]
+                        + [(e.tick, 1, where, e) for where, e in entries], key=lambda ev: ev[:2])
+        edits: dict[str, dict] = {}                   # each group's values changed so far
+        for _, _, where, e in events:                 # the order they apply in
+            if where is None:                         # a phase's own set: (checked with the file)
+                for gname, changes in e.items():
+                    edits[gname] = {**edits.get(gname, {}), **changes}
+                continue
             if isinstance(e, PersonEntry) and not isinstance(eng.groups.get(e.group), Teacher):
                 teachers = [n for n, g in eng.groups.items() if isinstance(g, Teacher)]
                 raise NetworkError(f"no teacher group named {e.group!r} in the network{closest(e.group, teachers)}",
@@ -276,6 +298,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     start = starts[0] if starts else None
     live = read_record(run_dir / "record.npz") if (run_dir / "record.npz").exists() else None
     ticks = read_ticks(run_dir, entries, live)
+    phase_ticks = read_phase_ticks(run_dir)
     load = weights_of(run_dir, start)
     default = out is None
     out = replay_dir(run_dir) if default else Path(out)
@@ -285,7 +308,7 @@ def replay(run_dir, out=None, quiet: bool = True):
     run = Run(spec, out=out, steps=steps, laps=laps, load=load, quiet=quiet,
               force=default)                                # an earlier replay there is replaced
     try:
-        replayer = Replayer(run, entries, ticks)
+        replayer = Replayer(run, entries, ticks, phase_ticks)
     except BaseException:
         run.engine.close()
         raise

@@ -52,7 +52,6 @@ async def _flood(port: int, seconds: float) -> tuple[int, dict]:
     return sent, got
 
 
-
 def test_every_edit_is_answered_when_the_run_ends_under_it(tmp_path):
     """Edits sent while the last phase ends and the run directory is saved were queued and never
     answered (nor applied, nor logged): each is now applied and logged, or refused as too late."""
@@ -84,3 +83,44 @@ def test_a_replay_with_no_live_record_says_it_cannot_compare(tmp_path, capsys):
     assert main(["replay", str(tmp_path / "a"), "--quiet"]) == 1
     out = capsys.readouterr().out
     assert "DIFFERS" not in out and "no live record.npz to compare it with" in out
+
+
+TINY = """name: tiny
+seed: 1
+groups:
+  noise: {type: noise, dist: uniform, size: 3, low: 0.0, high: 1.0}
+record: [noise.out]
+run:
+  phases:
+    - {name: a, steps: 20}
+    - {name: b, steps: 20, set: {noise: {low: 2.0, high: 3.0}}}
+"""
+
+
+def test_an_edit_valid_after_a_phase_set_is_replayed(tmp_path, capsys):
+    """`low: 2.5` at tick 25 is valid live (phase b set high to 3); the replay checked it against the
+    file's `high: 1` and refused the session."""
+    (tmp_path / "tiny.yaml").write_text(TINY)
+    run = Run(load_network(tmp_path / "tiny.yaml"), out=tmp_path / "live", quiet=True)
+    session = Session(run)
+    replies = []
+
+    def before_tick(r):
+        if r.engine.t == 25:
+            session.inputs.put(({"type": "set", "group": "noise", "key": "low", "value": "2.5"}, replies.append))
+        session.before_tick(r)
+    run.before_tick = before_tick
+    run.execute()
+    session.close()
+    assert replies[0]["ok"] and replies[0]["tick"] == 25
+    assert main(["replay", str(tmp_path / "live"), "--quiet"]) == 0, capsys.readouterr().err
+    assert "identical to the live session's" in capsys.readouterr().out
+    # and the check still refuses what no phase makes valid: high below the file's low in phase a
+    log = tmp_path / "live/inputs.jsonl"
+    log.write_text(log.read_text().replace('"tick": 25, "input": "param", "group": "noise", "key": "low", '
+                                           '"old": 2.0, "new": 2.5',
+                                           '"tick": 5, "input": "param", "group": "noise", "key": "high", '
+                                           '"old": 1.0, "new": -1.0'))
+    assert main(["replay", str(tmp_path / "live"), "--quiet"]) == 2
+    assert "inputs.jsonl:3:1: error: 'high': group 'noise' (noise): value error, high (-1.0) is below low" \
+        in capsys.readouterr().err
