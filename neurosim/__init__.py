@@ -7,5 +7,9 @@ import os as _os
 # effective when neurosim is imported before numpy (the command line, the tests, the benchmarks).
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     _os.environ.setdefault(_var, "1")
+# A compressed image (a robot's camera over ROS 2) of at most 2^25 pixels, 32 MB grey, instead of
+# OpenCV's 2^30: a PNG of zeros that claims 2^30 pixels is 1 MB and would decode into 1 GB. Read by
+# OpenCV when it decodes; effective when neurosim is imported before cv2, as above.
+_os.environ.setdefault("OPENCV_IO_MAX_IMAGE_PIXELS", str(2 ** 25))
 
 __version__ = "0.1.0"

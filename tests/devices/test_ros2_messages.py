@@ -89,6 +89,24 @@ def test_compressed_png_round_trip_is_exact_and_garbage_is_refused():
         m.decode_image({"format": "png", "data": base64.b64encode(b"not a png").decode()}, m.COMPRESSED)
 
 
+def test_a_compressed_image_of_too_many_pixels_is_refused_before_it_is_decoded():
+    """A PNG of zeros that claims 2^30 pixels is about 1 MB and would decode into 1 GB: its header
+    (here 20,000 x 20,000, 1.6 MB of zero rows that stop short) is refused at 2^25 pixels
+    (neurosim/__init__.py), whatever its data."""
+    import os
+    import struct
+    import zlib
+
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    header = struct.pack(">IIBBBBB", 20000, 20000, 8, 0, 0, 0, 0)                # 8-bit grey
+    png = (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IDAT", zlib.compress(b"\0" * 20001 * 80))
+           + chunk(b"IEND", b""))
+    assert os.environ["OPENCV_IO_MAX_IMAGE_PIXELS"] == str(2 ** 25)
+    with pytest.raises(ValueError, match=r"more than 33554432 pixels \(OPENCV_IO_MAX_IMAGE_PIXELS\)"):
+        m.decode_image({"format": "png", "data": base64.b64encode(png).decode()}, m.COMPRESSED)
+
+
 def test_grey_levels_match_the_pybullet_panorama():
     levels = np.arange(256, dtype=np.uint8)
     f = m.to_float(levels)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import math
+import os
 
 import cv2
 import numpy as np
@@ -148,7 +149,13 @@ def decode_image(msg: dict, kind: str) -> np.ndarray:
     if not raw:
         raise ValueError("the image data is empty")
     if kind == COMPRESSED:
-        img = cv2.imdecode(np.frombuffer(raw, np.uint8), cv2.IMREAD_UNCHANGED)
+        try:
+            img = cv2.imdecode(np.frombuffer(raw, np.uint8), cv2.IMREAD_UNCHANGED)
+        except cv2.error as exc:             # OpenCV refuses its header: too many pixels (neurosim/__init__.py)
+            if "MAX_IMAGE_PIXELS" not in str(exc):
+                raise
+            raise ValueError(f"the compressed image has more than {os.environ.get('OPENCV_IO_MAX_IMAGE_PIXELS')} "
+                             "pixels (OPENCV_IO_MAX_IMAGE_PIXELS): a decompression bomb?") from None
         if img is None:
             raise ValueError(f"cannot decode the compressed image (format {msg.get('format')!r})")
         if img.dtype != np.uint8:
