@@ -241,7 +241,7 @@ def basin_analysis(spec: NetworkSpec, weights, grid: int = 10, headings: int = 4
     diag = float(np.hypot(*(hi - lo)))
     merge_tol = merge_tol if merge_tol is not None else 0.05 * diag
     route_tol = route_tol if route_tol is not None else 0.125 * diag
-    window = window or steps // 2
+    window = window or max(steps // 2, 1)       # a run of 1 tick: its one position
     t0 = time.perf_counter()
     try:
         windows = (run_starts or (lambda p, s, w, x, tol: settle(eng, dev, p, s, w, x, tol)))(

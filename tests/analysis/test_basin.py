@@ -1,6 +1,7 @@
 """The basin analysis's settling check (``unsettled``) and the run-on of unsettled starts (``settle``),
 on hand-made windows and a scripted robot whose positions are known tick by tick; the run directory
 it is given (``learned_target``): its inputs.json, an incomplete run, a world it cannot measure."""
+import json
 import os
 import re
 import shutil
@@ -188,3 +189,13 @@ def test_a_network_yaml_edited_since_the_run_is_analysed_with_a_warning(run_dir,
     (run / "network.yaml").write_text(text.replace("seed: ", "seed: 1", 1))   # another seed, same hash line
     status, _, err = cli("basin", run, *BASIN)
     assert status == 0 and f"warning: {run / 'network.yaml'} was edited since the run (its first line says " in err, err
+
+
+def test_a_basin_of_one_tick_classifies_each_start_on_its_one_position(run_dir, tmp_path, cli):
+    """--steps 1: the default window (half the steps) was 0 ticks, an empty window whose distances
+    raised a numpy ValueError traceback; it is the start's one position."""
+    status, _, err = cli("basin", run_dir, "--grid", "2", "--headings", "1", "--steps", "1", "--out", tmp_path)
+    assert status == 0 and "Traceback" not in err, err
+    data = json.loads((tmp_path / "basin.json").read_text())
+    assert data["window"] == 1 and data["starts"] == 4 and sum(data["counts"].values()) == 4
+    assert (tmp_path / "basin.png").read_bytes().startswith(b"\x89PNG")
