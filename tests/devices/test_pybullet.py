@@ -586,3 +586,37 @@ def test_a_cached_texture_that_is_not_a_whole_png_is_drawn_again(tmp_path, monke
     mtime = path.stat().st_mtime_ns
     textures.texture_file("wall", 3, 40, 20)                    # a whole file is read as it is
     assert path.stat().st_mtime_ns == mtime
+
+
+@pytest.mark.parametrize("start, clear, what", [
+    ("[3.401, 2.4, 90]", False, "is 0.001 m from objects.0 (a box at [3, 2.4])"),   # 1 mm beside its east edge
+    ("[3.0, 2.701, 90]", False, "is 0.001 m from objects.0 (a box at [3, 2.4])"),   # its chassis backs into it
+    ("[0.1, 2.4, 0]", False, "is 0.1 m from a wall of the room"),
+    ("[3.651, 2.4, 90]", True, None),                                              # 0.251 m > the koala's 0.25
+])
+def test_a_start_the_robots_body_would_overlap_is_refused(tmp_path, start, clear, what):
+    """The start was checked as a point: 1 mm outside a box's edge the koala's chassis (0.25 m from its
+    axle's middle to a corner) started inside the box, and physics threw it out on the first tick,
+    turned by 90 to 180 degrees."""
+    text = f"""\
+    type: pybullet
+    room: {{size: [6.0, 5.0]}}
+    objects:
+      - {{shape: box, position: [3.0, 2.4], size: [0.8, 0.6, 0.9]}}
+    route: {{closed: true, points: [[1.2, 1.2], [4.8, 1.2], [4.8, 3.8], [1.2, 3.8]]}}
+    start: {start}
+    camera: {{width: 360, height: 48, views: 6, every: 1}}
+    """
+    if clear:
+        dev = make(tmp_path, text)
+        dev.reset(0)
+        heading = dev.pose()[0, 2]
+        run_ticks(dev, {"wheels": [[0.0, 0.0]]}, 5)
+        assert abs(wrap180(dev.pose()[0, 2] - heading)) < 1.0      # not thrown round
+        dev.close()
+        return
+    with pytest.raises(NetworkError) as e:
+        make(tmp_path, text)
+    assert (e.value.loc.line, e.value.key) == (6, "start") and what in e.value.message, e.value.message
+    assert "it would start inside it" in e.value.message
+

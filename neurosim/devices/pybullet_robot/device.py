@@ -14,7 +14,8 @@ from neurosim.devices.pybullet_robot.body import RobotBody
 from neurosim.devices.pybullet_robot.panorama import Panorama
 from neurosim.devices.pybullet_robot.render_pool import RenderPool, render_views
 from neurosim.devices.pybullet_robot.scene import Scene
-from neurosim.devices.pybullet_robot.schema import ROBOTS_DIR, World, find_robot_file, find_world_file, read_robot, read_world
+from neurosim.devices.pybullet_robot.schema import (ROBOTS_DIR, World, check_start_room, find_robot_file, find_world_file,
+                                                    read_robot, read_world)
 from neurosim.devices.worldfile import resolve, route_and_start
 from neurosim.errors import Loc, NetworkError
 from neurosim.params import Field, Params
@@ -84,6 +85,7 @@ class PyBulletRobot(Device):
             raise NetworkError(f"robot file not found: {w.robot.file} (looked in {path.parent.parent}, "
                                f"{path.parent} and {ROBOTS_DIR})", raw.where("file"), key="robot.file")
         self.spec = read_robot(self.robot_path)
+        check_start_room(path, w, self.spec, self.robot_path)
         self._route, self.start = route_and_start(w, path)
         self.camera = Panorama(w.camera.width, w.camera.height, w.camera.views, w.camera.margin)
         self.cid: int | None = None          # the physics client, connected at the first reset

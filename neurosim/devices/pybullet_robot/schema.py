@@ -238,6 +238,42 @@ def _check_start_clear(data, world: World) -> None:
                                loc, key=name)
 
 
+def _footprint_gap(obj: ObjectSpec, x: float, y: float) -> float:
+    """How far (x, y) is from the ground an object stands on (:func:`_on_footprint`), m (<= 0 on it)."""
+    dx, dy = x - obj.position[0], y - obj.position[1]
+    if obj.shape == "box":
+        c, s = math.cos(math.radians(obj.yaw)), math.sin(math.radians(obj.yaw))
+        u, v = abs(c * dx + s * dy) - obj.size[0] / 2, abs(-s * dx + c * dy) - obj.size[1] / 2
+        return math.hypot(max(u, 0.0), max(v, 0.0)) if u > 0 or v > 0 else max(u, v)
+    return math.hypot(dx, dy) - obj.size[0] / 2 * (0.15 if obj.shape == "tree" else 1.0)
+
+
+def robot_reach(robot: "RobotFile") -> float:
+    """The farthest the robot's body reaches from its origin (the axle's middle) on the ground, m."""
+    return max(math.hypot(abs(robot.body_x) + robot.length / 2, robot.width / 2),
+               math.hypot(robot.wheel_radius, robot.width / 2), abs(robot.caster_x) + robot.caster_radius)
+
+
+def check_start_room(path, world: World, robot: "RobotFile", robot_path) -> None:
+    """Refuse a start (``start:``, else the route's first point) closer to an object or a wall than
+    the robot reaches: its body would start inside it, and physics would throw it out on the first
+    tick (a start 1 mm outside a box's edge was turned by 90 to 180 degrees)."""
+    at = ("start",) if world.start is not None else ("route", "points", 0)
+    x, y = (world.start if world.start is not None else world.route.points[0])[:2]
+    reach = robot_reach(robot)
+    sx, sy = world.room.size
+    gaps = [(_footprint_gap(o, x, y), f"objects.{i} (a {o.shape} at [{o.position[0]:g}, {o.position[1]:g}])")
+            for i, o in enumerate(world.objects)]
+    if not world.outdoor:
+        gaps.append((min(x, y, sx - x, sy - y), "a wall of the room"))
+    for gap, what in gaps:
+        if gap < reach:
+            name, loc = place_of(world_data(path, "pybullet"), at)
+            raise NetworkError(f"{name} [{x:g}, {y:g}] is {max(gap, 0.0):.3g} m from {what}, and the robot "
+                               f"({robot_path}) reaches {reach:.3g} m from its axle's middle: it would start "
+                               "inside it", loc, key=name)
+
+
 def find_world_file(base_dir, file: str, device: str) -> Path:
     """A world file named in a network file: relative to that file, else in robots/worlds/."""
     path = resolve(base_dir, file)
