@@ -113,6 +113,10 @@ class Device:
     def act(self, commands: dict[str, Any]) -> None:
         pass
 
+    def check_dt(self, dt: float) -> None:
+        """Refuse (NetworkError) a network tick of ``dt`` this device cannot step (the engine calls it once
+        built); by default every ``dt`` is fine."""
+
     def advance(self, dt: float) -> None:
         pass
 

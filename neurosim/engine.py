@@ -140,6 +140,7 @@ class Engine(LiveParams, State):
         for name, (cls, params, loc) in spec.devices.items():
             try:
                 devices[name] = cls(name, params, str(spec.base_dir))
+                devices[name].check_dt(spec.dt)
             except BaseException as exc:    # the devices already made are closed
                 for dev in devices.values():
                     dev.close()

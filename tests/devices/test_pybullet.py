@@ -620,3 +620,16 @@ def test_a_start_the_robots_body_would_overlap_is_refused(tmp_path, start, clear
     assert (e.value.loc.line, e.value.key) == (6, "start") and what in e.value.message, e.value.message
     assert "it would start inside it" in e.value.message
 
+
+def test_a_tick_of_more_than_a_million_physics_steps_is_refused(capsys):
+    """dt: 1e300 was a tick of 2.4e302 physics steps: the run never ended, and a SIGTERM (which waits
+    for the tick's end) did not stop it. Refused when the network is built, at the device's line."""
+    from pathlib import Path
+
+    from neurosim.cli import main
+    net = Path(__file__).resolve().parents[2] / "scripts" / "perac_nav.yaml"
+    assert main(["check", str(net), "--set", "dt=1e300"]) == 2
+    err = capsys.readouterr().err
+    assert "perac_nav.yaml:15:3: error: 'dt': device 'robot': dt 1e+300 s is 2.4e+302 physics steps of " \
+           "0.00416667 s (its world's physics.time_step) a tick: at most 1e+06" in err, err
+    assert main(["check", str(net), "--set", "dt=4000"]) == 0          # 960,000 steps: long ticks, allowed

@@ -185,6 +185,17 @@ class PyBulletRobot(Device):
             pb.setJointMotorControlArray(body, [0, 1], pb.VELOCITY_CONTROL, targetVelocities=[float(wl), float(wr)],
                                          forces=[self.spec.wheel_torque] * 2, physicsClientId=cid)
 
+    #: The most physics steps a tick may take (12 s of wall time at 1e-4 s steps): ``dt: 1e300`` was a
+    #: tick of 1e302 steps, a run that never ended (a SIGTERM waits for the tick's end).
+    MAX_STEPS_PER_TICK = 10 ** 6
+
+    def check_dt(self, dt: float) -> None:
+        steps = dt / self.world.physics.time_step
+        if steps > self.MAX_STEPS_PER_TICK:
+            raise NetworkError(f"dt {dt:g} s is {steps:.3g} physics steps of {self.world.physics.time_step:g} s "
+                               f"(its world's physics.time_step) a tick: at most {self.MAX_STEPS_PER_TICK:.0e}",
+                               Loc(str(self.path)), key="dt")
+
     def advance(self, dt: float) -> None:
         if self.spec.wheel_noise > 0:                    # the wheels slip, differently each tick
             self._slip = 1.0 + self._normal(self.spec.wheel_noise, (2,))
