@@ -621,21 +621,18 @@ class Run:
                  "refuse such weights")
         if record_error:
             metrics["record_error"] = record_error
+        def figure(name: str, draw) -> None:
+            try:
+                draw(self.out / name)
+            except OSError as exc:    # a full disk: said with the other files not written
+                unsaved[name] = exc
+            except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
+                warn(f"warning: {name} not written: {exc}")
         if self.route is not None and any(lg.poses for lg in self.logs):
-            try:
-                from neurosim.analysis.plots import trajectory_figure
-                trajectory_figure(self, self.out / "trajectory.png")
-            except OSError as exc:    # a full disk: said with the other files not written
-                unsaved["trajectory.png"] = exc
-            except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                warn(f"warning: trajectory.png not written: {exc}")
+            from neurosim.analysis.plots import trajectory_figure
+            figure("trajectory.png", lambda path: trajectory_figure(self, path))
         if self.spec.run.snapshot is not None and self.engine.t > 0:
-            try:
-                self.snapshot(self.out / "panorama.png")
-            except OSError as exc:    # a full disk: said with the other files not written
-                unsaved["panorama.png"] = exc
-            except Exception as exc:  # noqa: BLE001 - a figure must never lose the run's data
-                warn(f"warning: panorama.png not written: {exc}")
+            figure("panorama.png", self.snapshot)
         if unsaved:
             metrics["unsaved"] = {name: getattr(exc, "strerror", None) or str(exc) for name, exc in unsaved.items()}
         write_text(self.out / "metrics.json", json_text(metrics))   # last: the run is complete
