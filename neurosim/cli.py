@@ -19,6 +19,7 @@ from pathlib import Path
 
 from neurosim import __version__
 from neurosim.errors import Loc, NetworkError
+from neurosim.signals import stopping_signals
 
 CLI = Loc("command line")
 
@@ -539,12 +540,6 @@ def _on_sigterm(signum, frame):
     raise Terminated(signum)
 
 
-def stopping_signals() -> tuple[int, ...]:
-    """The signals that stop a command as Ctrl-C does: SIGTERM, and SIGHUP (the terminal closed)
-    unless it is ignored (``nohup``: the command goes on)."""
-    return (signal.SIGTERM,) + (() if signal.getsignal(signal.SIGHUP) == signal.SIG_IGN else (signal.SIGHUP,))
-
-
 def interrupted_status(exc: KeyboardInterrupt) -> int:
     """128 + the signal: 143 for SIGTERM, 129 for SIGHUP, 130 for Ctrl-C."""
     return 128 + (exc.signum if isinstance(exc, Terminated) else signal.SIGINT)
@@ -604,7 +599,8 @@ def main(argv=None) -> int:
         from neurosim.limits import ENV
         os.environ[ENV] = str(args.max_memory)
     in_main = threading.current_thread() is threading.main_thread()
-    previous = {sig: signal.signal(sig, _on_sigterm) for sig in stopping_signals()} if in_main else {}
+    previous = ({sig: signal.signal(sig, _on_sigterm) for sig in stopping_signals() if sig != signal.SIGINT}
+                if in_main else {})                   # SIGINT: Python's own KeyboardInterrupt
     try:
         _import_quietly(in_main)
         status = args.func(args)

@@ -28,6 +28,7 @@ import numpy as np
 
 from neurosim.errors import Loc, NetworkError
 from neurosim.limits import human, memory_limit
+from neurosim.signals import stopping_signals
 
 MODE = 0o644
 #: Largest text file (YAML) read: a network or world file is a few kilobytes; the YAML reader takes
@@ -189,7 +190,7 @@ def signals_deferred():
         yield
         return
     noted = []
-    sigs = [s for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP) if signal.getsignal(s) != signal.SIG_IGN]
+    sigs = [s for s in stopping_signals() if signal.getsignal(s) != signal.SIG_IGN]
     previous = {sig: signal.signal(sig, lambda signum, frame: noted.append(signum)) for sig in sigs}
     try:
         yield

@@ -32,6 +32,7 @@ from neurosim.fileio import json_text, save_figure, save_npz, sha256, write_text
 from neurosim.limits import check_bytes, human
 from neurosim.rundir import HEADER, RunDir, copy_inputs
 from neurosim.runspec import PhaseParams
+from neurosim.signals import stopping_signals
 from neurosim.spec import NetworkSpec
 
 
@@ -146,9 +147,6 @@ class Run:
         else. Without it a directory that holds anything is refused; with it, one that holds anything
         but a run.
     """
-
-    #: what stops a run as Ctrl-C does: SIGINT, SIGTERM and SIGHUP (the terminal closed; not when ignored: nohup)
-    SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
     def __init__(self, spec: NetworkSpec, out=None, steps: int | None = None, laps: float | None = None,
                  load=None, quiet: bool = False, realtime: bool | None = None, seed: int | None = None,
@@ -451,8 +449,7 @@ class Run:
             self._stop = True
             self.signum = self.signum or signum
 
-        return {sig: signal.signal(sig, on_signal) for sig in self.SIGNALS
-                if sig != signal.SIGHUP or signal.getsignal(sig) != signal.SIG_IGN}
+        return {sig: signal.signal(sig, on_signal) for sig in stopping_signals()}
 
     @staticmethod
     def _restore_signals(previous: dict | None) -> None:
