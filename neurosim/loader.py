@@ -189,11 +189,16 @@ def _check_names(names: dict, what: str) -> None:
                     else f"quote it: \"{name}\"")
             raise NetworkError(f"{what} name {name!r} is read as {kind_of(name)}: a {what} name must be a "
                                f"string ({hint})", loc_of(names, name), key=str(name))
-        if (not name.strip() or "." in name or "\\" in name or "" in name.split("/") or name != name.strip()
-                or not name.isprintable()):
+        if _blank_or_padded(name) or "." in name or "\\" in name or "" in name.split("/"):
             raise NetworkError(f"a {what} name must be non-empty and contain no '.', '\\', control character, "
                                "leading or trailing space, or '/' at either end or twice in a row",
                                loc_of(names, name), key=name)
+
+
+def _blank_or_padded(text: str) -> bool:
+    """Whether a name is blank, starts or ends with a space, or holds a control character (a line
+    break): names that look alike, or break the output."""
+    return not text.strip() or text != text.strip() or not text.isprintable()
 
 
 def _check_prefix(prefix, where: Loc) -> str:
@@ -201,8 +206,7 @@ def _check_prefix(prefix, where: Loc) -> str:
     if not isinstance(prefix, str) or not prefix or "." in prefix:
         raise NetworkError(f"an include's prefix must be a non-empty string without '.' (got {shown(prefix)})",
                            where, key="prefix")
-    if not prefix.strip() or prefix != prefix.strip() or any(not c.isprintable() for c in prefix):
-        # blank, padded or with a line break: group names that look alike, or break the output
+    if _blank_or_padded(prefix):
         raise NetworkError(f"an include's prefix must not be blank, start or end with a space, or hold "
                            f"control characters (got {prefix!r})", where, key="prefix")
     return prefix
